@@ -1,0 +1,64 @@
+cmake_minimum_required(VERSION 3.10)
+project(fbet)
+
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+set(CMAKE_CXX_STANDARD 14)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+
+find_package(catkin REQUIRED COMPONENTS
+  roscpp rospy std_msgs std_srvs sensor_msgs geometry_msgs visualization_msgs
+  tf2 tf2_ros tf2_eigen message_filters message_generation)
+find_package(octomap REQUIRED)
+find_package(Eigen3 REQUIRED)
+
+catkin_python_setup()
+
+add_message_files(FILES MapUpdate.msg)
+add_service_files(FILES GetChanges.srv GetNeighbors.srv GetSphereStats.srv SaveMap.srv)
+generate_messages(DEPENDENCIES std_msgs)
+
+catkin_package(
+  INCLUDE_DIRS include
+  LIBRARIES fbet_map
+  CATKIN_DEPENDS roscpp std_msgs sensor_msgs message_runtime
+  DEPENDS OCTOMAP)
+
+include_directories(include ${catkin_INCLUDE_DIRS} ${OCTOMAP_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIR})
+
+# ROS-free map library.
+add_library(fbet_map src/exploration_map.cpp)
+target_link_libraries(fbet_map ${OCTOMAP_LIBRARIES})
+
+# The node: a thin adapter over the library.
+add_executable(fbet_server src/fbet_server_node.cpp src/map_server.cpp)
+target_link_libraries(fbet_server fbet_map ${catkin_LIBRARIES})
+add_dependencies(fbet_server ${PROJECT_NAME}_generate_messages_cpp ${catkin_EXPORTED_TARGETS})
+
+# Benchmark of insertion, queries and memory on recorded frames (see benchmark/).
+add_executable(fbet_map_benchmark benchmark/map_benchmark.cpp)
+target_link_libraries(fbet_map_benchmark fbet_map)
+
+catkin_install_python(PROGRAMS
+  scripts/sim_camera scripts/tum_player scripts/mapping_demo scripts/map_benchmark
+  DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+
+install(TARGETS fbet_map fbet_server fbet_map_benchmark
+  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(DIRECTORY include/fbet/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
+install(DIRECTORY launch rviz worlds config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+
+if(CATKIN_ENABLE_TESTING)
+  find_package(rostest REQUIRED)
+  catkin_add_gtest(test_exploration_map test/test_exploration_map.cpp)
+  target_link_libraries(test_exploration_map fbet_map)
+
+  add_rostest(test/sim_mapping.test)
+  add_rostest(test/tum_mapping.test)
+
+  find_package(roslaunch REQUIRED)
+  roslaunch_add_file_check(launch USE_TEST_DEPENDENCIES)
+endif()

@@ -1,0 +1,158 @@
+/**
+ * @file exploration_map.h
+ * @brief An OctoMap that records every cell state change per client and answers neighbour and
+ *        sphere queries in batches. No ROS in here.
+ */
+#ifndef FBET_EXPLORATION_MAP_H
+#define FBET_EXPLORATION_MAP_H
+
+#include <octomap/OcTree.h>
+
+#include <cstdint>
+#include <functional>
+#include <limits>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace fbet {
+
+/// The three states of the paper; the numeric values are the ones on the wire (fbet/MapUpdate).
+enum class CellState : uint8_t { kUnknown = 0, kFree = 1, kOccupied = 2 };
+
+/// Number of neighbours of a cell (its 3x3x3 block without itself).
+constexpr int kNumNeighbors = 26;
+
+/// Offset of neighbour n (0..25): x slowest, z fastest, (0,0,0) skipped.
+void neighborOffset(int n, int* dx, int* dy, int* dz);
+
+/// Mapping parameters; names follow octomap_server. Lengths in metres, probabilities in (0, 1).
+struct MapConfig {
+  double resolution = 0.05;      ///< edge of a cell, m
+  double prob_hit = 0.7;         ///< sensor_model/hit
+  double prob_miss = 0.4;        ///< sensor_model/miss
+  double clamp_min = 0.12;       ///< sensor_model/min
+  double clamp_max = 0.97;       ///< sensor_model/max
+  double max_range = 5.0;        ///< sensor_model/max_range, m: longer rays clear free space only
+  double min_range = 0.0;        ///< sensor_model/min_range, m: closer points are dropped
+  double pointcloud_min_z = -std::numeric_limits<double>::infinity();  ///< m, map frame
+  double pointcloud_max_z = std::numeric_limits<double>::infinity();   ///< m, map frame
+  bool compress_map = true;      ///< prune identical siblings while inserting
+
+  /// Throws std::invalid_argument naming the first bad parameter.
+  void validate() const;
+};
+
+/// What happened to the points of one cloud.
+struct InsertStats {
+  size_t points_in = 0;
+  size_t inserted = 0;            ///< points that updated the map (hits and range-clipped rays)
+  size_t dropped_nonfinite = 0;   ///< NaN or inf coordinates
+  size_t dropped_filtered = 0;    ///< outside [pointcloud_min_z, pointcloud_max_z] or below min_range
+  size_t dropped_out_of_map = 0;  ///< outside the octree's key range
+  size_t changed_cells = 0;       ///< cells whose state changed
+  size_t updated_cells = 0;       ///< distinct cells updated (free and occupied)
+};
+
+/// Cell counts of one sphere.
+struct SphereCounts {
+  uint32_t unknown = 0;
+  uint32_t free = 0;
+  uint32_t occupied = 0;
+  uint32_t total = 0;
+};
+
+/// Answer of collectChanges().
+struct ChangeSet {
+  bool full = false;                  ///< the whole known map, not a difference
+  std::vector<octomap::OcTreeKey> keys;
+  std::vector<CellState> states;      ///< the current state of each key
+};
+
+/**
+ * The map of fbet_server. Inserts clouds by ray casting from the sensor origin to each distinct
+ * end cell (so a 640 x 480 frame costs as many rays as it has distinct end cells), keeps per
+ * client the cells whose state changed since that client's last collection, and answers batched
+ * neighbour and sphere queries by walking the octree.
+ */
+class ExplorationMap {
+ public:
+  /// Throws std::invalid_argument for an invalid config.
+  explicit ExplorationMap(const MapConfig& config);
+  ~ExplorationMap();
+
+  const MapConfig& config() const { return config_; }
+  const octomap::OcTree& tree() const;
+  /// Increases with every insertion, reset and load.
+  uint32_t revision() const { return revision_; }
+
+  /// Inserts a cloud given in the map frame, seen from `origin` (map frame, m).
+  InsertStats insertCloud(const octomap::Pointcloud& points, const octomap::point3d& origin);
+
+  /// State changes since `client`'s previous call. The first call of a client, a call with
+  /// `all_known`, and the first call after reset() or load() answer with every known cell.
+  ChangeSet collectChanges(const std::string& client, bool all_known);
+
+  /// The state of the 26 neighbours of each key, kNumNeighbors per key, appended to `states`.
+  void neighborStates(const std::vector<octomap::OcTreeKey>& keys,
+                      std::vector<CellState>* states) const;
+
+  /// Exact counts of the cells whose centre lies within `radius` (m, > 0) of `center`'s centre.
+  /// Cost grows with the known leaves in the sphere, not with its volume.
+  SphereCounts sphereCounts(const octomap::OcTreeKey& center, double radius) const;
+
+  CellState state(const octomap::OcTreeKey& key) const;
+
+  /// Calls f(key, state) for every known cell at full resolution (pruned leaves expanded).
+  void forEachKnownCell(const std::function<void(const octomap::OcTreeKey&, CellState)>& f) const;
+
+  /// Calls f(center, size, occupied) for every leaf (pruned leaves as one), m.
+  void forEachLeaf(const std::function<void(const octomap::point3d&, double, bool)>& f) const;
+
+  /// Forget the map; every client gets the full (empty) map at its next collection.
+  void reset();
+  /// Replace the map with an OctoMap binary file; false if it cannot be read or has another
+  /// resolution.
+  bool load(const std::string& path, std::string* error);
+  bool save(const std::string& path) const;
+
+  bool keyOf(const octomap::point3d& p, octomap::OcTreeKey* key) const;
+  octomap::point3d centerOf(const octomap::OcTreeKey& key) const;
+
+ private:
+  class Tree;
+  struct Client {
+    bool needs_full = true;
+    /// (key code, state before the change) of every change since the last collection.
+    std::vector<std::pair<uint64_t, CellState>> pending;
+    size_t compact_at = size_t(1) << 20;
+    void record(const std::vector<std::pair<uint64_t, CellState>>& changes);
+    void compact();
+  };
+
+  CellState stateOfNode(const octomap::OcTreeNode* node) const;
+  void forgetClientViews();
+  uint32_t ballSize(int64_t radius_sq) const;
+
+  MapConfig config_;
+  std::unique_ptr<Tree> tree_;
+  uint32_t revision_ = 0;
+  std::map<std::string, Client> clients_;
+  std::vector<uint8_t> grid_;  ///< scratch for insertCloud: marks of the cloud's bounding box
+  std::vector<std::pair<uint64_t, CellState>> changes_;  ///< scratch: this insertion's changes
+  mutable std::map<int64_t, uint32_t> ball_sizes_;       ///< lattice points of a ball, by r^2
+};
+
+/// Packs a key into 48 bits (x high, z low), the hash used for change sets.
+inline uint64_t keyCode(const octomap::OcTreeKey& k) {
+  return (static_cast<uint64_t>(k[0]) << 32) | (static_cast<uint64_t>(k[1]) << 16) | k[2];
+}
+inline octomap::OcTreeKey keyFromCode(uint64_t c) {
+  return octomap::OcTreeKey(static_cast<uint16_t>(c >> 32), static_cast<uint16_t>(c >> 16),
+                            static_cast<uint16_t>(c));
+}
+
+}  // namespace fbet
+
+#endif  // FBET_EXPLORATION_MAP_H

@@ -1,0 +1,19 @@
+<!-- fbet_server alone: fuses the cloud topic `cloud_in` into the OctoMap (needs tf from the cloud's
+     frame to frame_id). -->
+<launch>
+  <arg name="cloud_in" default="cloud_in" doc="input PointCloud2 topic"/>
+  <arg name="resolution" default="0.05" doc="cell edge, m"/>
+  <arg name="frame_id" default="map" doc="fixed frame of the map"/>
+  <arg name="max_range" default="5.0" doc="sensor_model/max_range, m"/>
+  <arg name="map_file" default="" doc=".bt map loaded at start"/>
+  <arg name="rviz" default="false"/>
+
+  <node pkg="fbet" type="fbet_server" name="fbet_server" output="screen">
+    <param name="resolution" value="$(arg resolution)"/>
+    <param name="frame_id" value="$(arg frame_id)"/>
+    <param name="sensor_model/max_range" value="$(arg max_range)"/>
+    <param name="map_file" value="$(arg map_file)"/>
+    <remap from="cloud_in" to="$(arg cloud_in)"/>
+  </node>
+  <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find fbet)/rviz/fbet.rviz"/>
+</launch>

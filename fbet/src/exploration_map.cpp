@@ -1,0 +1,509 @@
+#include "fbet/exploration_map.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace fbet {
+
+using octomap::OcTreeKey;
+using octomap::OcTreeNode;
+
+namespace {
+
+constexpr int kDepth = 16;  // octomap's maximum tree depth: keys have 16 bits
+
+// Depth down to which the paths from the root to two keys are the same node.
+int commonDepth(const OcTreeKey& a, const OcTreeKey& b) {
+  const unsigned diff = (a[0] ^ b[0]) | (a[1] ^ b[1]) | (a[2] ^ b[2]);
+  return diff == 0 ? kDepth : kDepth - (32 - __builtin_clz(diff));
+}
+
+unsigned childIndex(const OcTreeKey& k, int depth) {
+  const unsigned bit = kDepth - 1 - depth;
+  return ((k[0] >> bit) & 1u) | (((k[1] >> bit) & 1u) << 1) | (((k[2] >> bit) & 1u) << 2);
+}
+
+int64_t isqrt(int64_t v) {
+  int64_t r = static_cast<int64_t>(std::sqrt(static_cast<double>(v)));
+  while (r * r > v) --r;
+  while ((r + 1) * (r + 1) <= v) ++r;
+  return r;
+}
+
+// Lattice points (i, j, k) of the box lo..hi (inclusive, offsets from the centre) with
+// i^2 + j^2 + k^2 <= r2: one column in z at a time.
+uint64_t latticePointsInBall(const int64_t lo[3], const int64_t hi[3], int64_t r2) {
+  const int64_t r = isqrt(r2);
+  uint64_t n = 0;
+  for (int64_t i = std::max(lo[0], -r); i <= std::min(hi[0], r); ++i) {
+    const int64_t ri = r2 - i * i;
+    for (int64_t j = std::max(lo[1], -r); j <= std::min(hi[1], r); ++j) {
+      const int64_t rest = ri - j * j;
+      if (rest < 0) continue;
+      const int64_t h = isqrt(rest);
+      const int64_t a = std::max(lo[2], -h), b = std::min(hi[2], h);
+      if (b >= a) n += static_cast<uint64_t>(b - a + 1);
+    }
+  }
+  return n;
+}
+
+// Read-only search that resumes from the deepest node shared with the previous key, so that a
+// run of nearby keys (a cell's neighbours, a list of adjacent cells) costs a few levels each.
+class PathReader {
+ public:
+  explicit PathReader(const octomap::OcTree& tree) : tree_(tree) { path_[0] = tree.getRoot(); }
+
+  const OcTreeNode* find(const OcTreeKey& k) {
+    if (path_[0] == nullptr) return nullptr;
+    int d = std::min(commonDepth(last_, k), valid_);
+    last_ = k;
+    const OcTreeNode* node = path_[d];
+    for (; d < kDepth; ++d) {
+      if (!tree_.nodeHasChildren(node)) break;  // a pruned leaf covers the key
+      const unsigned idx = childIndex(k, d);
+      if (!tree_.nodeChildExists(node, idx)) {
+        valid_ = d;
+        return nullptr;
+      }
+      node = tree_.getNodeChild(node, idx);
+      path_[d + 1] = node;
+    }
+    valid_ = d;
+    return node;
+  }
+
+ private:
+  const octomap::OcTree& tree_;
+  const OcTreeNode* path_[kDepth + 1] = {};
+  OcTreeKey last_{0, 0, 0};
+  int valid_ = 0;
+};
+
+}  // namespace
+
+// OcTree with access to its root, which the batch writer needs to create.
+class ExplorationMap::Tree : public octomap::OcTree {
+ public:
+  explicit Tree(double resolution) : octomap::OcTree(resolution) {}
+  /// The root, created if the tree is empty; *created tells which.
+  OcTreeNode* ensureRoot(bool* created) {
+    *created = root == nullptr;
+    if (*created) {
+      root = new OcTreeNode();
+      ++tree_size;
+      size_changed = true;
+    }
+    return root;
+  }
+};
+
+namespace {
+
+// Writes leaves along a path that it keeps between keys, like PathReader, and finishes the inner
+// nodes it leaves (their occupancy, and pruning) once no later key can reach them: keys must come
+// in an order where a left subtree is never entered again (any lexicographic scan does this).
+class PathWriter {
+ public:
+  PathWriter(octomap::OcTree& tree, OcTreeNode* root, bool root_is_new, bool prune)
+      : tree_(tree), prune_(prune), root_is_new_(root_is_new) {
+    path_[0] = root;
+  }
+  ~PathWriter() { finishBelow(-1); }
+
+  // The leaf of k, created or expanded as needed; *created tells whether it was unknown.
+  OcTreeNode* leaf(const OcTreeKey& k, bool* created) {
+    int d = started_ ? commonDepth(last_, k) : 0;
+    started_ = true;
+    finishBelow(d);
+    last_ = k;
+    *created = d == 0 && root_is_new_;
+    root_is_new_ = false;
+    for (; d < kDepth; ++d) {
+      OcTreeNode* node = path_[d];
+      const unsigned idx = childIndex(k, d);
+      if (!tree_.nodeChildExists(node, idx)) {
+        if (!tree_.nodeHasChildren(node) && !*created) {
+          tree_.expandNode(node);  // a pruned leaf: its children inherit its value
+        } else {
+          tree_.createNodeChild(node, idx);
+          *created = true;
+        }
+      }
+      path_[d + 1] = tree_.getNodeChild(node, idx);
+    }
+    depth_ = kDepth;
+    return path_[kDepth];
+  }
+
+ private:
+  // Finishes the inner nodes of the current path deeper than d, deepest first.
+  void finishBelow(int d) {
+    for (int i = std::min(depth_, kDepth - 1); i > d; --i) {
+      if (!(prune_ && tree_.pruneNode(path_[i]))) path_[i]->updateOccupancyChildren();
+    }
+    depth_ = std::min(depth_, std::max(d, 0));
+  }
+
+  octomap::OcTree& tree_;
+  bool prune_;
+  bool root_is_new_;
+  OcTreeNode* path_[kDepth + 1] = {};
+  OcTreeKey last_;
+  int depth_ = 0;  // path_[0..depth_] is the current path
+  bool started_ = false;
+};
+
+}  // namespace
+
+void neighborOffset(int n, int* dx, int* dy, int* dz) {
+  const int i = n < 13 ? n : n + 1;  // skip the centre, index 13 of the 3x3x3 block
+  *dx = i / 9 - 1;
+  *dy = (i / 3) % 3 - 1;
+  *dz = i % 3 - 1;
+}
+
+void MapConfig::validate() const {
+  auto require = [](bool ok, const char* name, const char* what) {
+    if (!ok) throw std::invalid_argument(std::string(name) + " " + what);
+  };
+  require(std::isfinite(resolution) && resolution > 0.0, "resolution", "must be > 0");
+  require(prob_hit > 0.5 && prob_hit < 1.0, "sensor_model/hit", "must be in (0.5, 1)");
+  require(prob_miss > 0.0 && prob_miss < 0.5, "sensor_model/miss", "must be in (0, 0.5)");
+  require(clamp_min > 0.0 && clamp_min < 0.5, "sensor_model/min", "must be in (0, 0.5)");
+  require(clamp_max > 0.5 && clamp_max < 1.0, "sensor_model/max", "must be in (0.5, 1)");
+  require(clamp_min < clamp_max, "sensor_model/min", "must be < sensor_model/max");
+  require(max_range > 0.0, "sensor_model/max_range", "must be > 0");
+  require(min_range >= 0.0 && min_range < max_range, "sensor_model/min_range",
+          "must be >= 0 and < sensor_model/max_range");
+  require(pointcloud_min_z < pointcloud_max_z, "pointcloud_min_z", "must be < pointcloud_max_z");
+  require(max_range / resolution < 4096.0, "sensor_model/max_range",
+          "must be < 4096 cells (resolution * 4096)");
+}
+
+ExplorationMap::ExplorationMap(const MapConfig& config) : config_(config) {
+  config_.validate();
+  tree_.reset(new Tree(config_.resolution));
+  tree_->setProbHit(config_.prob_hit);
+  tree_->setProbMiss(config_.prob_miss);
+  tree_->setClampingThresMin(config_.clamp_min);
+  tree_->setClampingThresMax(config_.clamp_max);
+}
+
+ExplorationMap::~ExplorationMap() = default;
+
+const octomap::OcTree& ExplorationMap::tree() const { return *tree_; }
+
+bool ExplorationMap::keyOf(const octomap::point3d& p, OcTreeKey* key) const {
+  return tree_->coordToKeyChecked(p, *key);
+}
+
+octomap::point3d ExplorationMap::centerOf(const OcTreeKey& key) const {
+  return tree_->keyToCoord(key);
+}
+
+CellState ExplorationMap::stateOfNode(const OcTreeNode* node) const {
+  if (node == nullptr) return CellState::kUnknown;
+  return tree_->isNodeOccupied(node) ? CellState::kOccupied : CellState::kFree;
+}
+
+CellState ExplorationMap::state(const OcTreeKey& key) const { return stateOfNode(tree_->search(key)); }
+
+InsertStats ExplorationMap::insertCloud(const octomap::Pointcloud& points,
+                                        const octomap::point3d& origin) {
+  InsertStats stats;
+  stats.points_in = points.size();
+  OcTreeKey origin_key;
+  if (!std::isfinite(origin.x()) || !std::isfinite(origin.y()) || !std::isfinite(origin.z()) ||
+      !tree_->coordToKeyChecked(origin, origin_key)) {
+    stats.dropped_out_of_map = points.size();
+    return stats;
+  }
+
+  // End cells, each with whether the ray ended on an obstacle; the bounding box with the origin.
+  std::vector<std::pair<OcTreeKey, bool>> ends;
+  ends.reserve(points.size());
+  OcTreeKey lo = origin_key, hi = origin_key;
+  for (const octomap::point3d& p : points) {
+    if (!std::isfinite(p.x()) || !std::isfinite(p.y()) || !std::isfinite(p.z())) {
+      ++stats.dropped_nonfinite;
+      continue;
+    }
+    if (p.z() < config_.pointcloud_min_z || p.z() > config_.pointcloud_max_z) {
+      ++stats.dropped_filtered;
+      continue;
+    }
+    const octomap::point3d ray = p - origin;
+    const double length = ray.norm();
+    if (length < config_.min_range) {
+      ++stats.dropped_filtered;
+      continue;
+    }
+    const bool hit = length <= config_.max_range;
+    const octomap::point3d end = hit ? p : origin + ray * static_cast<float>(config_.max_range / length);
+    OcTreeKey key;
+    if (!tree_->coordToKeyChecked(end, key)) {
+      ++stats.dropped_out_of_map;
+      continue;
+    }
+    ++stats.inserted;
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::min(lo[a], key[a]);
+      hi[a] = std::max(hi[a], key[a]);
+    }
+    ends.emplace_back(key, hit);
+  }
+  if (ends.empty()) return stats;
+
+  // Marks per cell of the box: 1 free, 2 occupied (wins), and 4/8 "ray already cast" for ends.
+  const size_t nx = hi[0] - lo[0] + 1, ny = hi[1] - lo[1] + 1, nz = hi[2] - lo[2] + 1;
+  grid_.assign(nx * ny * nz, 0);
+  auto cell = [&](const OcTreeKey& k) -> uint8_t& {
+    return grid_[((k[0] - lo[0]) * ny + (k[1] - lo[1])) * nz + (k[2] - lo[2])];
+  };
+  for (const auto& end : ends) {
+    if (end.second) cell(end.first) |= 2;
+  }
+  octomap::KeyRay ray;
+  for (const auto& end : ends) {
+    uint8_t& mark = cell(end.first);
+    if (mark & 4) continue;  // a ray to this end cell is cast already
+    mark |= 4;
+    if (!end.second) mark |= 1;
+    if (!tree_->computeRayKeys(origin, tree_->keyToCoord(end.first), ray)) continue;
+    for (const OcTreeKey& k : ray) cell(k) |= 1;
+  }
+
+  // Update in scan order, so that the path writer finishes each subtree once.
+  changes_.clear();
+  const float hit_log = tree_->getProbHitLog(), miss_log = tree_->getProbMissLog();
+  {
+    bool root_is_new;
+    OcTreeNode* root = tree_->ensureRoot(&root_is_new);
+    PathWriter writer(*tree_, root, root_is_new, config_.compress_map);
+    size_t i = 0;
+    OcTreeKey k;
+    for (size_t x = 0; x < nx; ++x) {
+      for (size_t y = 0; y < ny; ++y) {
+        for (size_t z = 0; z < nz; ++z, ++i) {
+          const uint8_t mark = grid_[i] & 3;
+          if (mark == 0) continue;
+          k[0] = lo[0] + x;
+          k[1] = lo[1] + y;
+          k[2] = lo[2] + z;
+          bool created;
+          OcTreeNode* leaf = writer.leaf(k, &created);
+          const CellState before = created ? CellState::kUnknown : stateOfNode(leaf);
+          tree_->updateNodeLogOdds(leaf, (mark & 2) ? hit_log : miss_log);
+          const CellState after = stateOfNode(leaf);
+          ++stats.updated_cells;
+          if (after != before) changes_.emplace_back(keyCode(k), before);
+        }
+      }
+    }
+  }
+  stats.changed_cells = changes_.size();
+  for (auto& entry : clients_) {
+    if (!entry.second.needs_full) entry.second.record(changes_);
+  }
+  ++revision_;
+  return stats;
+}
+
+ChangeSet ExplorationMap::collectChanges(const std::string& client_name, bool all_known) {
+  Client& client = clients_[client_name];
+  ChangeSet out;
+  if (all_known || client.needs_full) {
+    out.full = true;
+    forEachKnownCell([&out](const OcTreeKey& k, CellState s) {
+      out.keys.push_back(k);
+      out.states.push_back(s);
+    });
+  } else {
+    client.compact();
+    out.keys.reserve(client.pending.size());
+    out.states.reserve(client.pending.size());
+    PathReader reader(*tree_);
+    for (const auto& seen : client.pending) {
+      const OcTreeKey k = keyFromCode(seen.first);
+      const CellState now = stateOfNode(reader.find(k));
+      if (now == seen.second) continue;  // changed and changed back: nothing to report
+      out.keys.push_back(k);
+      out.states.push_back(now);
+    }
+  }
+  client.needs_full = false;
+  client.pending.clear();
+  return out;
+}
+
+void ExplorationMap::Client::record(const std::vector<std::pair<uint64_t, CellState>>& changes) {
+  pending.insert(pending.end(), changes.begin(), changes.end());
+  // A client that stops collecting must not grow the log without bound: keep each cell once.
+  if (pending.size() > compact_at) {
+    compact();
+    compact_at = 2 * pending.size() + (size_t(1) << 20);
+  }
+}
+
+void ExplorationMap::Client::compact() {
+  // Sorting by code keeps the earliest entry of each cell (its state before the changes) first,
+  // and puts the cells in scan order, which the path reader walks quickly.
+  std::stable_sort(pending.begin(), pending.end(),
+                   [](const std::pair<uint64_t, CellState>& a, const std::pair<uint64_t, CellState>& b) {
+                     return a.first < b.first;
+                   });
+  pending.erase(std::unique(pending.begin(), pending.end(),
+                            [](const std::pair<uint64_t, CellState>& a,
+                               const std::pair<uint64_t, CellState>& b) { return a.first == b.first; }),
+                pending.end());
+}
+
+void ExplorationMap::neighborStates(const std::vector<OcTreeKey>& keys,
+                                    std::vector<CellState>* states) const {
+  PathReader reader(*tree_);
+  int offsets[kNumNeighbors][3];
+  for (int n = 0; n < kNumNeighbors; ++n) neighborOffset(n, &offsets[n][0], &offsets[n][1], &offsets[n][2]);
+  states->reserve(states->size() + keys.size() * kNumNeighbors);
+  for (const OcTreeKey& key : keys) {
+    for (const auto& o : offsets) {
+      const OcTreeKey k(key[0] + o[0], key[1] + o[1], key[2] + o[2]);  // wraps at the map's edge
+      states->push_back(stateOfNode(reader.find(k)));
+    }
+  }
+}
+
+uint32_t ExplorationMap::ballSize(int64_t radius_sq) const {
+  auto it = ball_sizes_.find(radius_sq);
+  if (it != ball_sizes_.end()) return it->second;
+  const int64_t r = isqrt(radius_sq);
+  const int64_t lo[3] = {-r, -r, -r}, hi[3] = {r, r, r};
+  const uint32_t n = static_cast<uint32_t>(latticePointsInBall(lo, hi, radius_sq));
+  ball_sizes_.emplace(radius_sq, n);
+  return n;
+}
+
+SphereCounts ExplorationMap::sphereCounts(const OcTreeKey& center, double radius) const {
+  // In cell units a cell centre is inside when its integer offset (i, j, k) from the centre cell
+  // has i^2 + j^2 + k^2 <= r2, which makes every count exact.
+  const double r_cells = radius / config_.resolution;
+  const int64_t r2 = static_cast<int64_t>(std::floor(r_cells * r_cells + 1e-9));
+  SphereCounts counts;
+  counts.total = ballSize(r2);
+  uint64_t free = 0, occupied = 0;
+  const int64_t c[3] = {center[0], center[1], center[2]};
+  const OcTreeNode* root = tree_->getRoot();
+  if (root != nullptr) {
+    std::function<void(const OcTreeNode*, int, const int64_t*)> visit =
+        [&](const OcTreeNode* node, int depth, const int64_t* base) {
+          const int64_t size = int64_t(1) << (kDepth - depth);
+          int64_t lo[3], hi[3], near2 = 0, far2 = 0;
+          for (int a = 0; a < 3; ++a) {
+            lo[a] = base[a] - c[a];
+            hi[a] = lo[a] + size - 1;
+            const int64_t n = lo[a] > 0 ? lo[a] : (hi[a] < 0 ? hi[a] : 0);
+            near2 += n * n;
+            far2 += std::max(lo[a] * lo[a], hi[a] * hi[a]);
+          }
+          if (near2 > r2) return;
+          if (!tree_->nodeHasChildren(node)) {
+            const uint64_t n = far2 <= r2 ? uint64_t(size * size * size) : latticePointsInBall(lo, hi, r2);
+            (tree_->isNodeOccupied(node) ? occupied : free) += n;
+            return;
+          }
+          const int64_t half = size / 2;
+          for (unsigned i = 0; i < 8; ++i) {
+            if (!tree_->nodeChildExists(node, i)) continue;
+            const int64_t child_base[3] = {base[0] + ((i & 1) ? half : 0), base[1] + ((i & 2) ? half : 0),
+                                           base[2] + ((i & 4) ? half : 0)};
+            visit(tree_->getNodeChild(node, i), depth + 1, child_base);
+          }
+        };
+    const int64_t base[3] = {0, 0, 0};
+    visit(root, 0, base);
+  }
+  counts.free = static_cast<uint32_t>(free);
+  counts.occupied = static_cast<uint32_t>(occupied);
+  counts.unknown = counts.total - counts.free - counts.occupied;
+  return counts;
+}
+
+namespace {
+
+template <class F>
+void visitLeaves(const octomap::OcTree& tree, const OcTreeNode* node, int depth, const unsigned* base,
+                 const F& f) {
+  if (!tree.nodeHasChildren(node)) {
+    f(node, depth, base);
+    return;
+  }
+  const unsigned half = 1u << (kDepth - depth - 1);
+  for (unsigned i = 0; i < 8; ++i) {
+    if (!tree.nodeChildExists(node, i)) continue;
+    const unsigned child_base[3] = {base[0] + ((i & 1) ? half : 0), base[1] + ((i & 2) ? half : 0),
+                                    base[2] + ((i & 4) ? half : 0)};
+    visitLeaves(tree, tree.getNodeChild(node, i), depth + 1, child_base, f);
+  }
+}
+
+}  // namespace
+
+void ExplorationMap::forEachKnownCell(
+    const std::function<void(const OcTreeKey&, CellState)>& f) const {
+  if (tree_->getRoot() == nullptr) return;
+  const unsigned base[3] = {0, 0, 0};
+  visitLeaves(*tree_, tree_->getRoot(), 0, base, [&](const OcTreeNode* node, int depth, const unsigned* b) {
+    const CellState s = stateOfNode(node);
+    const unsigned size = 1u << (kDepth - depth);
+    for (unsigned x = 0; x < size; ++x)
+      for (unsigned y = 0; y < size; ++y)
+        for (unsigned z = 0; z < size; ++z) f(OcTreeKey(b[0] + x, b[1] + y, b[2] + z), s);
+  });
+}
+
+void ExplorationMap::forEachLeaf(const std::function<void(const octomap::point3d&, double, bool)>& f) const {
+  if (tree_->getRoot() == nullptr) return;
+  const unsigned base[3] = {0, 0, 0};
+  const double res = config_.resolution;
+  const double offset = double(1u << (kDepth - 1));  // key of the cell at the origin
+  visitLeaves(*tree_, tree_->getRoot(), 0, base, [&](const OcTreeNode* node, int depth, const unsigned* b) {
+    const double size = double(1u << (kDepth - depth));
+    const octomap::point3d center((b[0] - offset + size / 2) * res, (b[1] - offset + size / 2) * res,
+                                  (b[2] - offset + size / 2) * res);
+    f(center, size * res, tree_->isNodeOccupied(node));
+  });
+}
+
+void ExplorationMap::forgetClientViews() {
+  for (auto& entry : clients_) {
+    entry.second.needs_full = true;
+    entry.second.pending.clear();
+  }
+  ++revision_;
+}
+
+void ExplorationMap::reset() {
+  tree_->clear();
+  forgetClientViews();
+}
+
+bool ExplorationMap::load(const std::string& path, std::string* error) {
+  Tree loaded(config_.resolution);
+  if (!loaded.readBinary(path)) {
+    *error = "cannot read an OctoMap binary file from " + path;
+    return false;
+  }
+  if (std::abs(loaded.getResolution() - config_.resolution) > 1e-9) {
+    *error = path + " has resolution " + std::to_string(loaded.getResolution()) + ", not " +
+             std::to_string(config_.resolution);
+    return false;
+  }
+  tree_->swapContent(loaded);
+  forgetClientViews();
+  return true;
+}
+
+bool ExplorationMap::save(const std::string& path) const { return tree_->writeBinaryConst(path); }
+
+}  // namespace fbet

@@ -1,0 +1,156 @@
+"""The two input nodes: the simulated RGB-D camera (sim_camera) and the TUM RGB-D player
+(tum_player). Both publish a PointCloud2 and its tf, and can run in lockstep with fbet_server."""
+import threading
+import time
+
+import rospy
+import tf2_ros
+from fbet.msg import MapUpdate
+from rosgraph_msgs.msg import Clock
+from std_msgs.msg import Bool, Header
+
+from fbet import camera, conversions, trajectory, world as world_mod
+from fbet.tum import TumSequence
+
+
+class FramePublisher:
+    """Publishes clouds with their tf. With /use_sim_time it owns the clock, and in lockstep it
+    waits for fbet_server to report each frame inserted before the next, so a run is repeatable
+    and as fast as the pipeline allows."""
+
+    def __init__(self, map_frame):
+        self.map_frame = map_frame
+        self.lockstep = rospy.get_param("~lockstep", True)
+        self.lockstep_timeout_s = rospy.get_param("~lockstep_timeout_s", 10.0)
+        if self.lockstep_timeout_s <= 0:
+            raise ValueError("~lockstep_timeout_s must be > 0")
+        self.sim_time = rospy.get_param("/use_sim_time", False)
+        self.cloud_pub = rospy.Publisher("camera/depth/points", conversions.PointCloud2, queue_size=2)
+        self.clock_pub = rospy.Publisher("/clock", Clock, queue_size=1) if self.sim_time else None
+        self.done_pub = rospy.Publisher("~done", Bool, queue_size=1, latch=True)
+        self.tf_pub = tf2_ros.TransformBroadcaster()
+        self.static_tf_pub = tf2_ros.StaticTransformBroadcaster()
+        self._inserted = threading.Condition()
+        self._last_stamp = None
+        if self.lockstep:
+            rospy.Subscriber("map_updates", MapUpdate, self._on_update, queue_size=10)
+        self.done_pub.publish(Bool(False))
+
+    def _on_update(self, msg):
+        with self._inserted:
+            self._last_stamp = msg.header.stamp
+            self._inserted.notify_all()
+
+    def wait_for_server(self):
+        """In lockstep, wait until fbet_server listens to the cloud topic (no frame is lost)."""
+        if not self.lockstep:
+            return
+        while not rospy.is_shutdown() and self.cloud_pub.get_num_connections() == 0:
+            rospy.loginfo_throttle(5.0, "Waiting for a subscriber on %s" % self.cloud_pub.resolved_name)
+            time.sleep(0.05)  # wall time: in simulation the clock is ours and stands still
+
+    def stamp(self, start, index, rate_hz):
+        """Frame times: fixed steps of simulated time, or the wall clock."""
+        return start + rospy.Duration.from_sec(index / rate_hz) if self.sim_time else rospy.Time.now()
+
+    def publish(self, stamp, transforms, points, frame_id, width, height):
+        if self.clock_pub is not None:
+            self.clock_pub.publish(Clock(clock=stamp))
+        self.tf_pub.sendTransform(transforms)
+        header = Header(stamp=stamp, frame_id=frame_id)
+        self.cloud_pub.publish(conversions.xyz_to_cloud(points, header, width, height))
+        if self.lockstep:
+            with self._inserted:
+                ok = self._inserted.wait_for(lambda: self._last_stamp == stamp or rospy.is_shutdown(),
+                                             timeout=self.lockstep_timeout_s)
+            if not ok:
+                rospy.logwarn("No map update for the frame at t = %.3f within %.1f s; going on",
+                              stamp.to_sec(), self.lockstep_timeout_s)
+
+    def finish(self):
+        self.done_pub.publish(Bool(True))
+        rospy.loginfo("All frames published")
+
+
+def sim_camera_main():
+    rospy.init_node("sim_camera")
+    try:
+        world = world_mod.load_world(rospy.get_param("~world", "office"))
+        cam = camera.DepthCamera(
+            width=rospy.get_param("~width", 640), height=rospy.get_param("~height", 480),
+            hfov_deg=rospy.get_param("~hfov_deg", 58.0), vfov_deg=rospy.get_param("~vfov_deg", 45.0),
+            min_range=rospy.get_param("~min_range", 0.5), max_range=rospy.get_param("~max_range", 4.0),
+            noise_stddev=rospy.get_param("~noise_stddev", 0.0), seed=rospy.get_param("~seed", 0))
+        rate_hz = float(rospy.get_param("~rate_hz", 30.0))
+        if rate_hz <= 0:
+            raise ValueError("~rate_hz must be > 0")
+        path_file = rospy.get_param("~path_file", "")
+        start = world.start
+        waypoints = (trajectory.load_waypoints(path_file) if path_file
+                     else [[start[0], start[1], start[2], start[3] + a] for a in (0.0, 3.1, 6.2)])
+        poses = trajectory.sample_path(trajectory.np.asarray(waypoints, dtype=float),
+                                       rospy.get_param("~speed", 0.5), rospy.get_param("~yaw_rate", 0.75),
+                                       1.0 / rate_hz)
+    except (ValueError, OSError) as e:
+        rospy.logfatal("sim_camera: %s" % e)
+        raise SystemExit(1)
+    map_frame = rospy.get_param("~map_frame", "map")
+    base_frame = rospy.get_param("~base_frame", "base_link")
+    optical_frame = rospy.get_param("~optical_frame", "camera_depth_optical_frame")
+    out = FramePublisher(map_frame)
+    stamp0 = rospy.Time(1.0) if out.sim_time else rospy.Time.now()
+    out.static_tf_pub.sendTransform(conversions.transform(base_frame, optical_frame, stamp0, (0.0, 0.0, 0.0),
+                                                          camera.Q_BODY_OPTICAL))
+    out.wait_for_server()
+    rate = None if out.lockstep else rospy.Rate(rate_hz)
+    rospy.loginfo("sim_camera: %d frames of %d x %d at %.1f Hz through %s", len(poses), cam.width, cam.height,
+                  rate_hz, rospy.get_param("~world", "office"))
+    for i, pose in enumerate(poses):
+        if rospy.is_shutdown():
+            return
+        if world.collides(pose[:3], rospy.get_param("~radius", 0.2)):
+            rospy.logerr("sim_camera: the scripted path passes through a box at %s" % pose[:3])
+        stamp = out.stamp(stamp0, i, rate_hz)
+        points = cam.render(world, pose[:3], pose[3])
+        tf = conversions.transform(map_frame, base_frame, stamp, pose[:3], conversions.yaw_quaternion(pose[3]))
+        out.publish(stamp, [tf], points, optical_frame, cam.width, cam.height)
+        if rate is not None:
+            rate.sleep()
+    out.finish()
+    rospy.spin()
+
+
+def tum_player_main():
+    rospy.init_node("tum_player")
+    try:
+        directory = rospy.get_param("~directory")
+        seq = TumSequence(directory, rospy.get_param("~intrinsics_file", "") or None)
+        rate_hz = float(rospy.get_param("~rate_hz", 1.5))
+        step = int(rospy.get_param("~step", 1))
+        if rate_hz <= 0 or step < 1:
+            raise ValueError("~rate_hz must be > 0 and ~step >= 1")
+    except KeyError:
+        rospy.logfatal("tum_player: set ~directory to a TUM RGB-D sequence folder")
+        raise SystemExit(1)
+    except (ValueError, OSError) as e:
+        rospy.logfatal("tum_player: %s" % e)
+        raise SystemExit(1)
+    map_frame = rospy.get_param("~map_frame", "map")
+    optical_frame = rospy.get_param("~optical_frame", "camera_depth_optical_frame")
+    out = FramePublisher(map_frame)
+    out.wait_for_server()
+    rate = None if out.lockstep else rospy.Rate(rate_hz)
+    stamp0 = rospy.Time(1.0) if out.sim_time else rospy.Time.now()
+    rospy.loginfo("tum_player: %d frames from %s", len(seq), directory)
+    for i in range(len(seq)):
+        if rospy.is_shutdown():
+            return
+        _, translation, quaternion = seq.pose(i)
+        points, (w, h) = seq.points(i, step)
+        stamp = out.stamp(stamp0, i, rate_hz)
+        tf = conversions.transform(map_frame, optical_frame, stamp, translation, quaternion)
+        out.publish(stamp, [tf], points, optical_frame, w, h)
+        if rate is not None:
+            rate.sleep()
+    out.finish()
+    rospy.spin()

@@ -1,0 +1,300 @@
+#include "fbet/exploration_map.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <map>
+#include <random>
+#include <stdexcept>
+
+using fbet::CellState;
+using fbet::ExplorationMap;
+using fbet::MapConfig;
+using octomap::OcTreeKey;
+using octomap::point3d;
+
+namespace {
+
+MapConfig testConfig(double resolution = 0.1) {
+  MapConfig c;
+  c.resolution = resolution;
+  c.max_range = 4.0;
+  return c;
+}
+
+std::map<uint64_t, CellState> snapshot(const ExplorationMap& map) {
+  std::map<uint64_t, CellState> cells;
+  map.forEachKnownCell([&](const OcTreeKey& k, CellState s) { cells[fbet::keyCode(k)] = s; });
+  return cells;
+}
+
+// A random "room" scan: points on the walls of a box around the origin, with some missing.
+octomap::Pointcloud randomScan(std::mt19937* rng, const point3d& origin, int n) {
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  octomap::Pointcloud cloud;
+  for (int i = 0; i < n; ++i) {
+    point3d dir(u(*rng), u(*rng), 0.5f * u(*rng));
+    dir.normalize();
+    const float scale = 1.0f / std::max({std::abs(dir.x()) / 2.5f, std::abs(dir.y()) / 2.0f, std::abs(dir.z()) / 1.2f});
+    cloud.push_back(origin + dir * scale);
+  }
+  return cloud;
+}
+
+TEST(MapConfig, InvalidParametersAreNamed) {
+  struct Case {
+    void (*set)(MapConfig*);
+    const char* name;
+  };
+  const Case cases[] = {
+      {[](MapConfig* c) { c->resolution = 0.0; }, "resolution"},
+      {[](MapConfig* c) { c->prob_hit = 0.5; }, "sensor_model/hit"},
+      {[](MapConfig* c) { c->prob_miss = 0.5; }, "sensor_model/miss"},
+      {[](MapConfig* c) { c->clamp_min = 0.6; }, "sensor_model/min"},
+      {[](MapConfig* c) { c->max_range = -1.0; }, "sensor_model/max_range"},
+      {[](MapConfig* c) { c->min_range = 10.0; }, "sensor_model/min_range"},
+      {[](MapConfig* c) { c->pointcloud_min_z = 2.0, c->pointcloud_max_z = 1.0; }, "pointcloud_min_z"},
+  };
+  for (const Case& c : cases) {
+    MapConfig config;
+    c.set(&config);
+    try {
+      ExplorationMap map(config);
+      ADD_FAILURE() << "accepted a bad " << c.name;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_EQ(std::string(e.what()).rfind(c.name, 0), 0u) << e.what();
+    }
+  }
+}
+
+TEST(Insertion, RayClearsFreeSpaceAndMarksTheEnd) {
+  ExplorationMap map(testConfig());
+  octomap::Pointcloud cloud;
+  cloud.push_back(2.05f, 0.05f, 0.05f);
+  const auto stats = map.insertCloud(cloud, point3d(0.05f, 0.05f, 0.05f));
+  EXPECT_EQ(stats.inserted, 1u);
+  OcTreeKey k;
+  for (float x = 0.05f; x < 2.0f; x += 0.1f) {
+    ASSERT_TRUE(map.keyOf(point3d(x, 0.05f, 0.05f), &k));
+    EXPECT_EQ(map.state(k), CellState::kFree) << x;
+  }
+  ASSERT_TRUE(map.keyOf(point3d(2.05f, 0.05f, 0.05f), &k));
+  EXPECT_EQ(map.state(k), CellState::kOccupied);
+  ASSERT_TRUE(map.keyOf(point3d(2.15f, 0.05f, 0.05f), &k));
+  EXPECT_EQ(map.state(k), CellState::kUnknown);
+  EXPECT_EQ(stats.changed_cells, 21u);
+}
+
+TEST(Insertion, RaysBeyondMaxRangeClearButMarkNothing) {
+  ExplorationMap map(testConfig());
+  octomap::Pointcloud cloud;
+  cloud.push_back(10.05f, 0.05f, 0.05f);
+  map.insertCloud(cloud, point3d(0.05f, 0.05f, 0.05f));
+  size_t occupied = 0;
+  float max_x = 0.0f;
+  map.forEachKnownCell([&](const OcTreeKey& k, CellState s) {
+    occupied += s == CellState::kOccupied;
+    max_x = std::max(max_x, map.centerOf(k).x());
+  });
+  EXPECT_EQ(occupied, 0u);
+  EXPECT_NEAR(max_x, 4.05f, 1e-4);
+}
+
+TEST(Insertion, BadPointsAreDroppedAndCounted) {
+  MapConfig config = testConfig();
+  config.pointcloud_min_z = -1.0;
+  config.pointcloud_max_z = 1.0;
+  config.min_range = 0.3;
+  ExplorationMap map(config);
+  const float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
+  octomap::Pointcloud cloud;
+  cloud.push_back(nan, 0, 0);
+  cloud.push_back(1, inf, 0);
+  cloud.push_back(1, 0, 2.5f);    // above pointcloud_max_z
+  cloud.push_back(0.1f, 0, 0);    // below min_range
+  cloud.push_back(1, 0, 0);
+  const auto stats = map.insertCloud(cloud, point3d(0, 0, 0));
+  EXPECT_EQ(stats.points_in, 5u);
+  EXPECT_EQ(stats.dropped_nonfinite, 2u);
+  EXPECT_EQ(stats.dropped_filtered, 2u);
+  EXPECT_EQ(stats.inserted, 1u);
+  const auto out = map.insertCloud(cloud, point3d(1e6f, 0, 0));  // origin outside the octree
+  EXPECT_EQ(out.dropped_out_of_map, 5u);
+  EXPECT_EQ(out.inserted, 0u);
+  EXPECT_GT(snapshot(map).size(), 0u);  // the map inserted before is still there
+  EXPECT_EQ(map.insertCloud(octomap::Pointcloud(), point3d(0, 0, 0)).inserted, 0u);
+}
+
+// The batch writer must leave the tree exactly as octomap's own discretized insertion does:
+// same leaves, same log-odds, same inner occupancy (with and without pruning).
+TEST(Insertion, MatchesOctomapDiscretizedInsertion) {
+  for (bool prune : {false, true}) {
+    MapConfig config = testConfig(0.1);
+    config.compress_map = prune;
+    ExplorationMap map(config);
+    octomap::OcTree reference(0.1);
+    reference.setClampingThresMin(config.clamp_min);
+    reference.setClampingThresMax(config.clamp_max);
+    std::mt19937 rng(7);
+    for (int frame = 0; frame < 12; ++frame) {
+      const point3d origin(0.3f * (frame % 4), 0.2f * (frame % 3), 1.0f);
+      const octomap::Pointcloud cloud = randomScan(&rng, origin, 3000);
+      map.insertCloud(cloud, origin);
+      reference.insertPointCloud(cloud, origin, -1.0, false, true);
+    }
+    if (prune) reference.prune();
+    size_t checked = 0;
+    for (auto it = reference.begin_leafs(), end = reference.end_leafs(); it != end; ++it) {
+      const octomap::OcTreeNode* node = map.tree().search(it.getKey());
+      ASSERT_NE(node, nullptr);
+      EXPECT_FLOAT_EQ(node->getLogOdds(), it->getLogOdds());
+      ++checked;
+    }
+    EXPECT_GT(checked, 1000u);
+    EXPECT_FLOAT_EQ(map.tree().getRoot()->getLogOdds(), reference.getRoot()->getLogOdds());
+    if (prune) {
+      EXPECT_EQ(map.tree().size(), reference.size());
+    }
+    EXPECT_EQ(snapshot(map).size(), [&] {
+      size_t n = 0;
+      for (auto it = reference.begin_leafs(), end = reference.end_leafs(); it != end; ++it)
+        n += size_t(1) << (3 * (16 - it.getDepth()));
+      return n;
+    }());
+  }
+}
+
+// Every change is reported once to every client, with the cell's new state, however insertions
+// and collections interleave; a client's first call and an all_known call answer the whole map.
+TEST(ChangeTracking, ReportsEveryChangeOncePerClient) {
+  ExplorationMap map(testConfig(0.1));
+  std::mt19937 rng(3);
+  EXPECT_TRUE(map.collectChanges("a", false).full);
+  std::map<uint64_t, CellState> seen_a;  // what client a believes the map is
+  std::map<uint64_t, CellState> seen_b;
+  bool b_started = false;
+  for (int step = 0; step < 40; ++step) {
+    const point3d origin(0.1f * (step % 7), -0.1f * (step % 5), 1.0f + 0.05f * (step % 3));
+    map.insertCloud(randomScan(&rng, origin, 500), origin);
+    if (step % 3 == 0) {
+      const fbet::ChangeSet changes = map.collectChanges("a", false);
+      EXPECT_FALSE(changes.full);
+      std::map<uint64_t, CellState> reported;
+      for (size_t i = 0; i < changes.keys.size(); ++i) {
+        const uint64_t code = fbet::keyCode(changes.keys[i]);
+        EXPECT_TRUE(reported.emplace(code, changes.states[i]).second) << "reported twice";
+        EXPECT_NE(seen_a[code], changes.states[i]) << "reported without a change";
+        seen_a[code] = changes.states[i];
+      }
+      std::map<uint64_t, CellState> truth = snapshot(map);
+      for (auto it = seen_a.begin(); it != seen_a.end();) it = it->second == CellState::kUnknown ? seen_a.erase(it) : ++it;
+      EXPECT_EQ(seen_a, truth) << "step " << step;
+    }
+    if (step == 10 || (b_started && step % 4 == 1)) {
+      const fbet::ChangeSet changes = map.collectChanges("b", false);
+      EXPECT_EQ(changes.full, !b_started);
+      if (changes.full) seen_b.clear();
+      for (size_t i = 0; i < changes.keys.size(); ++i) seen_b[fbet::keyCode(changes.keys[i])] = changes.states[i];
+      b_started = true;
+      EXPECT_EQ(seen_b, snapshot(map));
+    }
+  }
+  const fbet::ChangeSet all = map.collectChanges("a", true);
+  EXPECT_TRUE(all.full);
+  EXPECT_EQ(all.keys.size(), snapshot(map).size());
+  EXPECT_TRUE(map.collectChanges("a", false).keys.empty());
+  map.reset();
+  const fbet::ChangeSet after_reset = map.collectChanges("a", false);
+  EXPECT_TRUE(after_reset.full);
+  EXPECT_TRUE(after_reset.keys.empty());
+}
+
+TEST(Neighbors, DocumentedOrderAndStates) {
+  int dx, dy, dz;
+  fbet::neighborOffset(0, &dx, &dy, &dz);
+  EXPECT_EQ(dx * 100 + dy * 10 + dz, -111);
+  fbet::neighborOffset(1, &dx, &dy, &dz);
+  EXPECT_EQ(std::make_tuple(dx, dy, dz), std::make_tuple(-1, -1, 0));
+  fbet::neighborOffset(12, &dx, &dy, &dz);
+  EXPECT_EQ(std::make_tuple(dx, dy, dz), std::make_tuple(0, 0, -1));
+  fbet::neighborOffset(13, &dx, &dy, &dz);
+  EXPECT_EQ(std::make_tuple(dx, dy, dz), std::make_tuple(0, 0, 1));
+  fbet::neighborOffset(25, &dx, &dy, &dz);
+  EXPECT_EQ(std::make_tuple(dx, dy, dz), std::make_tuple(1, 1, 1));
+
+  ExplorationMap map(testConfig(0.1));
+  std::mt19937 rng(11);
+  for (int i = 0; i < 5; ++i) map.insertCloud(randomScan(&rng, point3d(0, 0, 1), 2000), point3d(0, 0, 1));
+  std::vector<OcTreeKey> queries;
+  std::uniform_int_distribution<int> u(-30, 30);
+  OcTreeKey center;
+  map.keyOf(point3d(0, 0, 1), &center);
+  for (int i = 0; i < 500; ++i) queries.emplace_back(center[0] + u(rng), center[1] + u(rng), center[2] + u(rng) / 2);
+  std::vector<CellState> states;
+  map.neighborStates(queries, &states);
+  ASSERT_EQ(states.size(), queries.size() * 26);
+  int counts[3] = {0, 0, 0};
+  for (size_t q = 0; q < queries.size(); ++q) {
+    for (int n = 0; n < 26; ++n) {
+      fbet::neighborOffset(n, &dx, &dy, &dz);
+      const OcTreeKey k(queries[q][0] + dx, queries[q][1] + dy, queries[q][2] + dz);
+      ASSERT_EQ(states[q * 26 + n], map.state(k));
+      ++counts[static_cast<int>(states[q * 26 + n])];
+    }
+  }
+  EXPECT_GT(counts[0], 0);  // the queries see all three states
+  EXPECT_GT(counts[1], 0);
+  EXPECT_GT(counts[2], 0);
+}
+
+TEST(SphereCounts, MatchBruteForce) {
+  for (bool prune : {false, true}) {
+    MapConfig config = testConfig(0.1);
+    config.compress_map = prune;
+    ExplorationMap map(config);
+    std::mt19937 rng(5);
+    for (int i = 0; i < 25; ++i) map.insertCloud(randomScan(&rng, point3d(0, 0, 1), 4000), point3d(0, 0, 1));
+    OcTreeKey origin;
+    map.keyOf(point3d(0, 0, 1), &origin);
+    std::uniform_int_distribution<int> u(-25, 25);
+    for (int trial = 0; trial < 12; ++trial) {
+      const OcTreeKey c(origin[0] + u(rng), origin[1] + u(rng), origin[2] + u(rng) / 3);
+      const double radius = 0.35 + 0.1 * trial;
+      const fbet::SphereCounts got = map.sphereCounts(c, radius);
+      const int r = static_cast<int>(std::ceil(radius / 0.1));
+      uint32_t n[3] = {0, 0, 0};
+      for (int i = -r; i <= r; ++i)
+        for (int j = -r; j <= r; ++j)
+          for (int k = -r; k <= r; ++k) {
+            const double d = 0.1 * std::sqrt(double(i * i + j * j + k * k));
+            if (d > radius + 1e-9) continue;
+            ++n[static_cast<int>(map.state(OcTreeKey(c[0] + i, c[1] + j, c[2] + k)))];
+          }
+      EXPECT_EQ(got.unknown, n[0]) << "radius " << radius;
+      EXPECT_EQ(got.free, n[1]);
+      EXPECT_EQ(got.occupied, n[2]);
+      EXPECT_EQ(got.total, n[0] + n[1] + n[2]);
+      EXPECT_GT(got.free, 0u);
+    }
+  }
+}
+
+TEST(Persistence, SaveAndLoadKeepTheMap) {
+  ExplorationMap map(testConfig(0.1));
+  std::mt19937 rng(9);
+  map.insertCloud(randomScan(&rng, point3d(0, 0, 1), 2000), point3d(0, 0, 1));
+  const std::string path = testing::TempDir() + "fbet_test_map.bt";
+  ASSERT_TRUE(map.save(path));
+  ExplorationMap loaded(testConfig(0.1));
+  std::string error;
+  ASSERT_TRUE(loaded.load(path, &error)) << error;
+  EXPECT_EQ(snapshot(loaded), snapshot(map));
+  EXPECT_TRUE(loaded.collectChanges("client", false).full);
+  ExplorationMap other(testConfig(0.05));
+  EXPECT_FALSE(other.load(path, &error));
+  EXPECT_NE(error.find("resolution"), std::string::npos);
+  EXPECT_FALSE(other.load("/nonexistent/map.bt", &error));
+}
+
+}  // namespace
