@@ -3,6 +3,7 @@
 # Python comes first on PATH.
 set -euo pipefail
 repo="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+source "$repo/tools/ros_env.sh"
 mkdir -p "$repo/ws/src"
 ln -sfn "$repo/fbet" "$repo/ws/src/fbet"
 cd "$repo/ws"

@@ -75,7 +75,8 @@ MapServer::MapServer(ros::NodeHandle nh, ros::NodeHandle pnh, const MapConfig& m
   sphere_srv_ = pnh_.advertiseService("get_sphere_stats", &MapServer::getSphereStats, this);
   reset_srv_ = pnh_.advertiseService("reset", &MapServer::reset, this);
   save_srv_ = pnh_.advertiseService("save_map", &MapServer::saveMap, this);
-  marker_timer_ = nh_.createTimer(ros::Duration(1.0 / config_.marker_rate_hz), &MapServer::publishMarkers, this);
+  // Wall time: the bound is on compute, and simulated time may stand still.
+  marker_timer_ = nh_.createWallTimer(ros::WallDuration(1.0 / config_.marker_rate_hz), &MapServer::publishMarkers, this);
 
   cloud_sub_.subscribe(nh_, "cloud_in", config_.cloud_queue_size);
   cloud_filter_.reset(new tf2_ros::MessageFilter<sensor_msgs::PointCloud2>(
@@ -237,7 +238,7 @@ bool MapServer::isSpeckle(const octomap::point3d& center) const {
   return true;
 }
 
-void MapServer::publishMarkers(const ros::TimerEvent&) {
+void MapServer::publishMarkers(const ros::WallTimerEvent&) {
   const uint32_t subscribers = occupied_pub_.getNumSubscribers() + free_pub_.getNumSubscribers();
   const bool new_subscriber = subscribers > marker_subscribers_;
   marker_subscribers_ = subscribers;

@@ -298,3 +298,8 @@ TEST(Persistence, SaveAndLoadKeepTheMap) {
 }
 
 }  // namespace
+
+int main(int argc, char** argv) {
+  testing::InitGoogleTest(&argc, argv);
+  return RUN_ALL_TESTS();
+}

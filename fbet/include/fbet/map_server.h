@@ -59,7 +59,7 @@ class MapServer {
   bool getSphereStats(GetSphereStats::Request& req, GetSphereStats::Response& res);
   bool reset(std_srvs::Empty::Request& req, std_srvs::Empty::Response& res);
   bool saveMap(SaveMap::Request& req, SaveMap::Response& res);
-  void publishMarkers(const ros::TimerEvent&);
+  void publishMarkers(const ros::WallTimerEvent&);
   void publishUpdate(const ros::Time& stamp, const InsertStats& stats);
   /// Keys of the xyz triples in `points`; false with `error` set if any is invalid.
   bool toKeys(const std::vector<float>& points, std::vector<octomap::OcTreeKey>* keys,
@@ -75,7 +75,7 @@ class MapServer {
   std::unique_ptr<tf2_ros::MessageFilter<sensor_msgs::PointCloud2>> cloud_filter_;
   ros::Publisher update_pub_, occupied_pub_, free_pub_;
   ros::ServiceServer changes_srv_, neighbors_srv_, sphere_srv_, reset_srv_, save_srv_;
-  ros::Timer marker_timer_;
+  ros::WallTimer marker_timer_;
   uint32_t marker_revision_ = std::numeric_limits<uint32_t>::max();
   uint32_t marker_subscribers_ = 0;
 };
