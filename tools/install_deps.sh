@@ -5,7 +5,7 @@ sudo_cmd=""
 [ "$(id -u)" -eq 0 ] || sudo_cmd="sudo"
 packages=(
   build-essential cmake catkin python3-catkin-pkg python3-empy
-  ros-core libroscpp-dev python3-rospy python3-roslaunch python3-rostest librostest-dev python3-rosunit
+  ros-core rosbash libroscpp-dev python3-rospy python3-roslaunch python3-rostest librostest-dev python3-rosunit
   ros-message-generation ros-message-runtime ros-std-msgs ros-geometry-msgs ros-sensor-msgs ros-visualization-msgs ros-rosgraph-msgs
   python3-genmsg python3-gencpp python3-genpy
   libstd-msgs-dev libstd-srvs-dev libsensor-msgs-dev libgeometry-msgs-dev libvisualization-msgs-dev

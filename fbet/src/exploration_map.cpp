@@ -12,6 +12,12 @@ using octomap::OcTreeNode;
 namespace {
 
 constexpr int kDepth = 16;  // octomap's maximum tree depth: keys have 16 bits
+// Inner nodes down to this depth (blocks of 8^(16 - depth) cells and more) cache their counts.
+constexpr int kCountsDepth = 13;
+
+uint64_t nodeCode(int depth, const int64_t* base) {
+  return (uint64_t(depth) << 48) | (uint64_t(base[0]) << 32) | (uint64_t(base[1]) << 16) | uint64_t(base[2]);
+}
 
 // Depth down to which the paths from the root to two keys are the same node.
 int commonDepth(const OcTreeKey& a, const OcTreeKey& b) {
@@ -304,6 +310,7 @@ InsertStats ExplorationMap::insertCloud(const octomap::Pointcloud& points,
     }
   }
   stats.changed_cells = changes_.size();
+  invalidateCountsAlong(changes_);
   for (auto& entry : clients_) {
     if (!entry.second.needs_full) entry.second.record(changes_);
   }
@@ -391,42 +398,94 @@ SphereCounts ExplorationMap::sphereCounts(const OcTreeKey& center, double radius
   const int64_t r2 = static_cast<int64_t>(std::floor(r_cells * r_cells + 1e-9));
   SphereCounts counts;
   counts.total = ballSize(r2);
-  uint64_t free = 0, occupied = 0;
-  const int64_t c[3] = {center[0], center[1], center[2]};
-  const OcTreeNode* root = tree_->getRoot();
-  if (root != nullptr) {
-    std::function<void(const OcTreeNode*, int, const int64_t*)> visit =
-        [&](const OcTreeNode* node, int depth, const int64_t* base) {
-          const int64_t size = int64_t(1) << (kDepth - depth);
-          int64_t lo[3], hi[3], near2 = 0, far2 = 0;
-          for (int a = 0; a < 3; ++a) {
-            lo[a] = base[a] - c[a];
-            hi[a] = lo[a] + size - 1;
-            const int64_t n = lo[a] > 0 ? lo[a] : (hi[a] < 0 ? hi[a] : 0);
-            near2 += n * n;
-            far2 += std::max(lo[a] * lo[a], hi[a] * hi[a]);
-          }
-          if (near2 > r2) return;
-          if (!tree_->nodeHasChildren(node)) {
-            const uint64_t n = far2 <= r2 ? uint64_t(size * size * size) : latticePointsInBall(lo, hi, r2);
-            (tree_->isNodeOccupied(node) ? occupied : free) += n;
-            return;
-          }
-          const int64_t half = size / 2;
-          for (unsigned i = 0; i < 8; ++i) {
-            if (!tree_->nodeChildExists(node, i)) continue;
-            const int64_t child_base[3] = {base[0] + ((i & 1) ? half : 0), base[1] + ((i & 2) ? half : 0),
-                                           base[2] + ((i & 4) ? half : 0)};
-            visit(tree_->getNodeChild(node, i), depth + 1, child_base);
-          }
-        };
+  SubtreeCounts known;
+  if (tree_->getRoot() != nullptr) {
+    const int64_t c[3] = {center[0], center[1], center[2]};
     const int64_t base[3] = {0, 0, 0};
-    visit(root, 0, base);
+    countInSphere(tree_->getRoot(), 0, base, c, r2, &known);
   }
-  counts.free = static_cast<uint32_t>(free);
-  counts.occupied = static_cast<uint32_t>(occupied);
+  counts.free = static_cast<uint32_t>(known.free);
+  counts.occupied = static_cast<uint32_t>(known.occupied);
   counts.unknown = counts.total - counts.free - counts.occupied;
   return counts;
+}
+
+void ExplorationMap::countInSphere(const OcTreeNode* node, int depth, const int64_t* base, const int64_t* c,
+                                   int64_t r2, SubtreeCounts* counts) const {
+  const int64_t size = int64_t(1) << (kDepth - depth);
+  int64_t lo[3], hi[3], near2 = 0, far2 = 0;
+  for (int a = 0; a < 3; ++a) {
+    lo[a] = base[a] - c[a];
+    hi[a] = lo[a] + size - 1;
+    const int64_t n = lo[a] > 0 ? lo[a] : (hi[a] < 0 ? hi[a] : 0);
+    near2 += n * n;
+    far2 += std::max(lo[a] * lo[a], hi[a] * hi[a]);
+  }
+  if (near2 > r2) return;
+  if (!tree_->nodeHasChildren(node)) {  // a leaf, maybe a pruned block of cells of one state
+    const uint64_t n = far2 <= r2 ? uint64_t(size * size * size) : latticePointsInBall(lo, hi, r2);
+    (tree_->isNodeOccupied(node) ? counts->occupied : counts->free) += n;
+    return;
+  }
+  if (far2 <= r2) {  // wholly inside: the subtree's counts
+    const SubtreeCounts inside = subtreeCounts(node, depth, base);
+    counts->free += inside.free;
+    counts->occupied += inside.occupied;
+    return;
+  }
+  const int64_t half = size / 2;
+  for (unsigned i = 0; i < 8; ++i) {
+    if (!tree_->nodeChildExists(node, i)) continue;
+    const int64_t child_base[3] = {base[0] + ((i & 1) ? half : 0), base[1] + ((i & 2) ? half : 0),
+                                   base[2] + ((i & 4) ? half : 0)};
+    countInSphere(tree_->getNodeChild(node, i), depth + 1, child_base, c, r2, counts);
+  }
+}
+
+ExplorationMap::SubtreeCounts ExplorationMap::subtreeCounts(const OcTreeNode* node, int depth,
+                                                            const int64_t* base) const {
+  if (!tree_->nodeHasChildren(node)) {
+    const uint64_t n = uint64_t(1) << (3 * (kDepth - depth));
+    SubtreeCounts leaf;
+    (tree_->isNodeOccupied(node) ? leaf.occupied : leaf.free) = n;
+    return leaf;
+  }
+  const bool cached = depth <= kCountsDepth;
+  if (cached) {
+    auto it = subtree_counts_.find(nodeCode(depth, base));
+    if (it != subtree_counts_.end()) return it->second;
+  }
+  SubtreeCounts sum;
+  const int64_t half = int64_t(1) << (kDepth - depth - 1);
+  for (unsigned i = 0; i < 8; ++i) {
+    if (!tree_->nodeChildExists(node, i)) continue;
+    const int64_t child_base[3] = {base[0] + ((i & 1) ? half : 0), base[1] + ((i & 2) ? half : 0),
+                                   base[2] + ((i & 4) ? half : 0)};
+    const SubtreeCounts child = subtreeCounts(tree_->getNodeChild(node, i), depth + 1, child_base);
+    sum.free += child.free;
+    sum.occupied += child.occupied;
+  }
+  if (cached) subtree_counts_.emplace(nodeCode(depth, base), sum);
+  return sum;
+}
+
+void ExplorationMap::invalidateCountsAlong(const std::vector<std::pair<uint64_t, CellState>>& changes) {
+  if (subtree_counts_.empty()) return;
+  // Changes come in scan order, so a cell usually shares its ancestors with the one before: once an
+  // ancestor is the previous cell's, so are all coarser ones.
+  uint64_t previous[kCountsDepth + 1];
+  std::fill(previous, previous + kCountsDepth + 1, ~uint64_t(0));
+  for (const auto& change : changes) {
+    const OcTreeKey k = keyFromCode(change.first);
+    for (int depth = kCountsDepth; depth >= 0; --depth) {
+      const int64_t mask = ~((int64_t(1) << (kDepth - depth)) - 1);
+      const int64_t base[3] = {k[0] & mask, k[1] & mask, k[2] & mask};
+      const uint64_t code = nodeCode(depth, base);
+      if (code == previous[depth]) break;
+      previous[depth] = code;
+      subtree_counts_.erase(code);
+    }
+  }
 }
 
 namespace {
@@ -476,6 +535,7 @@ void ExplorationMap::forEachLeaf(const std::function<void(const octomap::point3d
 }
 
 void ExplorationMap::forgetClientViews() {
+  subtree_counts_.clear();
   for (auto& entry : clients_) {
     entry.second.needs_full = true;
     entry.second.pending.clear();

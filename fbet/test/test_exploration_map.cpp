@@ -248,34 +248,40 @@ TEST(Neighbors, DocumentedOrderAndStates) {
   EXPECT_GT(counts[2], 0);
 }
 
-TEST(SphereCounts, MatchBruteForce) {
+// Exact against counting cell by cell, also while the map changes between queries (the cached
+// subtree counts must follow every change).
+TEST(SphereCounts, MatchBruteForceWhileTheMapChanges) {
   for (bool prune : {false, true}) {
     MapConfig config = testConfig(0.1);
     config.compress_map = prune;
     ExplorationMap map(config);
     std::mt19937 rng(5);
-    for (int i = 0; i < 25; ++i) map.insertCloud(randomScan(&rng, point3d(0, 0, 1), 4000), point3d(0, 0, 1));
     OcTreeKey origin;
     map.keyOf(point3d(0, 0, 1), &origin);
     std::uniform_int_distribution<int> u(-25, 25);
-    for (int trial = 0; trial < 12; ++trial) {
-      const OcTreeKey c(origin[0] + u(rng), origin[1] + u(rng), origin[2] + u(rng) / 3);
-      const double radius = 0.35 + 0.1 * trial;
-      const fbet::SphereCounts got = map.sphereCounts(c, radius);
-      const int r = static_cast<int>(std::ceil(radius / 0.1));
-      uint32_t n[3] = {0, 0, 0};
-      for (int i = -r; i <= r; ++i)
-        for (int j = -r; j <= r; ++j)
-          for (int k = -r; k <= r; ++k) {
-            const double d = 0.1 * std::sqrt(double(i * i + j * j + k * k));
-            if (d > radius + 1e-9) continue;
-            ++n[static_cast<int>(map.state(OcTreeKey(c[0] + i, c[1] + j, c[2] + k)))];
-          }
-      EXPECT_EQ(got.unknown, n[0]) << "radius " << radius;
-      EXPECT_EQ(got.free, n[1]);
-      EXPECT_EQ(got.occupied, n[2]);
-      EXPECT_EQ(got.total, n[0] + n[1] + n[2]);
-      EXPECT_GT(got.free, 0u);
+    for (int round = 0; round < 4; ++round) {
+      for (int i = 0; i < 8; ++i) {
+        const point3d o(0.2f * round, -0.1f * i, 1.0f);
+        map.insertCloud(randomScan(&rng, o, 4000), o);
+      }
+      for (int trial = 0; trial < 6; ++trial) {
+        const OcTreeKey c(origin[0] + u(rng), origin[1] + u(rng), origin[2] + u(rng) / 3);
+        const double radius = 0.35 + 0.25 * trial;
+        const fbet::SphereCounts got = map.sphereCounts(c, radius);
+        const int r = static_cast<int>(std::ceil(radius / 0.1));
+        uint32_t n[3] = {0, 0, 0};
+        for (int i = -r; i <= r; ++i)
+          for (int j = -r; j <= r; ++j)
+            for (int k = -r; k <= r; ++k) {
+              if (0.01 * (i * i + j * j + k * k) > radius * radius + 1e-9) continue;
+              ++n[static_cast<int>(map.state(OcTreeKey(c[0] + i, c[1] + j, c[2] + k)))];
+            }
+        EXPECT_EQ(got.unknown, n[0]) << "radius " << radius << " round " << round;
+        EXPECT_EQ(got.free, n[1]);
+        EXPECT_EQ(got.occupied, n[2]);
+        EXPECT_EQ(got.total, n[0] + n[1] + n[2]);
+        EXPECT_GT(got.free, 0u);
+      }
     }
   }
 }

@@ -14,6 +14,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 namespace fbet {
@@ -131,7 +132,15 @@ class ExplorationMap {
     void compact();
   };
 
+  struct SubtreeCounts {
+    uint64_t free = 0, occupied = 0;
+  };
+
   CellState stateOfNode(const octomap::OcTreeNode* node) const;
+  void countInSphere(const octomap::OcTreeNode* node, int depth, const int64_t* base, const int64_t* center,
+                     int64_t r2, SubtreeCounts* counts) const;
+  SubtreeCounts subtreeCounts(const octomap::OcTreeNode* node, int depth, const int64_t* base) const;
+  void invalidateCountsAlong(const std::vector<std::pair<uint64_t, CellState>>& changes);
   void forgetClientViews();
   uint32_t ballSize(int64_t radius_sq) const;
 
@@ -142,6 +151,9 @@ class ExplorationMap {
   std::vector<uint8_t> grid_;  ///< scratch for insertCloud: marks of the cloud's bounding box
   std::vector<std::pair<uint64_t, CellState>> changes_;  ///< scratch: this insertion's changes
   mutable std::map<int64_t, uint32_t> ball_sizes_;       ///< lattice points of a ball, by r^2
+  /// Free and occupied cells below coarse inner nodes (by depth and base key), filled by sphere
+  /// queries and dropped along the ancestors of every changed cell.
+  mutable std::unordered_map<uint64_t, SubtreeCounts> subtree_counts_;
 };
 
 /// Packs a key into 48 bits (x high, z low), the hash used for change sets.
