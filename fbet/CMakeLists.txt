@@ -9,20 +9,21 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 
 find_package(catkin REQUIRED COMPONENTS
   roscpp rospy std_msgs std_srvs sensor_msgs geometry_msgs visualization_msgs
-  tf2 tf2_ros tf2_eigen message_filters message_generation)
+  tf2 tf2_ros tf2_eigen message_filters message_generation dynamic_reconfigure)
 find_package(octomap REQUIRED)
 find_package(Eigen3 REQUIRED)
 
 catkin_python_setup()
 
 add_message_files(FILES MapUpdate.msg)
-add_service_files(FILES GetChanges.srv GetNeighbors.srv GetSphereStats.srv SaveMap.srv)
-generate_messages(DEPENDENCIES std_msgs)
+add_service_files(FILES GetChanges.srv GetNeighbors.srv GetSphereStats.srv SaveMap.srv BlacklistRegion.srv)
+generate_messages(DEPENDENCIES std_msgs geometry_msgs)
+generate_dynamic_reconfigure_options(cfg/Frontier.cfg)
 
 catkin_package(
   INCLUDE_DIRS include
   LIBRARIES fbet_map
-  CATKIN_DEPENDS roscpp std_msgs sensor_msgs message_runtime
+  CATKIN_DEPENDS roscpp std_msgs geometry_msgs sensor_msgs message_runtime dynamic_reconfigure
   DEPENDS OCTOMAP)
 
 include_directories(include ${catkin_INCLUDE_DIRS} ${OCTOMAP_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIR})
@@ -41,7 +42,8 @@ add_executable(fbet_map_benchmark benchmark/map_benchmark.cpp)
 target_link_libraries(fbet_map_benchmark fbet_map)
 
 catkin_install_python(PROGRAMS
-  scripts/sim_camera scripts/tum_player scripts/mapping_demo scripts/map_benchmark
+  scripts/sim_camera scripts/tum_player scripts/mapping_demo scripts/map_benchmark scripts/fbet_frontier
+  scripts/frontier_benchmark
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 install(TARGETS fbet_map fbet_server fbet_map_benchmark
@@ -58,6 +60,7 @@ if(CATKIN_ENABLE_TESTING)
 
   add_rostest(test/sim_mapping.test)
   add_rostest(test/tum_mapping.test)
+  add_rostest(test/sim_frontier.test)
 
   find_package(roslaunch REQUIRED)
   roslaunch_add_file_check(launch USE_TEST_DEPENDENCIES)

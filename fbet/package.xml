@@ -26,6 +26,9 @@
   <depend>message_filters</depend>
   <depend>octomap</depend>
   <depend>eigen</depend>
+  <depend>dynamic_reconfigure</depend>
+
+  <exec_depend>python3-scipy</exec_depend>
 
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>

@@ -2,7 +2,8 @@
      fbet_server maps it, mapping_demo prints progress and a summary and saves the map.
      Runs in simulated time, in lockstep: each frame is inserted before the next is rendered. -->
 <launch>
-  <arg name="world" default="office" doc="built-in world name or a world file path"/>
+  <arg name="world" default="office" doc="built-in world name"/>
+  <arg name="world_file" default="$(find fbet)/worlds/$(arg world).yaml" doc="or any world file"/>
   <arg name="path_file" default="$(find fbet)/worlds/office_path.yaml" doc="waypoints of the flight"/>
   <arg name="resolution" default="0.05" doc="m"/>
   <arg name="width" default="320" doc="camera image width, px"/>
@@ -11,16 +12,20 @@
   <arg name="noise_stddev" default="0.0" doc="depth noise at 1 m, m"/>
   <arg name="output_dir" default="$(optenv PWD /tmp)/fbet_output" doc="where the map and summary go"/>
   <arg name="demo" default="true" doc="run mapping_demo, which ends the launch when the flight is done"/>
+  <arg name="frontier" default="true" doc="run fbet_frontier on the map too"/>
   <arg name="rviz" default="false"/>
 
   <param name="/use_sim_time" value="true"/>
-  <include file="$(find fbet)/launch/fbet_server.launch">
+  <!-- The world's bounds become fbet_frontier's exploration box (~bounds). -->
+  <rosparam command="load" file="$(arg world_file)" ns="fbet_frontier"/>
+  <include file="$(find fbet)/launch/fbet.launch">
     <arg name="cloud_in" value="camera/depth/points"/>
     <arg name="resolution" value="$(arg resolution)"/>
+    <arg name="frontier" value="$(arg frontier)"/>
     <arg name="rviz" value="$(arg rviz)"/>
   </include>
   <node pkg="fbet" type="sim_camera" name="sim_camera" output="screen">
-    <param name="world" value="$(arg world)"/>
+    <param name="world" value="$(arg world_file)"/>
     <param name="path_file" value="$(arg path_file)"/>
     <param name="width" value="$(arg width)"/>
     <param name="height" value="$(arg height)"/>
@@ -29,7 +34,7 @@
     <remap from="map_updates" to="fbet_server/map_updates"/>
   </node>
   <node if="$(arg demo)" pkg="fbet" type="mapping_demo" name="mapping_demo" output="screen" required="true">
-    <param name="world" value="$(arg world)"/>
+    <param name="world" value="$(arg world_file)"/>
     <param name="output_dir" value="$(arg output_dir)"/>
     <remap from="map_updates" to="fbet_server/map_updates"/>
     <remap from="sensor_done" to="sim_camera/done"/>

@@ -11,10 +11,11 @@
   <arg name="rviz" default="false"/>
 
   <param name="/use_sim_time" value="$(arg sim_time)"/>
-  <include file="$(find fbet)/launch/fbet_server.launch">
+  <include file="$(find fbet)/launch/fbet.launch">
     <arg name="cloud_in" value="camera/depth/points"/>
     <arg name="resolution" value="$(arg resolution)"/>
     <arg name="max_range" value="$(arg max_range)"/>
+    <arg name="robot_frame" value="camera_depth_optical_frame"/>
     <arg name="rviz" value="$(arg rviz)"/>
   </include>
   <node pkg="fbet" type="tum_player" name="tum_player" output="screen">

@@ -42,9 +42,7 @@ class FramePublisher:
             self._inserted.notify_all()
 
     def wait_for_server(self):
-        """In lockstep, wait until fbet_server listens to the cloud topic (no frame is lost)."""
-        if not self.lockstep:
-            return
+        """Waits until something (fbet_server) listens to the cloud topic, so no frame is lost."""
         while not rospy.is_shutdown() and self.cloud_pub.get_num_connections() == 0:
             rospy.loginfo_throttle(5.0, "Waiting for a subscriber on %s" % self.cloud_pub.resolved_name)
             time.sleep(0.05)  # wall time: in simulation the clock is ours and stands still

@@ -1,6 +1,11 @@
+import importlib.util
 import os
 import sys
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "src"))
+HERE = os.path.dirname(os.path.abspath(__file__))
+SHARED = os.path.join(HERE, "..", "..", "..", "..", "shared")
 
-SHARED = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "..", "..", "shared")
+# With the catkin workspace sourced, `fbet` is its devel package (with the generated messages);
+# without it, the pure modules still import from src/.
+if importlib.util.find_spec("fbet") is None:
+    sys.path.insert(0, os.path.join(HERE, "..", "..", "src"))

@@ -1,0 +1,376 @@
+"""fbet_frontier: extracts frontiers from fbet_server's state changes, clusters and scores them,
+and publishes the goal and what rviz shows. The ROS side only: the algorithms are in frontier,
+clustering and evaluation."""
+import math
+import threading
+import time
+
+import numpy as np
+import rospy
+import tf2_ros
+from dynamic_reconfigure.server import Server as ReconfigureServer
+from fbet.cfg import FrontierConfig
+from fbet.msg import MapUpdate
+from fbet.srv import BlacklistRegion, BlacklistRegionResponse, GetChanges, GetNeighbors, GetSphereStats
+from geometry_msgs.msg import Point, PoseStamped
+from std_msgs.msg import Bool, ColorRGBA, Header
+from visualization_msgs.msg import Marker, MarkerArray
+
+from fbet import clustering, conversions, evaluation, frontier, grid
+
+RED = ColorRGBA(1.0, 0.0, 0.0, 1.0)
+YELLOW = ColorRGBA(1.0, 1.0, 0.0, 1.0)
+ORANGE = ColorRGBA(1.0, 0.5, 0.0, 0.8)
+WHITE = ColorRGBA(1.0, 1.0, 1.0, 1.0)
+
+
+def load_params(get=rospy.get_param):
+    """Every parameter, read (get(name, default), rospy.get_param by default) and checked in one
+    place; ValueError names a bad one."""
+    p = {
+        "w1": float(get("~w1", 1.0)),
+        "w2": float(get("~w2", 0.1)),
+        "sphere_radius_m": float(get("~sphere_radius_m", 4.0)),
+        "min_cluster_size": int(get("~min_cluster_size", 5)),
+        "strategy": get("~strategy", "fbet"),
+        "bounds": get("~bounds", None),
+        "frame_id": get("~frame_id", "map"),
+        "robot_frame": get("~robot_frame", "base_link"),
+        "require_free_neighbor": bool(get("~require_free_neighbor", False)),
+        "goal_timeout_s": float(get("~goal_timeout_s", 60.0)),
+        "blacklist_radius_m": float(get("~blacklist_radius_m", 0.5)),
+        "marker_rate_hz": float(get("~marker_rate_hz", 2.0)),
+        "idle_update_period_s": float(get("~idle_update_period_s", 1.0)),
+        "server": get("~server", "fbet_server"),
+    }
+    check_weights(p)
+    if p["strategy"] not in evaluation.STRATEGIES:
+        raise ValueError("~strategy must be one of %s" % ", ".join(evaluation.STRATEGIES))
+    if p["bounds"] is not None:
+        b = np.asarray(p["bounds"], dtype=float).reshape(-1)
+        if b.size != 6 or np.any(b[:3] >= b[3:]):
+            raise ValueError("~bounds must be [xmin, ymin, zmin, xmax, ymax, zmax] with each min < max")
+        p["bounds"] = b
+    for name in ("goal_timeout_s", "blacklist_radius_m", "marker_rate_hz", "idle_update_period_s"):
+        if not p[name] > 0.0:
+            raise ValueError("~%s must be > 0" % name)
+    return p
+
+
+def check_weights(p):
+    if p["w1"] < 0.0 or p["w2"] < 0.0:
+        raise ValueError("~w1 and ~w2 must be >= 0")
+    if not p["sphere_radius_m"] > 0.0:
+        raise ValueError("~sphere_radius_m must be > 0")
+    if p["min_cluster_size"] < 1:
+        raise ValueError("~min_cluster_size must be >= 1")
+
+
+class FrontierNode:
+    def __init__(self, params):
+        self.p = params
+        self.lock = threading.Lock()
+        self.tracker = None
+        self.pending = None  # changes fetched but not applied yet (a later call failed)
+        self.blacklist = evaluation.Blacklist()
+        self.goal = None  # code of the goal cell
+        self.progress = None  # (goal code, best distance, time of the last progress)
+        self.complete = None
+        self.map_seen = False  # whether the map has known cells
+        self.timings = {}
+        self.last_marker_time = 0.0
+        self.tf_buffer = tf2_ros.Buffer()
+        self.tf_listener = tf2_ros.TransformListener(self.tf_buffer)
+
+        srv = self.p["server"].rstrip("/") + "/"
+        self.get_changes = rospy.ServiceProxy(srv + "get_changes", GetChanges)
+        self.get_neighbors = rospy.ServiceProxy(srv + "get_neighbors", GetNeighbors)
+        self.get_sphere_stats = rospy.ServiceProxy(srv + "get_sphere_stats", GetSphereStats)
+        self.cells_pub = rospy.Publisher("frontier_cells_vis_array", MarkerArray, queue_size=1, latch=True)
+        self.goal_marker_pub = rospy.Publisher("frontier_goal_marker", Marker, queue_size=1, latch=True)
+        self.goal_pub = rospy.Publisher("~goal", PoseStamped, queue_size=1, latch=True)
+        self.candidates_pub = rospy.Publisher("~candidates", MarkerArray, queue_size=1, latch=True)
+        self.cloud_pub = rospy.Publisher("~frontier_cells", conversions.PointCloud2, queue_size=1, latch=True)
+        self.complete_pub = rospy.Publisher("~exploration_complete", Bool, queue_size=1, latch=True)
+        rospy.Service("~blacklist", BlacklistRegion, self.on_blacklist)
+        self.reconfigure = ReconfigureServer(FrontierConfig, self.on_reconfigure)
+
+        for name in ("get_changes", "get_neighbors", "get_sphere_stats"):
+            while not rospy.is_shutdown():
+                try:
+                    rospy.wait_for_service(srv + name, timeout=5.0)
+                    break
+                except rospy.ROSException:
+                    rospy.loginfo("fbet_frontier: waiting for %s%s", srv, name)
+        self.wait_for_robot_pose(10.0)
+        with self.lock:
+            self.update(all_known=True)  # a (re)started node rebuilds from the whole map
+        rospy.Subscriber(srv + "map_updates", MapUpdate, self.on_map_update, queue_size=1)
+        # Between map updates too: the robot moves, and a goal it does not reach must time out.
+        rospy.Timer(rospy.Duration(self.p["idle_update_period_s"]), self.on_map_update)
+
+    def wait_for_robot_pose(self, timeout_s):
+        """Waits (wall time: a simulated clock may not run yet) for the robot's tf, so that the
+        first goal comes with the first map."""
+        deadline = time.monotonic() + timeout_s
+        while not rospy.is_shutdown() and time.monotonic() < deadline:
+            if self.tf_buffer.can_transform(self.p["frame_id"], self.p["robot_frame"], rospy.Time(0)):
+                return
+            rospy.loginfo_throttle(5.0, "fbet_frontier: waiting for tf from %s to %s" % (
+                self.p["robot_frame"], self.p["frame_id"]))
+            time.sleep(0.05)
+
+    # -- callbacks ---------------------------------------------------------------------------
+
+    def on_reconfigure(self, config, _level):
+        proposed = dict(self.p, w1=config.w1, w2=config.w2, sphere_radius_m=config.sphere_radius_m,
+                        min_cluster_size=config.min_cluster_size)
+        try:
+            check_weights(proposed)
+        except ValueError as e:
+            rospy.logerr("fbet_frontier: refused %s", e)
+            config.w1, config.w2 = self.p["w1"], self.p["w2"]
+            config.sphere_radius_m, config.min_cluster_size = self.p["sphere_radius_m"], self.p["min_cluster_size"]
+            return config
+        self.p = proposed
+        return config
+
+    def on_blacklist(self, req):
+        try:
+            with self.lock:
+                self.blacklist.add([req.center.x, req.center.y, req.center.z], req.radius)
+                if self.goal is not None and not self.blacklist.allowed(self.center(self.goal))[0]:
+                    self.goal = None
+        except ValueError as e:
+            return BlacklistRegionResponse(success=False, message=str(e))
+        rospy.loginfo("fbet_frontier: blacklisted %.2f m around (%.2f, %.2f, %.2f)", req.radius, req.center.x,
+                      req.center.y, req.center.z)
+        return BlacklistRegionResponse(success=True, message="%d regions blacklisted" % len(self.blacklist))
+
+    def on_map_update(self, _msg):
+        with self.lock:
+            self.update(all_known=False)
+
+    # -- one update: changes, frontiers, clusters, evaluation, publishing --------------------
+
+    def update(self, all_known):
+        t = [time.perf_counter()]
+        try:
+            answer = self.get_changes(all_known=all_known)
+        except (rospy.ServiceException, rospy.ROSException) as e:
+            rospy.logwarn_throttle(5.0, "fbet_frontier: get_changes failed, retrying at the next update: %s" % e)
+            return
+        points = np.frombuffer(answer.points if isinstance(answer.points, bytes) else
+                               np.asarray(answer.points, dtype=np.float32).tobytes(), dtype=np.float32)
+        states = np.frombuffer(answer.states, dtype=np.uint8) if isinstance(answer.states, bytes) \
+            else np.asarray(answer.states, dtype=np.uint8)
+        codes = grid.codes_of(grid.keys_of(points.reshape(-1, 3), answer.resolution))
+        self.map_seen = self.map_seen and not answer.full or len(codes) > 0
+        t.append(time.perf_counter())
+        if answer.full or self.tracker is None:
+            if self.tracker is None or self.tracker.resolution != answer.resolution:
+                self.tracker = frontier.FrontierTracker(answer.resolution, self.p["bounds"],
+                                                        self.p["require_free_neighbor"])
+            self.pending = None
+            new = self.tracker.rebuild(codes, states)
+            rospy.loginfo("fbet_frontier: rebuilt from %d known cells: %d frontier cells", len(codes), len(new))
+        else:
+            if self.pending is not None:
+                codes, states = _merge(self.pending, (codes, states))
+            if np.any(states == frontier.UNKNOWN):
+                self.pending = None
+                return self.update(all_known=True)
+            check = self.tracker.cells_to_check(codes, states)
+            try:
+                reply = self.get_neighbors(points=self.center(check).astype(np.float32).ravel().tolist())
+                if not reply.success:
+                    raise rospy.ServiceException(reply.message)
+            except (rospy.ServiceException, rospy.ROSException) as e:
+                self.pending = (codes, states)
+                rospy.logwarn_throttle(5.0, "fbet_frontier: get_neighbors failed, retrying at the next update: %s" % e)
+                return
+            self.pending = None
+            nb = np.frombuffer(reply.states, dtype=np.uint8) if isinstance(reply.states, bytes) \
+                else np.asarray(reply.states, dtype=np.uint8)
+            new = self.tracker.apply(codes, states, check, nb)
+        t.append(time.perf_counter())
+        candidates = self.select_goal(new, t)
+        self.publish(candidates)
+        t.append(time.perf_counter())
+        names = ("fetch_changes", "frontier_update", "clustering", "evaluation", "publish")
+        self.timings = {n: 1e3 * (b - a) for n, a, b in zip(names, t[:-1], t[1:])}
+        rospy.logdebug("fbet_frontier: %d changes, %d frontier cells, %d new; %s", len(codes),
+                       len(self.tracker.frontiers), len(new),
+                       ", ".join("%s %.2f ms" % kv for kv in self.timings.items()))
+
+    def center(self, codes):
+        return grid.centers_of(frontier.keys_from_codes(np.atleast_1d(codes)), self.tracker.resolution)
+
+    def robot_position(self):
+        try:
+            tf = self.tf_buffer.lookup_transform(self.p["frame_id"], self.p["robot_frame"], rospy.Time(0))
+        except (tf2_ros.LookupException, tf2_ros.ConnectivityException, tf2_ros.ExtrapolationException) as e:
+            rospy.logwarn_throttle(5.0, "fbet_frontier: no transform from %s to %s: %s" % (
+                self.p["robot_frame"], self.p["frame_id"], e))
+            return None
+        v = tf.transform.translation
+        return np.array([v.x, v.y, v.z])
+
+    def select_goal(self, new, t):
+        """Chooses the goal by the strategy; appends the clustering and evaluation end times to t.
+        Returns (candidate codes, their scores) for display."""
+        res, min_size = self.tracker.resolution, self.p["min_cluster_size"]
+        position = self.robot_position()
+        if position is not None:
+            self.check_progress(position)  # may blacklist the goal, which is then chosen anew
+        codes = self.tracker.codes()
+        allowed = codes[self.blacklist.allowed(self.center(codes))] if len(codes) else codes
+        if self.map_seen:  # an empty map is not explored yet
+            self.set_complete(len(allowed) == 0, len(codes))
+        cands, scores = np.zeros(0, dtype=np.int64), np.zeros(0)
+        if position is None or len(allowed) == 0:
+            if len(allowed) == 0:
+                self.goal = None
+            t += [time.perf_counter()] * 2
+            return cands, scores
+        if self.p["strategy"] == "fbet":  # depth-first: the frontiers new in this update first
+            pool = new[self.blacklist.allowed(self.center(new))] if len(new) else new
+        else:
+            pool = allowed
+        cands, _ = clustering.candidates(pool, res, min_size)
+        t.append(time.perf_counter())
+        if len(cands):
+            scores = self.score(cands, position)
+            if scores is None:
+                scores = np.zeros(0)
+            else:
+                self.goal = int(cands[int(np.argmax(scores))])
+        elif self.goal is None or self.goal not in self.tracker.frontiers or \
+                not self.blacklist.allowed(self.center(self.goal))[0]:
+            # Nothing new: the nearest frontier of the history (of a cluster that is no speck).
+            big = _members_of_big_clusters(allowed, min_size)
+            pool = big if len(big) else allowed
+            self.goal = int(pool[int(np.argmin(np.linalg.norm(self.center(pool) - position, axis=1)))])
+        t.append(time.perf_counter())
+        return cands, scores
+
+    def score(self, cands, position):
+        try:
+            reply = self.get_sphere_stats(centers=self.center(cands).astype(np.float32).ravel().tolist(),
+                                          radius=self.p["sphere_radius_m"])
+            if not reply.success:
+                raise rospy.ServiceException(reply.message)
+        except (rospy.ServiceException, rospy.ROSException) as e:
+            rospy.logwarn_throttle(5.0, "fbet_frontier: get_sphere_stats failed: %s" % e)
+            return None
+        distances = np.linalg.norm(self.center(cands) - position, axis=1)
+        return evaluation.strategy_scores(self.p["strategy"], reply.unknown, reply.total, distances,
+                                          self.p["w1"], self.p["w2"])
+
+    def check_progress(self, position):
+        """Blacklists a goal the robot has not come 0.1 m closer to for goal_timeout_s (ROS time,
+        so that it follows a simulated clock)."""
+        if self.goal is None:
+            self.progress = None
+            return
+        d = float(np.linalg.norm(self.center(self.goal)[0] - position))
+        now = rospy.get_time()
+        if self.progress is None or self.progress[0] != self.goal or d < self.progress[1] - 0.1:
+            self.progress = (self.goal, d, now)
+        elif now - self.progress[2] > self.p["goal_timeout_s"]:
+            c = self.center(self.goal)[0]
+            self.blacklist.add(c, self.p["blacklist_radius_m"])
+            rospy.logwarn("fbet_frontier: no progress towards (%.2f, %.2f, %.2f) for %.0f s: blacklisted",
+                          c[0], c[1], c[2], self.p["goal_timeout_s"])
+            self.goal, self.progress = None, None
+
+    def set_complete(self, complete, remaining):
+        if complete != self.complete:
+            self.complete = complete
+            self.complete_pub.publish(Bool(complete))
+            if complete:
+                rospy.loginfo("fbet_frontier: exploration complete (%d frontier cells left, all blacklisted)"
+                              % remaining if remaining else "fbet_frontier: exploration complete: no frontier left")
+
+    # -- publishing --------------------------------------------------------------------------
+
+    def publish(self, candidates):
+        frame = self.p["frame_id"]
+        stamp = rospy.Time.now()
+        header = Header(stamp=stamp, frame_id=frame)
+        res = self.tracker.resolution
+        centers = self.center(self.tracker.codes()) if self.tracker.frontiers else np.zeros((0, 3))
+        self.cloud_pub.publish(conversions.xyz_to_cloud(centers, header))
+        now = time.monotonic()
+        if now - self.last_marker_time >= 1.0 / self.p["marker_rate_hz"]:
+            self.last_marker_time = now
+            self.cells_pub.publish(MarkerArray(markers=[_cube_list(header, "frontier_cells", centers, res, RED)]))
+            self.candidates_pub.publish(_candidate_markers(header, self.center(candidates[0]) if len(candidates[0])
+                                                           else np.zeros((0, 3)), candidates[1], res))
+        if self.goal is None:
+            self.goal_marker_pub.publish(Marker(header=header, ns="frontier_goal", id=0, action=Marker.DELETE))
+            return
+        c = self.center(self.goal)[0]
+        yaw = evaluation.facing_yaw(self.tracker.frontiers.get(self.goal, 0), frontier.OFFSETS)
+        pose = PoseStamped(header=header)
+        pose.pose.position = Point(*c)
+        q = conversions.yaw_quaternion(yaw)
+        pose.pose.orientation.x, pose.pose.orientation.y, pose.pose.orientation.z, pose.pose.orientation.w = q
+        self.goal_pub.publish(pose)
+        marker = _cube_list(header, "frontier_goal", c[None, :], res, YELLOW)
+        marker.type, marker.pose, marker.points = Marker.CUBE, pose.pose, []
+        self.goal_marker_pub.publish(marker)
+
+
+def _merge(older, newer):
+    """One change per cell, the newer state winning."""
+    codes = np.concatenate([newer[0], older[0]])
+    states = np.concatenate([newer[1], older[1]])
+    codes, first = np.unique(codes, return_index=True)
+    return codes, states[first]
+
+
+def _members_of_big_clusters(codes, min_size):
+    labels = clustering.clusters(codes)
+    if len(labels) == 0:
+        return codes
+    return codes[np.bincount(labels)[labels] >= min_size]
+
+
+def _cube_list(header, ns, centers, size, color):
+    m = Marker(header=header, ns=ns, id=0, type=Marker.CUBE_LIST, action=Marker.ADD, color=color)
+    m.pose.orientation.w = 1.0
+    m.scale.x = m.scale.y = m.scale.z = size
+    m.points = [Point(*p) for p in np.asarray(centers, dtype=float).tolist()]
+    if not m.points:
+        m.action = Marker.DELETE
+    return m
+
+
+def _candidate_markers(header, centers, scores, res):
+    markers = [Marker(header=header, action=Marker.DELETEALL)]
+    for i, c in enumerate(np.asarray(centers, dtype=float).tolist()):
+        sphere = Marker(header=header, ns="candidates", id=i, type=Marker.SPHERE, action=Marker.ADD, color=ORANGE)
+        sphere.pose.position = Point(*c)
+        sphere.pose.orientation.w = 1.0
+        sphere.scale.x = sphere.scale.y = sphere.scale.z = 2.0 * res
+        markers.append(sphere)
+        if i < len(scores):
+            text = Marker(header=header, ns="scores", id=i, type=Marker.TEXT_VIEW_FACING, action=Marker.ADD,
+                          color=WHITE, text="%.3f" % scores[i])
+            text.pose.position = Point(c[0], c[1], c[2] + 3.0 * res)
+            text.pose.orientation.w = 1.0
+            text.scale.z = 3.0 * res
+            markers.append(text)
+    return MarkerArray(markers=markers)
+
+
+def main():
+    rospy.init_node("fbet_frontier")
+    try:
+        params = load_params()
+    except (ValueError, TypeError) as e:
+        rospy.logfatal("fbet_frontier: invalid parameter %s" % e)
+        raise SystemExit(1)
+    FrontierNode(params)
+    rospy.spin()

@@ -1,0 +1,176 @@
+import numpy as np
+import pytest
+
+from fbet import clustering, evaluation, frontier, grid
+
+RES = 0.1
+BASE = np.array([32768, 32768, 32768])
+
+
+def code(x, y, z):
+    return int(grid.codes_of(np.array([[x, y, z]]) + BASE)[0])
+
+
+def neighbor_states(cells, codes):
+    nb = frontier.neighbor_codes(codes)
+    return np.array([[cells.get(c, frontier.UNKNOWN) for c in row] for row in nb.tolist()], dtype=np.uint8)
+
+
+def step(tracker, cells, changes):
+    """Apply {code: new state} to the map `cells` and to the tracker, as fbet_frontier does."""
+    codes = np.array(list(changes.keys()), dtype=np.int64)
+    states = np.array(list(changes.values()), dtype=np.uint8)
+    cells.update(changes)
+    check = tracker.cells_to_check(codes, states)
+    return tracker.apply(codes, states, check, neighbor_states(cells, check).ravel())
+
+
+def test_a_free_cell_with_an_unknown_neighbour_is_a_frontier():
+    cells = {code(0, 0, 0): frontier.FREE, code(1, 0, 0): frontier.FREE}
+    # Surround (0, 0, 0) with known cells except one: still a frontier, with exactly that bit.
+    for dx, dy, dz in frontier.OFFSETS.tolist():
+        if (dx, dy, dz) != (-1, 0, 0):
+            cells.setdefault(code(dx, dy, dz), frontier.OCCUPIED)
+    found = frontier.full_frontiers(np.array(list(cells)), np.array(list(cells.values())), RES)
+    n = [tuple(o) for o in frontier.OFFSETS.tolist()].index((-1, 0, 0))
+    assert found[code(0, 0, 0)] == 1 << n
+    cells[code(-1, 0, 0)] = frontier.OCCUPIED
+    found = frontier.full_frontiers(np.array(list(cells)), np.array(list(cells.values())), RES)
+    assert code(0, 0, 0) not in found
+    assert code(1, 0, 0) in found  # it still borders unknown space
+    # Occupied cells are never frontiers.
+    assert all(cells[c] == frontier.FREE for c in found)
+
+
+def test_the_original_rule_also_needs_a_free_neighbour():
+    cells = {code(0, 0, 0): frontier.FREE}
+    codes, states = np.array(list(cells)), np.array(list(cells.values()))
+    assert code(0, 0, 0) in frontier.full_frontiers(codes, states, RES)
+    assert frontier.full_frontiers(codes, states, RES, require_free_neighbor=True) == {}
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_incremental_update_equals_full_recomputation(seed):
+    """The invariant: after every batch of changes, the tracked set equals a recomputation over the
+    whole map, on random maps that grow and flip cells between free and occupied."""
+    rng = np.random.default_rng(seed)
+    bounds = None if seed % 2 else [-0.75, -0.75, -0.35, 0.75, 0.75, 0.35]
+    tracker = frontier.FrontierTracker(RES, bounds)
+    cells = {}
+    for _ in range(25):
+        changes = {}
+        centre = rng.integers(-6, 7, size=3)
+        for offset in rng.integers(-3, 4, size=(rng.integers(1, 60), 3)):
+            c = code(*(centre + offset))
+            old = cells.get(c, frontier.UNKNOWN)
+            new = int(rng.choice([frontier.FREE, frontier.OCCUPIED], p=[0.8, 0.2]))
+            if new != old:
+                changes[c] = new
+        step(tracker, cells, changes)
+        expected = frontier.full_frontiers(np.array(list(cells)), np.array(list(cells.values())), RES, bounds)
+        assert tracker.frontiers == expected
+
+
+def test_rebuild_and_new_frontiers():
+    tracker = frontier.FrontierTracker(RES)
+    cells = {code(x, 0, 0): frontier.FREE for x in range(3)}
+    new = tracker.rebuild(np.array(list(cells)), np.array(list(cells.values())))
+    assert sorted(new.tolist()) == sorted(cells)
+    new = step(tracker, cells, {code(3, 0, 0): frontier.FREE})
+    assert new.tolist() == [code(3, 0, 0)]
+    with pytest.raises(ValueError, match="rebuild"):
+        tracker.cells_to_check(np.array([code(0, 0, 0)]), np.array([frontier.UNKNOWN]))
+
+
+def test_cost_follows_the_change_not_the_map():
+    """A change far from every frontier checks only itself."""
+    tracker = frontier.FrontierTracker(RES)
+    cells = {code(x, y, 0): frontier.FREE for x in range(40) for y in range(40)}
+    tracker.rebuild(np.array(list(cells)), np.array(list(cells.values())))
+    check = tracker.cells_to_check(np.array([code(100, 100, 100)]), np.array([frontier.FREE]))
+    assert check.tolist() == [code(100, 100, 100)]
+
+
+def reference_components(codes):
+    """Depth-first search over 26-neighbours, as the paper's Algorithm 2."""
+    remaining = set(codes)
+    count = 0
+    while remaining:
+        stack = [remaining.pop()]
+        count += 1
+        while stack:
+            c = stack.pop()
+            for n in (c + frontier.CODE_OFFSETS).tolist():
+                if n in remaining:
+                    remaining.remove(n)
+                    stack.append(n)
+    return count
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_clusters_match_a_depth_first_search(seed):
+    rng = np.random.default_rng(seed)
+    keys = np.unique(rng.integers(0, 15, size=(300, 3)), axis=0) + BASE
+    codes = grid.codes_of(keys)
+    labels = clustering.clusters(codes)
+    assert len(np.unique(labels)) == reference_components(codes.tolist())
+    # Cells in one component share a label: neighbours always agree.
+    index = {c: i for i, c in enumerate(codes.tolist())}
+    for i, c in enumerate(codes.tolist()):
+        for n in (c + frontier.CODE_OFFSETS).tolist():
+            if n in index:
+                assert labels[index[n]] == labels[i]
+
+
+def test_candidate_is_the_member_nearest_the_centroid():
+    # An L: its centroid lies off the cells; the candidate must be a member.
+    arm = [(x, 0, 0) for x in range(6)] + [(0, y, 0) for y in range(1, 6)]
+    speck = [(20, 20, 20)]
+    codes = np.array([code(*c) for c in arm + speck], dtype=np.int64)
+    cands, sizes = clustering.candidates(codes, RES, min_size=2)
+    assert sizes.tolist() == [11]
+    centroid = np.mean(np.array(arm, dtype=float), axis=0)
+    d = np.linalg.norm(np.array(arm) - centroid, axis=1)
+    nearest = {code(*a) for a, di in zip(arm, d) if di <= d.min() + 1e-9}
+    assert cands[0] in nearest
+    assert len(clustering.candidates(codes, RES, min_size=1)[0]) == 2
+
+
+def test_equation_1_by_hand():
+    # w1 * 30/100 - w2 * 2 = 0.6 - 0.2; w1 * 0/50 - w2 * 0.5
+    got = evaluation.scores([30, 0], [100, 50], [2.0, 0.5], w1=2.0, w2=0.1)
+    np.testing.assert_allclose(got, [0.4, -0.05])
+    assert np.argmax(evaluation.strategy_scores("nearest", [30, 0], [100, 50], [2.0, 0.5], 2.0, 0.1)) == 1
+    assert np.argmax(evaluation.strategy_scores("gain", [30, 0], [100, 50], [2.0, 0.5], 2.0, 0.1)) == 0
+    with pytest.raises(ValueError):
+        evaluation.strategy_scores("random", [1], [1], [1], 1, 1)
+
+
+def test_blacklist():
+    b = evaluation.Blacklist()
+    assert b.allowed([[0, 0, 0]]).tolist() == [True]
+    b.add([1, 1, 1], 0.5)
+    assert b.allowed([[1.2, 1, 1], [2, 2, 2]]).tolist() == [False, True]
+    with pytest.raises(ValueError):
+        b.add([0, 0, 0], 0.0)
+
+
+def test_goal_faces_the_unknown():
+    n = [tuple(o) for o in frontier.OFFSETS.tolist()].index((0, 1, 0))
+    assert evaluation.facing_yaw(1 << n, frontier.OFFSETS) == pytest.approx(np.pi / 2)
+
+
+@pytest.mark.parametrize("name, value", [("~w1", -1.0), ("~w2", -0.5), ("~sphere_radius_m", 0.0),
+                                         ("~min_cluster_size", 0), ("~strategy", "random"),
+                                         ("~bounds", [0, 0, 0, 1, 1]), ("~bounds", [0, 0, 0, -1, 1, 1]),
+                                         ("~goal_timeout_s", 0.0)])
+def test_invalid_frontier_parameters_are_refused_by_name(name, value):
+    from fbet.frontier_node import load_params
+    with pytest.raises(ValueError, match=name.lstrip("~").split("_")[0]):
+        load_params(lambda n, default: value if n == name else default)
+
+
+def test_default_frontier_parameters():
+    from fbet.frontier_node import load_params
+    p = load_params(lambda n, default: default)
+    assert (p["w1"], p["w2"], p["sphere_radius_m"], p["strategy"], p["bounds"]) == (1.0, 0.1, 4.0, "fbet", None)
