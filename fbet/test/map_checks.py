@@ -7,7 +7,7 @@ from fbet.msg import MapUpdate
 from fbet.srv import GetChanges, GetNeighbors, GetSphereStats
 from std_msgs.msg import Bool
 
-from fbet import grid
+from fbet import conversions, grid
 
 SERVER = "/fbet_server/"
 
@@ -22,12 +22,11 @@ def wait_until_done(topic, timeout_s):
 
 def service(name, srv_type):
     rospy.wait_for_service(SERVER + name, 30.0)
-    return rospy.ServiceProxy(SERVER + name, srv_type)
+    return rospy.ServiceProxy(SERVER + name, conversions.numpy_service(srv_type))
 
 
 def states_of(answer):
-    return np.frombuffer(answer.states, dtype=np.uint8) if isinstance(answer.states, bytes) \
-        else np.array(answer.states, dtype=np.uint8)
+    return np.frombuffer(answer.states, dtype=np.uint8)
 
 
 def full_map():
@@ -47,7 +46,7 @@ def neighbor_offsets():
 def check_neighbors(test, resolution, cells, keys, count=300, seed=1):
     rng = np.random.default_rng(seed)
     sample = keys[rng.choice(len(keys), size=min(count, len(keys)), replace=False)]
-    answer = service("get_neighbors", GetNeighbors)(points=grid.centers_of(sample, resolution).ravel().tolist())
+    answer = service("get_neighbors", GetNeighbors)(points=grid.centers_of(sample, resolution).astype(np.float32).ravel())
     test.assertTrue(answer.success, answer.message)
     got = states_of(answer).reshape(-1, 26)
     offsets = np.array(neighbor_offsets())
@@ -57,7 +56,7 @@ def check_neighbors(test, resolution, cells, keys, count=300, seed=1):
 
 
 def check_spheres(test, resolution, cells, centers, radius):
-    answer = service("get_sphere_stats", GetSphereStats)(centers=np.ravel(centers).tolist(), radius=radius)
+    answer = service("get_sphere_stats", GetSphereStats)(centers=np.ravel(centers).astype(np.float32), radius=radius)
     test.assertTrue(answer.success, answer.message)
     r = int(np.ceil(radius / resolution))
     span = np.arange(-r, r + 1)

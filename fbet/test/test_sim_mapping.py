@@ -73,12 +73,12 @@ class SimMapping(unittest.TestCase):
     def test_malformed_requests_get_an_error_answer(self):
         neighbors = map_checks.service("get_neighbors", GetNeighbors)
         spheres = map_checks.service("get_sphere_stats", GetSphereStats)
-        answer = neighbors(points=[1.0, 2.0, 3.0, 4.0])
+        answer = neighbors(points=np.array([1.0, 2.0, 3.0, 4.0], np.float32))
         self.assertFalse(answer.success)
         self.assertIn("multiple of 3", answer.message)
-        self.assertFalse(neighbors(points=[float("nan"), 1.0, 1.0]).success)
-        self.assertFalse(spheres(centers=[1.0, 1.0, 1.0], radius=0.0).success)
-        self.assertFalse(spheres(centers=[1.0, 1.0, 1.0], radius=-1.0).success)
+        self.assertFalse(neighbors(points=np.array([np.nan, 1.0, 1.0], np.float32)).success)
+        self.assertFalse(spheres(centers=np.ones(3, np.float32), radius=0.0).success)
+        self.assertFalse(spheres(centers=np.ones(3, np.float32), radius=-1.0).success)
         self.assertFalse(map_checks.service("save_map", SaveMap)(path="/tmp/map.txt").success)
         self.assertEqual(len(map_checks.full_map()[3]), len(self.states))  # nothing lost
 

@@ -2,6 +2,7 @@
 knows ROS message types."""
 import numpy as np
 from geometry_msgs.msg import TransformStamped
+from rospy.numpy_msg import numpy_msg
 from sensor_msgs.msg import PointCloud2, PointField
 
 _XYZ_FIELDS = [PointField(name=n, offset=4 * i, datatype=PointField.FLOAT32, count=1)
@@ -52,3 +53,12 @@ def transform(parent, child, stamp, translation, quaternion):
 
 def yaw_quaternion(yaw):
     return (0.0, 0.0, float(np.sin(yaw / 2.0)), float(np.cos(yaw / 2.0)))
+
+
+def numpy_service(srv_class):
+    """srv_class whose requests and responses carry their arrays as numpy arrays: a large answer
+    of fbet_server decodes in a fraction of the time genpy's tuples take."""
+    return type(srv_class.__name__ + "Numpy", (), {
+        "_type": srv_class._type, "_md5sum": srv_class._md5sum,
+        "_request_class": numpy_msg(srv_class._request_class),
+        "_response_class": numpy_msg(srv_class._response_class)})

@@ -10,7 +10,7 @@ import rospy
 import tf2_ros
 from dynamic_reconfigure.server import Server as ReconfigureServer
 from fbet.cfg import FrontierConfig
-from fbet.msg import MapUpdate
+from fbet.msg import FrontierStats, MapUpdate
 from fbet.srv import BlacklistRegion, BlacklistRegionResponse, GetChanges, GetNeighbors, GetSphereStats
 from geometry_msgs.msg import Point, PoseStamped
 from std_msgs.msg import Bool, ColorRGBA, Header
@@ -77,21 +77,22 @@ class FrontierNode:
         self.progress = None  # (goal code, best distance, time of the last progress)
         self.complete = None
         self.map_seen = False  # whether the map has known cells
-        self.timings = {}
         self.last_marker_time = 0.0
         self.tf_buffer = tf2_ros.Buffer()
         self.tf_listener = tf2_ros.TransformListener(self.tf_buffer)
 
         srv = self.p["server"].rstrip("/") + "/"
-        self.get_changes = rospy.ServiceProxy(srv + "get_changes", GetChanges)
-        self.get_neighbors = rospy.ServiceProxy(srv + "get_neighbors", GetNeighbors)
-        self.get_sphere_stats = rospy.ServiceProxy(srv + "get_sphere_stats", GetSphereStats)
+        self.get_changes = rospy.ServiceProxy(srv + "get_changes", conversions.numpy_service(GetChanges))
+        self.get_neighbors = rospy.ServiceProxy(srv + "get_neighbors", conversions.numpy_service(GetNeighbors))
+        self.get_sphere_stats = rospy.ServiceProxy(srv + "get_sphere_stats", conversions.numpy_service(GetSphereStats))
         self.cells_pub = rospy.Publisher("frontier_cells_vis_array", MarkerArray, queue_size=1, latch=True)
         self.goal_marker_pub = rospy.Publisher("frontier_goal_marker", Marker, queue_size=1, latch=True)
         self.goal_pub = rospy.Publisher("~goal", PoseStamped, queue_size=1, latch=True)
         self.candidates_pub = rospy.Publisher("~candidates", MarkerArray, queue_size=1, latch=True)
         self.cloud_pub = rospy.Publisher("~frontier_cells", conversions.PointCloud2, queue_size=1, latch=True)
         self.complete_pub = rospy.Publisher("~exploration_complete", Bool, queue_size=1, latch=True)
+        self.stats_pub = rospy.Publisher("~stats", FrontierStats, queue_size=10)
+        self.map_stamp = rospy.Time(0)  # stamp of the newest map update, for what this node publishes
         rospy.Service("~blacklist", BlacklistRegion, self.on_blacklist)
         self.reconfigure = ReconfigureServer(FrontierConfig, self.on_reconfigure)
 
@@ -107,7 +108,7 @@ class FrontierNode:
             self.update(all_known=True)  # a (re)started node rebuilds from the whole map
         rospy.Subscriber(srv + "map_updates", MapUpdate, self.on_map_update, queue_size=1)
         # Between map updates too: the robot moves, and a goal it does not reach must time out.
-        rospy.Timer(rospy.Duration(self.p["idle_update_period_s"]), self.on_map_update)
+        rospy.Timer(rospy.Duration(self.p["idle_update_period_s"]), self.on_timer)
 
     def wait_for_robot_pose(self, timeout_s):
         """Waits (wall time: a simulated clock may not run yet) for the robot's tf, so that the
@@ -147,7 +148,12 @@ class FrontierNode:
                       req.center.y, req.center.z)
         return BlacklistRegionResponse(success=True, message="%d regions blacklisted" % len(self.blacklist))
 
-    def on_map_update(self, _msg):
+    def on_map_update(self, msg):
+        with self.lock:
+            self.map_stamp = msg.header.stamp
+            self.update(all_known=False)
+
+    def on_timer(self, _event):
         with self.lock:
             self.update(all_known=False)
 
@@ -160,18 +166,16 @@ class FrontierNode:
         except (rospy.ServiceException, rospy.ROSException) as e:
             rospy.logwarn_throttle(5.0, "fbet_frontier: get_changes failed, retrying at the next update: %s" % e)
             return
-        points = np.frombuffer(answer.points if isinstance(answer.points, bytes) else
-                               np.asarray(answer.points, dtype=np.float32).tobytes(), dtype=np.float32)
-        states = np.frombuffer(answer.states, dtype=np.uint8) if isinstance(answer.states, bytes) \
-            else np.asarray(answer.states, dtype=np.uint8)
-        codes = grid.codes_of(grid.keys_of(points.reshape(-1, 3), answer.resolution))
-        self.map_seen = self.map_seen and not answer.full or len(codes) > 0
+        states = np.frombuffer(answer.states, dtype=np.uint8)
+        codes = grid.codes_of(grid.keys_of(answer.points.reshape(-1, 3), answer.resolution))
+        self.map_seen = (self.map_seen and not answer.full) or len(codes) > 0
         t.append(time.perf_counter())
         if answer.full or self.tracker is None:
             if self.tracker is None or self.tracker.resolution != answer.resolution:
                 self.tracker = frontier.FrontierTracker(answer.resolution, self.p["bounds"],
                                                         self.p["require_free_neighbor"])
             self.pending = None
+            check = codes
             new = self.tracker.rebuild(codes, states)
             rospy.loginfo("fbet_frontier: rebuilt from %d known cells: %d frontier cells", len(codes), len(new))
         else:
@@ -182,7 +186,7 @@ class FrontierNode:
                 return self.update(all_known=True)
             check = self.tracker.cells_to_check(codes, states)
             try:
-                reply = self.get_neighbors(points=self.center(check).astype(np.float32).ravel().tolist())
+                reply = self.get_neighbors(points=self.center(check).astype(np.float32).ravel())
                 if not reply.success:
                     raise rospy.ServiceException(reply.message)
             except (rospy.ServiceException, rospy.ROSException) as e:
@@ -190,18 +194,21 @@ class FrontierNode:
                 rospy.logwarn_throttle(5.0, "fbet_frontier: get_neighbors failed, retrying at the next update: %s" % e)
                 return
             self.pending = None
-            nb = np.frombuffer(reply.states, dtype=np.uint8) if isinstance(reply.states, bytes) \
-                else np.asarray(reply.states, dtype=np.uint8)
-            new = self.tracker.apply(codes, states, check, nb)
+            new = self.tracker.apply(codes, states, check, np.frombuffer(reply.states, dtype=np.uint8))
         t.append(time.perf_counter())
         candidates = self.select_goal(new, t)
         self.publish(candidates)
         t.append(time.perf_counter())
-        names = ("fetch_changes", "frontier_update", "clustering", "evaluation", "publish")
-        self.timings = {n: 1e3 * (b - a) for n, a, b in zip(names, t[:-1], t[1:])}
-        rospy.logdebug("fbet_frontier: %d changes, %d frontier cells, %d new; %s", len(codes),
-                       len(self.tracker.frontiers), len(new),
-                       ", ".join("%s %.2f ms" % kv for kv in self.timings.items()))
+        ms = [1e3 * (b - a) for a, b in zip(t[:-1], t[1:])]
+        stats = FrontierStats(header=Header(stamp=self.map_stamp, frame_id=self.p["frame_id"]),
+                              changed_cells=len(codes), checked_cells=len(check),
+                              frontier_cells=len(self.tracker.frontiers), new_frontier_cells=len(new),
+                              candidates=len(candidates[0]), fetch_ms=ms[0], frontier_ms=ms[1], clustering_ms=ms[2],
+                              evaluation_ms=ms[3], publish_ms=ms[4])
+        self.stats_pub.publish(stats)
+        rospy.logdebug("fbet_frontier: %d changes, %d frontier cells, %d new; fetch %.2f, frontier %.2f, "
+                       "clustering %.2f, evaluation %.2f, publish %.2f ms", len(codes), len(self.tracker.frontiers),
+                       len(new), *ms)
 
     def center(self, codes):
         return grid.centers_of(frontier.keys_from_codes(np.atleast_1d(codes)), self.tracker.resolution)
@@ -256,7 +263,7 @@ class FrontierNode:
 
     def score(self, cands, position):
         try:
-            reply = self.get_sphere_stats(centers=self.center(cands).astype(np.float32).ravel().tolist(),
+            reply = self.get_sphere_stats(centers=self.center(cands).astype(np.float32).ravel(),
                                           radius=self.p["sphere_radius_m"])
             if not reply.success:
                 raise rospy.ServiceException(reply.message)
@@ -295,9 +302,7 @@ class FrontierNode:
     # -- publishing --------------------------------------------------------------------------
 
     def publish(self, candidates):
-        frame = self.p["frame_id"]
-        stamp = rospy.Time.now()
-        header = Header(stamp=stamp, frame_id=frame)
+        header = Header(stamp=self.map_stamp, frame_id=self.p["frame_id"])
         res = self.tracker.resolution
         centers = self.center(self.tracker.codes()) if self.tracker.frontiers else np.zeros((0, 3))
         self.cloud_pub.publish(conversions.xyz_to_cloud(centers, header))

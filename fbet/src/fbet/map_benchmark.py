@@ -96,8 +96,10 @@ def round_trips(frames, resolution, cells=10000):
     try:
         rospy.init_node("map_benchmark", disable_signals=True)
         rospy.wait_for_service("/fbet_server/get_changes", 60.0)
-        get_changes = rospy.ServiceProxy("/fbet_server/get_changes", GetChanges, persistent=True)
-        get_neighbors = rospy.ServiceProxy("/fbet_server/get_neighbors", GetNeighbors, persistent=True)
+        get_changes = rospy.ServiceProxy("/fbet_server/get_changes", conversions.numpy_service(GetChanges),
+                                         persistent=True)
+        get_neighbors = rospy.ServiceProxy("/fbet_server/get_neighbors", conversions.numpy_service(GetNeighbors),
+                                           persistent=True)
         pub = rospy.Publisher("/bench/points", conversions.PointCloud2, queue_size=1)
         tf_pub = tf2_ros.TransformBroadcaster()
         updated = threading.Event()
@@ -118,11 +120,11 @@ def round_trips(frames, resolution, cells=10000):
                 raise RuntimeError("fbet_server did not insert a frame")
             t0 = time.perf_counter()
             answer = get_changes(all_known=False)
-            points = np.frombuffer(struct.pack("<%df" % len(answer.points), *answer.points), "<f4").reshape(-1, 3)
+            points = answer.points.reshape(-1, 3)
             t1 = time.perf_counter()
             known = np.concatenate([points, known])[:cells]
             query = np.resize(known, (cells, 3)) if len(known) else known
-            reply = get_neighbors(points=query.ravel().tolist())
+            reply = get_neighbors(points=query.astype(np.float32).ravel())
             t2 = time.perf_counter()
             assert reply.success and len(reply.states) == 26 * len(query)
             changes_ms.append(1e3 * (t1 - t0))

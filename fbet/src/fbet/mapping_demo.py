@@ -10,7 +10,7 @@ from fbet.msg import MapUpdate
 from fbet.srv import GetChanges, SaveMap
 from std_msgs.msg import Bool
 
-from fbet import grid, world as world_mod
+from fbet import conversions, grid, world as world_mod
 
 
 def main():
@@ -39,9 +39,9 @@ def main():
     time.sleep(0.5)  # let the last update arrive
 
     rospy.wait_for_service("get_changes", 30.0)
-    answer = rospy.ServiceProxy("get_changes", GetChanges)(all_known=True)
-    states = np.frombuffer(answer.states, dtype=np.uint8) if isinstance(answer.states, bytes) else np.array(answer.states)
-    points = np.array(answer.points, dtype=np.float32).reshape(-1, 3)
+    answer = rospy.ServiceProxy("get_changes", conversions.numpy_service(GetChanges))(all_known=True)
+    states = np.frombuffer(answer.states, dtype=np.uint8)
+    points = answer.points.reshape(-1, 3)
     os.makedirs(output_dir, exist_ok=True)
     map_path = os.path.join(output_dir, "map.bt")
     saved = rospy.ServiceProxy("save_map", SaveMap)(path=map_path)

@@ -1,0 +1,12 @@
+# Published by fbet_frontier after every update: sizes and per-stage wall times.
+Header header               # stamp of the map update (cloud) this update is based on
+uint32 changed_cells        # state changes fetched from fbet_server
+uint32 checked_cells        # cells whose neighbours were fetched
+uint32 frontier_cells       # frontier cells after the update
+uint32 new_frontier_cells   # frontier cells new in this update
+uint32 candidates           # clusters evaluated
+float32 fetch_ms            # get_changes round trip and decoding
+float32 frontier_ms         # incremental frontier update (with the get_neighbors round trip)
+float32 clustering_ms
+float32 evaluation_ms       # Eq. (1) (with the get_sphere_stats round trip) and goal choice
+float32 publish_ms
