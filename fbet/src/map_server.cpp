@@ -123,6 +123,7 @@ void MapServer::insertCloud(const sensor_msgs::PointCloud2ConstPtr& cloud) {
   }
   const Eigen::Vector3f o = sensor_to_map.translation();
   const InsertStats stats = map_.insertCloud(points, octomap::point3d(o.x(), o.y(), o.z()));
+  map_stamp_ = cloud->header.stamp;
   if (stats.dropped_out_of_map > 0) {
     ROS_WARN_THROTTLE(2.0, "Dropped %zu points outside the octree's range", stats.dropped_out_of_map);
   }
@@ -147,6 +148,7 @@ bool MapServer::getChanges(ChangesEvent& event) {
   GetChanges::Response& res = event.getResponse();
   res.full = changes.full;
   res.revision = map_.revision();
+  res.stamp = map_stamp_;
   res.resolution = map_.config().resolution;
   res.points.resize(3 * changes.keys.size());
   res.states.resize(changes.keys.size());

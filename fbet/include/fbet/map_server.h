@@ -78,6 +78,7 @@ class MapServer {
   ros::WallTimer marker_timer_;
   uint32_t marker_revision_ = std::numeric_limits<uint32_t>::max();
   uint32_t marker_subscribers_ = 0;
+  ros::Time map_stamp_;  ///< stamp of the newest cloud in the map
 };
 
 }  // namespace fbet

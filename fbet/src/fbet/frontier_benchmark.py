@@ -177,13 +177,16 @@ def main():
         rospy.init_node("frontier_benchmark", disable_signals=True)
         print("Office at 0.1 m, %d frames:" % args.office_frames, flush=True)
         office = flight("office", 0.1, args.office_frames, args.full_every)
+        print("Office at 0.05 m, %d frames:" % args.office_frames, flush=True)
+        office_fine = flight("office", 0.05, args.office_frames, args.full_every)
         print("Floor (40 x 20 m) at 0.05 m, %d frames:" % args.floor_frames, flush=True)
         floor = flight("floor", 0.05, args.floor_frames, args.full_every)
     finally:
         master.terminate()
         master.wait()
 
-    results = {"table_i": table_i(office + floor), "office_0.1": compare(office), "floor_0.05": compare(floor),
+    results = {"table_i": table_i(office + office_fine + floor), "office_0.1": compare(office),
+               "office_0.05": compare(office_fine), "floor_0.05": compare(floor),
                "latency_0.1": stats([r["latency_ms"] for r in office if r["latency_ms"] is not None]),
                "stages_0.1": {k: stats([r[k] for r in office]) for k in
                               ("fetch_ms", "frontier_ms", "clustering_ms", "evaluation_ms", "publish_ms")}}
@@ -193,7 +196,7 @@ def main():
     for n, paper_ms, count, ours in results["table_i"]:
         print("   %5d   %10.3f ms       %s" % (n, paper_ms, "%8.3f ms  (%d)" % (ours, count) if ours is not None
                                              else "      -     (0)"))
-    for name in ("office_0.1", "floor_0.05"):
+    for name in ("office_0.1", "office_0.05", "floor_0.05"):
         r = results[name]
         print("\n2. Incremental versus full recomputation per update, %s" % name.replace("_", " at ") + " m")
         for part in ("first", "last"):

@@ -82,9 +82,9 @@ class FrontierNode:
         self.tf_listener = tf2_ros.TransformListener(self.tf_buffer)
 
         srv = self.p["server"].rstrip("/") + "/"
-        self.get_changes = rospy.ServiceProxy(srv + "get_changes", conversions.numpy_service(GetChanges))
-        self.get_neighbors = rospy.ServiceProxy(srv + "get_neighbors", conversions.numpy_service(GetNeighbors))
-        self.get_sphere_stats = rospy.ServiceProxy(srv + "get_sphere_stats", conversions.numpy_service(GetSphereStats))
+        self.get_changes = Persistent(srv + "get_changes", GetChanges)
+        self.get_neighbors = Persistent(srv + "get_neighbors", GetNeighbors)
+        self.get_sphere_stats = Persistent(srv + "get_sphere_stats", GetSphereStats)
         self.cells_pub = rospy.Publisher("frontier_cells_vis_array", MarkerArray, queue_size=1, latch=True)
         self.goal_marker_pub = rospy.Publisher("frontier_goal_marker", Marker, queue_size=1, latch=True)
         self.goal_pub = rospy.Publisher("~goal", PoseStamped, queue_size=1, latch=True)
@@ -92,7 +92,7 @@ class FrontierNode:
         self.cloud_pub = rospy.Publisher("~frontier_cells", conversions.PointCloud2, queue_size=1, latch=True)
         self.complete_pub = rospy.Publisher("~exploration_complete", Bool, queue_size=1, latch=True)
         self.stats_pub = rospy.Publisher("~stats", FrontierStats, queue_size=10)
-        self.map_stamp = rospy.Time(0)  # stamp of the newest map update, for what this node publishes
+        self.map_stamp = rospy.Time(0)  # stamp of the newest cloud in the map, on all this node publishes
         rospy.Service("~blacklist", BlacklistRegion, self.on_blacklist)
         self.reconfigure = ReconfigureServer(FrontierConfig, self.on_reconfigure)
 
@@ -108,7 +108,7 @@ class FrontierNode:
             self.update(all_known=True)  # a (re)started node rebuilds from the whole map
         rospy.Subscriber(srv + "map_updates", MapUpdate, self.on_map_update, queue_size=1)
         # Between map updates too: the robot moves, and a goal it does not reach must time out.
-        rospy.Timer(rospy.Duration(self.p["idle_update_period_s"]), self.on_timer)
+        rospy.Timer(rospy.Duration(self.p["idle_update_period_s"]), self.on_map_update)
 
     def wait_for_robot_pose(self, timeout_s):
         """Waits (wall time: a simulated clock may not run yet) for the robot's tf, so that the
@@ -148,12 +148,7 @@ class FrontierNode:
                       req.center.y, req.center.z)
         return BlacklistRegionResponse(success=True, message="%d regions blacklisted" % len(self.blacklist))
 
-    def on_map_update(self, msg):
-        with self.lock:
-            self.map_stamp = msg.header.stamp
-            self.update(all_known=False)
-
-    def on_timer(self, _event):
+    def on_map_update(self, _msg):
         with self.lock:
             self.update(all_known=False)
 
@@ -166,6 +161,7 @@ class FrontierNode:
         except (rospy.ServiceException, rospy.ROSException) as e:
             rospy.logwarn_throttle(5.0, "fbet_frontier: get_changes failed, retrying at the next update: %s" % e)
             return
+        self.map_stamp = answer.stamp
         states = np.frombuffer(answer.states, dtype=np.uint8)
         codes = grid.codes_of(grid.keys_of(answer.points.reshape(-1, 3), answer.resolution))
         self.map_seen = (self.map_seen and not answer.full) or len(codes) > 0
@@ -231,7 +227,7 @@ class FrontierNode:
         if position is not None:
             self.check_progress(position)  # may blacklist the goal, which is then chosen anew
         codes = self.tracker.codes()
-        allowed = codes[self.blacklist.allowed(self.center(codes))] if len(codes) else codes
+        allowed = codes[self.blacklist.allowed(self.center(codes))] if len(codes) and len(self.blacklist) else codes
         if self.map_seen:  # an empty map is not explored yet
             self.set_complete(len(allowed) == 0, len(codes))
         cands, scores = np.zeros(0, dtype=np.int64), np.zeros(0)
@@ -241,7 +237,7 @@ class FrontierNode:
             t += [time.perf_counter()] * 2
             return cands, scores
         if self.p["strategy"] == "fbet":  # depth-first: the frontiers new in this update first
-            pool = new[self.blacklist.allowed(self.center(new))] if len(new) else new
+            pool = new[self.blacklist.allowed(self.center(new))] if len(new) and len(self.blacklist) else new
         else:
             pool = allowed
         cands, _ = clustering.candidates(pool, res, min_size)
@@ -304,14 +300,20 @@ class FrontierNode:
     def publish(self, candidates):
         header = Header(stamp=self.map_stamp, frame_id=self.p["frame_id"])
         res = self.tracker.resolution
-        centers = self.center(self.tracker.codes()) if self.tracker.frontiers else np.zeros((0, 3))
-        self.cloud_pub.publish(conversions.xyz_to_cloud(centers, header))
+        # Whole-set outputs are built only for listeners: at 10^5 frontier cells they cost more than
+        # the update itself.
+        if self.cloud_pub.get_num_connections() or self.cells_pub.get_num_connections():
+            centers = self.center(self.tracker.codes()) if self.tracker.frontiers else np.zeros((0, 3))
+            if self.cloud_pub.get_num_connections():
+                self.cloud_pub.publish(conversions.xyz_to_cloud(centers, header))
         now = time.monotonic()
         if now - self.last_marker_time >= 1.0 / self.p["marker_rate_hz"]:
             self.last_marker_time = now
-            self.cells_pub.publish(MarkerArray(markers=[_cube_list(header, "frontier_cells", centers, res, RED)]))
-            self.candidates_pub.publish(_candidate_markers(header, self.center(candidates[0]) if len(candidates[0])
-                                                           else np.zeros((0, 3)), candidates[1], res))
+            if self.cells_pub.get_num_connections():
+                self.cells_pub.publish(MarkerArray(markers=[_cube_list(header, "frontier_cells", centers, res, RED)]))
+            if self.candidates_pub.get_num_connections():
+                self.candidates_pub.publish(_candidate_markers(
+                    header, self.center(candidates[0]) if len(candidates[0]) else np.zeros((0, 3)), candidates[1], res))
         if self.goal is None:
             self.goal_marker_pub.publish(Marker(header=header, ns="frontier_goal", id=0, action=Marker.DELETE))
             return
@@ -325,6 +327,25 @@ class FrontierNode:
         marker = _cube_list(header, "frontier_goal", c[None, :], res, YELLOW)
         marker.type, marker.pose, marker.points = Marker.CUBE, pose.pose, []
         self.goal_marker_pub.publish(marker)
+
+
+class Persistent:
+    """A persistent (one connection) service proxy with numpy arrays, made anew after a failure:
+    a new connection per call would cost about a millisecond each."""
+
+    def __init__(self, name, srv_class):
+        self.name, self.srv_class = name, conversions.numpy_service(srv_class)
+        self.proxy = None
+
+    def __call__(self, **request):
+        if self.proxy is None:
+            self.proxy = rospy.ServiceProxy(self.name, self.srv_class, persistent=True)
+        try:
+            return self.proxy(**request)
+        except (rospy.ServiceException, rospy.ROSException):
+            self.proxy.close()
+            self.proxy = None
+            raise
 
 
 def _merge(older, newer):
