@@ -8,3 +8,4 @@ uint32 revision         # increases by one with every insertion (and on reset/lo
 uint32 changed_cells    # cells whose state (unknown/free/occupied) changed in this insertion
 uint32 points_inserted  # points that made it into the map
 uint32 points_dropped   # non-finite, filtered by z or range, or outside the octree
+float32 insert_ms       # wall time of the insertion (transform, ray casting, update)

@@ -111,7 +111,7 @@ void MapServer::insertCloud(const sensor_msgs::PointCloud2ConstPtr& cloud) {
   for (const auto& field : cloud->fields) has_xyz |= field.name == "z";
   if (!has_xyz || cloud->width * cloud->height == 0) {
     if (!has_xyz) ROS_WARN_THROTTLE(2.0, "Dropped a cloud without x, y, z fields");
-    publishUpdate(cloud->header.stamp, InsertStats());
+    publishUpdate(cloud->header.stamp, InsertStats(), 0.0);
     return;
   }
   octomap::Pointcloud points;
@@ -127,12 +127,12 @@ void MapServer::insertCloud(const sensor_msgs::PointCloud2ConstPtr& cloud) {
   if (stats.dropped_out_of_map > 0) {
     ROS_WARN_THROTTLE(2.0, "Dropped %zu points outside the octree's range", stats.dropped_out_of_map);
   }
-  publishUpdate(cloud->header.stamp, stats);
+  publishUpdate(cloud->header.stamp, stats, (ros::WallTime::now() - start).toSec() * 1e3);
   ROS_DEBUG("Inserted %zu of %zu points, %zu cells changed, in %.2f ms", stats.inserted, stats.points_in,
             stats.changed_cells, (ros::WallTime::now() - start).toSec() * 1e3);
 }
 
-void MapServer::publishUpdate(const ros::Time& stamp, const InsertStats& stats) {
+void MapServer::publishUpdate(const ros::Time& stamp, const InsertStats& stats, double insert_ms) {
   MapUpdate update;
   update.header.stamp = stamp;
   update.header.frame_id = config_.frame_id;
@@ -140,6 +140,7 @@ void MapServer::publishUpdate(const ros::Time& stamp, const InsertStats& stats) 
   update.changed_cells = stats.changed_cells;
   update.points_inserted = stats.inserted;
   update.points_dropped = stats.points_in - stats.inserted;
+  update.insert_ms = insert_ms;
   update_pub_.publish(update);
 }
 
@@ -211,7 +212,7 @@ bool MapServer::getSphereStats(GetSphereStats::Request& req, GetSphereStats::Res
 bool MapServer::reset(std_srvs::Empty::Request&, std_srvs::Empty::Response&) {
   map_.reset();
   marker_revision_ = std::numeric_limits<uint32_t>::max();
-  publishUpdate(ros::Time::now(), InsertStats());
+  publishUpdate(ros::Time::now(), InsertStats(), 0.0);
   ROS_INFO("Map reset");
   return true;
 }

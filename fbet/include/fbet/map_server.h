@@ -60,7 +60,7 @@ class MapServer {
   bool reset(std_srvs::Empty::Request& req, std_srvs::Empty::Response& res);
   bool saveMap(SaveMap::Request& req, SaveMap::Response& res);
   void publishMarkers(const ros::WallTimerEvent&);
-  void publishUpdate(const ros::Time& stamp, const InsertStats& stats);
+  void publishUpdate(const ros::Time& stamp, const InsertStats& stats, double insert_ms);
   /// Keys of the xyz triples in `points`; false with `error` set if any is invalid.
   bool toKeys(const std::vector<float>& points, std::vector<octomap::OcTreeKey>* keys,
               std::string* error) const;

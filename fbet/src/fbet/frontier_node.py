@@ -30,7 +30,7 @@ def load_params(get=rospy.get_param):
     p = {
         "w1": float(get("~w1", 1.0)),
         "w2": float(get("~w2", 0.1)),
-        "sphere_radius_m": float(get("~sphere_radius_m", 4.0)),
+        "sphere_radius_m": float(get("~sphere_radius_m", 1.5)),
         "min_cluster_size": int(get("~min_cluster_size", 5)),
         "strategy": get("~strategy", "fbet"),
         "bounds": get("~bounds", None),
@@ -39,6 +39,7 @@ def load_params(get=rospy.get_param):
         "require_free_neighbor": bool(get("~require_free_neighbor", False)),
         "goal_timeout_s": float(get("~goal_timeout_s", 60.0)),
         "blacklist_radius_m": float(get("~blacklist_radius_m", 0.5)),
+        "min_goal_distance_m": float(get("~min_goal_distance_m", 0.5)),
         "marker_rate_hz": float(get("~marker_rate_hz", 2.0)),
         "idle_update_period_s": float(get("~idle_update_period_s", 1.0)),
         "server": get("~server", "fbet_server"),
@@ -54,6 +55,8 @@ def load_params(get=rospy.get_param):
     for name in ("goal_timeout_s", "blacklist_radius_m", "marker_rate_hz", "idle_update_period_s"):
         if not p[name] > 0.0:
             raise ValueError("~%s must be > 0" % name)
+    if p["min_goal_distance_m"] < 0.0:
+        raise ValueError("~min_goal_distance_m must be >= 0")
     return p
 
 
@@ -221,41 +224,67 @@ class FrontierNode:
 
     def select_goal(self, new, t):
         """Chooses the goal by the strategy; appends the clustering and evaluation end times to t.
-        Returns (candidate codes, their scores) for display."""
+        Returns (candidate codes, their scores) for display.
+
+        Exploration is complete when no frontier cluster of at least min_cluster_size cells has a
+        selectable cell (not blacklisted, not next to the robot)."""
         res, min_size = self.tracker.resolution, self.p["min_cluster_size"]
+        none = np.zeros(0, dtype=np.int64), np.zeros(0)
         position = self.robot_position()
-        if position is not None:
-            self.check_progress(position)  # may blacklist the goal, which is then chosen anew
-        codes = self.tracker.codes()
-        allowed = codes[self.blacklist.allowed(self.center(codes))] if len(codes) and len(self.blacklist) else codes
-        if self.map_seen:  # an empty map is not explored yet
-            self.set_complete(len(allowed) == 0, len(codes))
-        cands, scores = np.zeros(0, dtype=np.int64), np.zeros(0)
-        if position is None or len(allowed) == 0:
-            if len(allowed) == 0:
-                self.goal = None
+        if position is None:
             t += [time.perf_counter()] * 2
-            return cands, scores
+            return none
+        self.check_progress(position)  # may blacklist the goal, which is then chosen anew
+        cands = np.zeros(0, dtype=np.int64)
         if self.p["strategy"] == "fbet":  # depth-first: the frontiers new in this update first
-            pool = new[self.blacklist.allowed(self.center(new))] if len(new) and len(self.blacklist) else new
+            cands, _ = clustering.candidates(self.selectable(new, position), res, min_size)
+        if len(cands) == 0:
+            # Nothing new (or another strategy): the whole history, specks dropped.
+            allowed = self.selectable(self.tracker.codes(), position)
+            if self.p["strategy"] == "fbet":
+                history = _members_of_big_clusters(allowed, min_size)
+            else:
+                cands, _ = clustering.candidates(allowed, res, min_size)
+                history = cands
+            if self.map_seen:  # an empty map is not explored yet
+                self.set_complete(len(history) == 0, len(self.tracker.frontiers))
+            if len(history) == 0:
+                self.goal = None
+                t += [time.perf_counter()] * 2
+                return none
         else:
-            pool = allowed
-        cands, _ = clustering.candidates(pool, res, min_size)
+            self.set_complete(False, len(self.tracker.frontiers))
         t.append(time.perf_counter())
+        scores = np.zeros(0)
+        if len(cands) and self.goal is not None and self.goal in self.tracker.frontiers and \
+                self.goal not in cands and len(self.selectable(np.array([self.goal]), position)):
+            # The goal competes with the new candidates: it moves for a better score, or when it
+            # stops being a frontier, not with every update.
+            cands = np.append(cands, self.goal)
         if len(cands):
             scores = self.score(cands, position)
             if scores is None:
                 scores = np.zeros(0)
             else:
                 self.goal = int(cands[int(np.argmax(scores))])
-        elif self.goal is None or self.goal not in self.tracker.frontiers or \
-                not self.blacklist.allowed(self.center(self.goal))[0]:
-            # Nothing new: the nearest frontier of the history (of a cluster that is no speck).
-            big = _members_of_big_clusters(allowed, min_size)
-            pool = big if len(big) else allowed
-            self.goal = int(pool[int(np.argmin(np.linalg.norm(self.center(pool) - position, axis=1)))])
+        elif self.goal is None or not np.isin(self.goal, history):
+            self.goal = int(history[int(np.argmin(np.linalg.norm(self.center(history) - position, axis=1)))])
         t.append(time.perf_counter())
         return cands, scores
+
+    def selectable(self, codes, position):
+        """The frontier cells that may become goals: not blacklisted, and not within
+        min_goal_distance_m of the robot (there the camera sees nothing, so frontiers bordering
+        the unseen space around the robot stay until it looks back from elsewhere)."""
+        if len(codes) == 0:
+            return codes
+        keep = np.ones(len(codes), dtype=bool)
+        if len(self.blacklist) or position is not None:
+            centers = self.center(codes)
+            keep = self.blacklist.allowed(centers)
+            if position is not None:
+                keep &= np.sum((centers - position) ** 2, axis=1) >= self.p["min_goal_distance_m"] ** 2
+        return codes[keep]
 
     def score(self, cands, position):
         try:
@@ -292,8 +321,9 @@ class FrontierNode:
             self.complete = complete
             self.complete_pub.publish(Bool(complete))
             if complete:
-                rospy.loginfo("fbet_frontier: exploration complete (%d frontier cells left, all blacklisted)"
-                              % remaining if remaining else "fbet_frontier: exploration complete: no frontier left")
+                rospy.loginfo("fbet_frontier: exploration complete (%d frontier cells left, all blacklisted or next "
+                              "to the robot)" % remaining if remaining else
+                              "fbet_frontier: exploration complete: no frontier left")
 
     # -- publishing --------------------------------------------------------------------------
 

@@ -55,6 +55,7 @@ class FramePublisher:
         if self.clock_pub is not None:
             self.clock_pub.publish(Clock(clock=stamp))
         self.tf_pub.sendTransform(transforms)
+        time.sleep(0.002)  # tf first, as from a driver: the server's tf filter then never waits
         header = Header(stamp=stamp, frame_id=frame_id)
         self.cloud_pub.publish(conversions.xyz_to_cloud(points, header, width, height))
         if self.lockstep:

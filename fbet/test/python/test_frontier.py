@@ -173,4 +173,4 @@ def test_invalid_frontier_parameters_are_refused_by_name(name, value):
 def test_default_frontier_parameters():
     from fbet.frontier_node import load_params
     p = load_params(lambda n, default: default)
-    assert (p["w1"], p["w2"], p["sphere_radius_m"], p["strategy"], p["bounds"]) == (1.0, 0.1, 4.0, "fbet", None)
+    assert (p["w1"], p["w2"], p["sphere_radius_m"], p["strategy"], p["bounds"]) == (1.0, 0.1, 1.5, "fbet", None)

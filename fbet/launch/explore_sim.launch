@@ -1,0 +1,52 @@
+<!-- Closed-loop exploration in simulation: the simulated MAV carries the RGB-D camera and flies to
+     fbet_frontier's goals until exploration is complete or the time limit passes, then writes the
+     report to output_dir. Deterministic in simulated time (lockstep) unless realtime:=true. -->
+<launch>
+  <arg name="world" default="office" doc="office, meeting_room, floor or small_room"/>
+  <arg name="world_file" default="$(find fbet)/worlds/$(arg world).yaml" doc="or any world file"/>
+  <arg name="strategy" default="fbet" doc="fbet (Eq. 1, depth-first), nearest or gain"/>
+  <arg name="resolution" default="0.1" doc="map resolution, m"/>
+  <arg name="width" default="160" doc="camera image width, px"/>
+  <arg name="height" default="120" doc="camera image height, px"/>
+  <arg name="rate_hz" default="10.0" doc="camera frame rate, Hz"/>
+  <arg name="time_limit_s" default="600.0" doc="simulated time limit, s"/>
+  <arg name="seed" default="0" doc="seed of the depth noise"/>
+  <arg name="noise_stddev" default="0.0" doc="depth noise at 1 m, m"/>
+  <arg name="max_speed" default="0.5" doc="m/s"/>
+  <arg name="yaw_rate" default="0.75" doc="rad/s"/>
+  <arg name="radius" default="0.2" doc="MAV radius, m"/>
+  <arg name="sphere_radius_m" default="1.5" doc="R of Eq. (1), m"/>
+  <arg name="min_cluster_size" default="5" doc="smaller frontier clusters are ignored, cells"/>
+  <arg name="realtime" default="false" doc="run in wall-clock time instead of lockstep simulated time"/>
+  <arg name="output_dir" default="$(optenv PWD /tmp)/fbet_output" doc="where the report goes"/>
+  <arg name="rviz" default="false"/>
+
+  <param name="/use_sim_time" value="$(eval not realtime)"/>
+  <!-- The world's bounds become fbet_frontier's exploration box (~bounds). -->
+  <rosparam command="load" file="$(arg world_file)" ns="fbet_frontier"/>
+  <param name="fbet_frontier/goal_timeout_s" value="20.0"/>
+  <param name="fbet_frontier/min_cluster_size" value="$(arg min_cluster_size)"/>
+  <include file="$(find fbet)/launch/fbet.launch">
+    <arg name="cloud_in" value="camera/depth/points"/>
+    <arg name="resolution" value="$(arg resolution)"/>
+    <arg name="strategy" value="$(arg strategy)"/>
+    <arg name="sphere_radius_m" value="$(arg sphere_radius_m)"/>
+    <arg name="rviz" value="$(arg rviz)"/>
+  </include>
+  <node pkg="fbet" type="sim_mav" name="sim_mav" output="screen" required="true">
+    <param name="world" value="$(arg world_file)"/>
+    <param name="strategy" value="$(arg strategy)"/>
+    <param name="width" value="$(arg width)"/>
+    <param name="height" value="$(arg height)"/>
+    <param name="rate_hz" value="$(arg rate_hz)"/>
+    <param name="time_limit_s" value="$(arg time_limit_s)"/>
+    <param name="seed" value="$(arg seed)"/>
+    <param name="noise_stddev" value="$(arg noise_stddev)"/>
+    <param name="max_speed" value="$(arg max_speed)"/>
+    <param name="yaw_rate" value="$(arg yaw_rate)"/>
+    <param name="radius" value="$(arg radius)"/>
+    <param name="lockstep" value="$(eval not realtime)"/>
+    <param name="output_dir" value="$(arg output_dir)"/>
+    <remap from="map_updates" to="fbet_server/map_updates"/>
+  </node>
+</launch>

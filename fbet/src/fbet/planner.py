@@ -1,0 +1,119 @@
+"""Path planning for the simulated MAV through the space the map knows to be free, inflated by
+the MAV's radius. numpy in, numpy out.
+"""
+import numpy as np
+from scipy import ndimage
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import dijkstra
+
+from fbet import frontier, grid
+
+
+class LocalMap:
+    """A dense copy of the map's cell states over a box, kept from fbet_server's change sets, plus
+    the space the MAV's body has swept (free by construction, though no camera saw it: the
+    camera sees nothing closer than its minimum range)."""
+
+    def __init__(self, bounds, resolution):
+        self.resolution = resolution
+        lo = grid.keys_of(np.asarray(bounds[:3], dtype=float), resolution)[0] - 1
+        hi = grid.keys_of(np.asarray(bounds[3:], dtype=float), resolution)[0] + 1
+        self.lo = lo
+        self.shape = tuple(int(v) for v in hi - lo + 1)
+        self.states = np.zeros(self.shape, dtype=np.uint8)
+        self.swept = np.zeros(self.shape, dtype=bool)
+
+    def index(self, points):
+        """Grid indices (N x 3) of points, and which lie inside the grid."""
+        idx = grid.keys_of(points, self.resolution) - self.lo
+        inside = np.all((idx >= 0) & (idx < np.array(self.shape)), axis=1)
+        return idx, inside
+
+    def apply(self, points, states, full):
+        if full:
+            self.states[:] = frontier.UNKNOWN
+        idx, inside = self.index(points)
+        idx = idx[inside]
+        self.states[idx[:, 0], idx[:, 1], idx[:, 2]] = np.asarray(states)[inside]
+
+    def sweep(self, position, radius):
+        """Marks the cells within radius of the MAV's position as free space it has been in."""
+        r = int(np.ceil(radius / self.resolution))
+        span = np.arange(-r, r + 1)
+        offsets = np.stack(np.meshgrid(span, span, span, indexing="ij"), axis=-1).reshape(-1, 3)
+        offsets = offsets[np.sum(offsets ** 2, axis=1) * self.resolution ** 2 <= radius ** 2]
+        idx = self.index(np.asarray(position, dtype=float))[0] + offsets  # integers: no rounding holes
+        idx = idx[np.all((idx >= 0) & (idx < np.array(self.shape)), axis=1)]
+        self.swept[idx[:, 0], idx[:, 1], idx[:, 2]] = True
+
+    def center(self, idx):
+        return grid.centers_of(np.asarray(idx) + self.lo, self.resolution)
+
+
+class Planner:
+    """Shortest paths over the cells of a planning grid (the map's cells pooled by `stride`) that
+    are known free, or swept, and at least `radius` away from any other cell."""
+
+    def __init__(self, local_map, radius, stride=1):
+        self.map = local_map
+        self.radius = radius
+        self.stride = int(stride)
+        self.resolution = local_map.resolution * self.stride
+
+    def safe_cells(self):
+        m, s = self.map, self.stride
+        passable = (m.states == frontier.FREE) | m.swept
+        shape = tuple(int(np.ceil(n / s)) for n in passable.shape)
+        padded = np.zeros(tuple(n * s for n in shape), dtype=bool)
+        padded[:passable.shape[0], :passable.shape[1], :passable.shape[2]] = passable
+        # A planning cell is passable when all the map cells in it are.
+        coarse = padded.reshape(shape[0], s, shape[1], s, shape[2], s).all(axis=(1, 3, 5))
+        clearance = ndimage.distance_transform_edt(coarse) * self.resolution
+        # The distance is to the nearest blocked cell's centre; the wall is half a cell nearer.
+        return clearance - 0.5 * self.resolution >= self.radius
+
+    def plan(self, start, goal, view_min, view_max, half_vfov, tolerance):
+        """Waypoints (N x 3, m) from start to the nearest (by path length) reachable safe cell from
+        which a level camera sees goal: horizontally view_min..view_max (m) away, within half_vfov
+        (rad) of the horizon. Without such a cell, to the reachable cell nearest the goal if it is
+        within `tolerance` (m); else None (unreachable)."""
+        safe = self.safe_cells()
+        origin = self.map.center(np.zeros(3)) - 0.5 * self.map.resolution  # corner of the grid
+        start_idx = np.floor((np.asarray(start) - origin) / self.resolution).astype(int)
+        if np.any(start_idx < 0) or np.any(start_idx >= safe.shape):
+            return None
+        safe[tuple(start_idx)] = True  # wherever the MAV is, it can leave
+        flat = np.flatnonzero(safe)
+        index_of = -np.ones(safe.size, dtype=np.int64)
+        index_of[flat] = np.arange(len(flat))
+        coords = np.stack(np.unravel_index(flat, safe.shape), axis=1)
+        rows, cols, weights = [], [], []
+        for off in frontier.OFFSETS[13:]:
+            nb = coords + off
+            ok = np.all((nb >= 0) & (nb < np.array(safe.shape)), axis=1)
+            target = np.full(len(coords), -1, dtype=np.int64)
+            target[ok] = index_of[np.ravel_multi_index(nb[ok].T, safe.shape)]
+            hit = target >= 0
+            rows.append(np.nonzero(hit)[0])
+            cols.append(target[hit])
+            weights.append(np.full(hit.sum(), np.linalg.norm(off) * self.resolution))
+        graph = coo_matrix((np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols))),
+                           shape=(len(flat), len(flat))).tocsr()
+        source = int(index_of[np.ravel_multi_index(start_idx, safe.shape)])
+        dist, pred = dijkstra(graph, directed=False, indices=source, return_predecessors=True)
+        centers = origin + (coords + 0.5) * self.resolution
+        offset = np.asarray(goal) - centers
+        horizontal = np.hypot(offset[:, 0], offset[:, 1])
+        views = np.isfinite(dist) & (horizontal >= view_min) & (horizontal <= view_max) & \
+            (np.abs(offset[:, 2]) <= horizontal * np.tan(half_vfov))
+        if views.any():
+            best = int(np.argmin(np.where(views, dist, np.inf)))
+        else:
+            to_goal = np.where(np.isfinite(dist), np.linalg.norm(offset, axis=1), np.inf)
+            best = int(np.argmin(to_goal))
+            if to_goal[best] > tolerance:
+                return None
+        path = [best]
+        while path[-1] != source:
+            path.append(int(pred[path[-1]]))
+        return centers[path[::-1]]

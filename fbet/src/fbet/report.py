@@ -1,0 +1,80 @@
+"""The exploration report: coverage over time and its milestones, and the run's summary. numpy in,
+files out (no rospy)."""
+import json
+import os
+
+import numpy as np
+
+
+def time_to(times, coverage, level):
+    """First time at which coverage reached level (fraction), or None."""
+    reached = np.nonzero(np.asarray(coverage) >= level)[0]
+    return float(np.asarray(times)[reached[0]]) if len(reached) else None
+
+
+def stage_stats(values):
+    v = np.asarray(values, dtype=float)
+    if len(v) == 0:
+        return {"median": None, "p95": None}
+    return {"median": float(np.median(v)), "p95": float(np.percentile(v, 95))}
+
+
+def write(output_dir, run):
+    """Writes coverage.csv, report.json, coverage.png and summary.txt; returns the summary text.
+
+    run: dict with world, strategy, times, coverage, path_length_m, goals, stop_reason,
+    collisions, stages {node: {stage: [ms]}}, peak_memory_mib {node: MiB}, map_file, wall_s."""
+    os.makedirs(output_dir, exist_ok=True)
+    times, coverage = np.asarray(run["times"]), np.asarray(run["coverage"])
+    np.savetxt(os.path.join(output_dir, "coverage.csv"), np.stack([times, coverage], axis=1), delimiter=",",
+               header="sim_time_s,coverage", comments="", fmt="%.3f")
+    milestones = {"%d%%" % round(100 * lv): time_to(times, coverage, lv) for lv in (0.90, 0.95, 0.99)}
+    stages = {node: {name: stage_stats(v) for name, v in per.items()} for node, per in run["stages"].items()}
+    summary = {k: run[k] for k in ("world", "strategy", "path_length_m", "goals", "stop_reason", "collisions",
+                                   "peak_memory_mib", "map_file", "wall_s", "resolution", "camera")}
+    summary.update(sim_time_s=float(times[-1]) if len(times) else 0.0,
+                   final_coverage=float(coverage[-1]) if len(coverage) else 0.0,
+                   time_to=milestones, stages=stages)
+    with open(os.path.join(output_dir, "report.json"), "w") as f:
+        json.dump(summary, f, indent=2)
+    _plot(os.path.join(output_dir, "coverage.png"), times, coverage, run["world"], run["strategy"], milestones)
+    lines = ["fbet exploration: %s, strategy %s" % (run["world"], run["strategy"]),
+             "  stopped            %s after %.1f s simulated (%.1f s wall)" % (
+                 run["stop_reason"], summary["sim_time_s"], run["wall_s"]),
+             "  coverage           %.1f %% of the world's free cells" % (100 * summary["final_coverage"]),
+             "  time to 90/95/99 %% %s" % " / ".join("-" if t is None else "%.1f s" % t for t in milestones.values()),
+             "  path length        %.1f m, %d goals, %d collisions" % (run["path_length_m"], run["goals"],
+                                                                     run["collisions"])]
+    for node, per in stages.items():
+        parts = ["%s %s/%s" % (name, _ms(s["median"]), _ms(s["p95"])) for name, s in per.items()]
+        lines.append("  %-18s %s (ms, median/p95); peak memory %.1f MiB" % (
+            node, ", ".join(parts), run["peak_memory_mib"].get(node, float("nan"))))
+    lines.append("  output             %s (coverage.csv, coverage.png, report.json, map.bt)" % output_dir)
+    text = "\n".join(lines)
+    with open(os.path.join(output_dir, "summary.txt"), "w") as f:
+        f.write(text + "\n")
+    return text
+
+
+def _ms(v):
+    return "-" if v is None else "%.1f" % v
+
+
+def _plot(path, times, coverage, world, strategy, milestones):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(7, 4), dpi=100)
+    ax.plot(times, 100 * np.asarray(coverage), color="tab:blue")
+    for label, t in milestones.items():
+        if t is not None:
+            ax.axvline(t, color="gray", linestyle=":", linewidth=1)
+            ax.text(t, 3, " %s: %.0f s" % (label, t), rotation=90, va="bottom", fontsize=8, color="gray")
+    ax.set_xlabel("simulated time (s)")
+    ax.set_ylabel("coverage of free space (%)")
+    ax.set_ylim(0, 100)
+    ax.set_title("fbet exploration of %s, strategy %s" % (world, strategy))
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)

@@ -1,0 +1,264 @@
+"""sim_mav: a holonomic MAV with yaw that carries the simulated RGB-D camera, flies to
+fbet_frontier's goals through the space the map knows to be free, and writes the exploration
+report. In simulated time it advances only after fbet_server and fbet_frontier have processed the
+last frame, so a world and seed give the same run on any machine."""
+import math
+import os
+import threading
+import time
+import xmlrpc.client
+
+import numpy as np
+import rosgraph
+import rosnode
+import rospy
+from fbet.msg import FrontierStats, MapUpdate
+from fbet.srv import BlacklistRegion, GetChanges, SaveMap
+from geometry_msgs.msg import Point, PoseStamped
+from std_msgs.msg import Bool
+
+from fbet import camera, conversions, planner, report, world as world_mod
+from fbet.sensor_nodes import FramePublisher
+
+
+def load_params(get=rospy.get_param):
+    p = {name: get("~" + name, default) for name, default in (
+        ("world", "office"), ("width", 160), ("height", 120), ("hfov_deg", 58.0), ("vfov_deg", 45.0),
+        ("min_range", 0.5), ("max_range", 4.0), ("noise_stddev", 0.0), ("seed", 0), ("rate_hz", 10.0),
+        ("max_speed", 0.5), ("yaw_rate", 0.75), ("radius", 0.2), ("time_limit_s", 300.0),
+        ("goal_tolerance_m", 1.0), ("replan_distance_m", 0.5), ("no_goal_timeout_s", 10.0),
+        ("blacklist_radius_m", 0.5), ("view_dwell_s", 2.0), ("plan_resolution", 0.1), ("output_dir", "fbet_output"),
+        ("strategy", "fbet"), ("map_frame", "map"), ("base_frame", "base_link"),
+        ("optical_frame", "camera_depth_optical_frame"), ("server", "fbet_server"), ("frontier", "fbet_frontier"))}
+    for name in ("rate_hz", "max_speed", "yaw_rate", "radius", "time_limit_s", "goal_tolerance_m",
+                 "replan_distance_m", "no_goal_timeout_s", "blacklist_radius_m", "view_dwell_s", "plan_resolution"):
+        p[name] = float(p[name])
+        if not p[name] > 0.0:
+            raise ValueError("~%s must be > 0" % name)
+    return p
+
+
+class Latest:
+    def __init__(self):
+        self.msg = None
+
+    def __call__(self, msg):
+        self.msg = msg
+
+
+class SimMav:
+    def __init__(self, p):
+        self.p = p
+        self.world = world_mod.load_world(p["world"])
+        self.camera = camera.DepthCamera(width=p["width"], height=p["height"], hfov_deg=p["hfov_deg"],
+                                         vfov_deg=p["vfov_deg"], min_range=p["min_range"], max_range=p["max_range"],
+                                         noise_stddev=p["noise_stddev"], seed=p["seed"])
+        self.out = FramePublisher(p["map_frame"])
+        srv, front = p["server"].rstrip("/") + "/", p["frontier"].rstrip("/") + "/"
+        self.goal, self.complete = Latest(), Latest()
+        rospy.Subscriber(front + "goal", PoseStamped, self.goal, queue_size=1)
+        rospy.Subscriber(front + "exploration_complete", Bool, self.complete, queue_size=1)
+        self.stats_cond = threading.Condition()
+        self.frontier_stats, self.server_ms = {}, []
+        rospy.Subscriber(front + "stats", FrontierStats, self.on_stats, queue_size=50)
+        rospy.Subscriber(srv + "map_updates", MapUpdate, lambda m: self.server_ms.append(m.insert_ms), queue_size=50)
+        for name in ("get_changes", "save_map"):
+            rospy.wait_for_service(srv + name, 60.0)
+        rospy.wait_for_service(front + "blacklist", 60.0)
+        self.get_changes = rospy.ServiceProxy(srv + "get_changes", conversions.numpy_service(GetChanges),
+                                              persistent=True)
+        self.save_map = rospy.ServiceProxy(srv + "save_map", SaveMap)
+        self.blacklist = rospy.ServiceProxy(front + "blacklist", BlacklistRegion)
+        self.local = None
+        self.pose = np.array(self.world.start, dtype=float)  # x, y, z, yaw
+        self.path, self.planned_goal, self.arrived = None, None, None
+        self.stage_ms = {"render": [], "plan": []}
+        self.stages_frontier = {k: [] for k in ("fetch", "frontier", "clustering", "evaluation", "publish")}
+
+    def on_stats(self, msg):
+        with self.stats_cond:
+            self.frontier_stats.setdefault(msg.header.stamp, msg)
+            self.stats_cond.notify_all()
+
+    def wait_for_frontier(self, stamp):
+        """Lockstep with fbet_frontier too: its goal for this frame comes before its stats."""
+        if not self.out.lockstep:
+            return
+        with self.stats_cond:
+            self.stats_cond.wait_for(lambda: stamp in self.frontier_stats or rospy.is_shutdown(),
+                                     timeout=self.out.lockstep_timeout_s)
+            msg = self.frontier_stats.pop(stamp, None)
+        if msg is not None:
+            for name in self.stages_frontier:
+                self.stages_frontier[name].append(getattr(msg, name + "_ms"))
+
+    def run(self):
+        p, world = self.p, self.world
+        dt = 1.0 / p["rate_hz"]
+        stamp0 = rospy.Time(1.0) if self.out.sim_time else rospy.Time.now()
+        self.out.static_tf_pub.sendTransform(conversions.transform(
+            p["base_frame"], p["optical_frame"], stamp0, (0.0, 0.0, 0.0), camera.Q_BODY_OPTICAL))
+        self.out.wait_for_server()
+        rate = None if self.out.lockstep else rospy.Rate(p["rate_hz"])
+        times, coverage = [], []
+        path_length, collisions, goals, last_goal = 0.0, 0, 0, None
+        free_idx = None
+        wall_start = time.time()
+        stop_reason = "shutdown"
+        for i in range(int(p["time_limit_s"] * p["rate_hz"]) + 1):
+            if rospy.is_shutdown():
+                break
+            t = i * dt
+            stamp = self.out.stamp(stamp0, i, p["rate_hz"])
+            start = time.perf_counter()
+            points = self.camera.render(world, self.pose[:3], self.pose[3])
+            self.stage_ms["render"].append(1e3 * (time.perf_counter() - start))
+            tf = conversions.transform(p["map_frame"], p["base_frame"], stamp, self.pose[:3],
+                                       conversions.yaw_quaternion(self.pose[3]))
+            self.out.publish(stamp, [tf], points, p["optical_frame"], self.camera.width, self.camera.height)
+            self.wait_for_frontier(stamp)
+            answer = self.get_changes(all_known=False)
+            if self.local is None:
+                self.local = planner.LocalMap(world.bounds, answer.resolution)
+                self.planner = planner.Planner(self.local, p["radius"],
+                                               max(1, int(round(p["plan_resolution"] / answer.resolution))))
+                idx, inside = self.local.index(world.free_cell_centers(answer.resolution))
+                free_idx = tuple(idx[inside].T)
+            self.local.apply(answer.points.reshape(-1, 3), np.frombuffer(answer.states, np.uint8), answer.full)
+            # The MAV starts in free space: the camera's blind bubble around the start is free;
+            # afterwards the body sweeps free space that the camera saw from further back.
+            self.local.sweep(self.pose[:3], max(p["radius"], p["min_range"]) if i == 0 else p["radius"])
+            times.append(t)
+            coverage.append(float(np.mean(self.local.states[free_idx] != 0)))
+            if i % int(max(1, 5 * p["rate_hz"])) == 0:
+                rospy.loginfo("t = %6.1f s  coverage %5.1f %%  at (%.2f, %.2f, %.2f)  goals %3d  goal %s", t,
+                              100 * coverage[-1], self.pose[0], self.pose[1], self.pose[2], goals,
+                              "-" if self.goal.msg is None else "(%.2f, %.2f, %.2f)" % (
+                                  self.goal.msg.pose.position.x, self.goal.msg.pose.position.y,
+                                  self.goal.msg.pose.position.z))
+            if self.complete.msg is not None and self.complete.msg.data:
+                stop_reason = "exploration complete"
+                break
+            goal = self.goal.msg
+            if goal is not None:
+                g = np.array([goal.pose.position.x, goal.pose.position.y, goal.pose.position.z])
+                if last_goal is None or np.linalg.norm(g - last_goal) > 1e-6:
+                    goals += 1
+                    last_goal = g
+            if goal is None or (stamp - goal.header.stamp).to_sec() > p["no_goal_timeout_s"]:
+                # No goal yet, or goals stopped coming: hold position, turning in place to look around.
+                if goal is not None:
+                    rospy.logwarn_throttle(10.0, "sim_mav: no goal for %.0f s: holding position" % (
+                        (stamp - goal.header.stamp).to_sec()))
+                self.path = None
+                self.pose[3] += p["yaw_rate"] * dt
+            else:
+                moved, collided = self.step(last_goal, t, dt)
+                path_length += moved
+                collisions += collided
+            if rate is not None:
+                rate.sleep()
+        else:
+            stop_reason = "time limit"
+        self.finish(times, coverage, path_length, goals, stop_reason, collisions, time.time() - wall_start)
+
+    def step(self, goal, t, dt):
+        """Flies one time step towards a view of goal; returns (distance moved, 1 if a collision was
+        stopped)."""
+        p = self.p
+        if self.path is None or np.linalg.norm(goal - self.planned_goal) > p["replan_distance_m"]:
+            self.arrived = None
+            start = time.perf_counter()
+            # A view of the goal from the middle of the camera's depth range, not nearer than 1 m.
+            self.path = self.planner.plan(self.pose[:3], goal, p["min_range"] + 0.3,
+                                          max(p["min_range"] + 0.8, 0.5 * p["max_range"]),
+                                          math.radians(p["vfov_deg"]) / 2.0 * 0.8, p["goal_tolerance_m"])
+            self.stage_ms["plan"].append(1e3 * (time.perf_counter() - start))
+            self.planned_goal = goal
+            if self.path is None:
+                self.report_unreachable(goal, "no path to a view of")
+                return 0.0, 0
+            self.path = self.path[1:] if len(self.path) > 1 else self.path
+        budget, position = p["max_speed"] * dt, self.pose[:3].copy()
+        while budget > 1e-9 and len(self.path):
+            step = self.path[0] - position
+            d = float(np.linalg.norm(step))
+            if d <= budget:
+                position, budget = self.path[0].copy(), budget - d
+                self.path = self.path[1:]
+            else:
+                position, budget = position + step * (budget / d), 0.0
+        # Face the way it flies (the camera sees where it goes), and the goal once there.
+        heading = position - self.pose[:3]
+        to_goal = goal - position
+        arriving = len(self.path) == 0 or np.linalg.norm(self.path[-1] - position) < 0.5
+        target_yaw = math.atan2(to_goal[1], to_goal[0]) if arriving or np.hypot(heading[0], heading[1]) < 1e-6 \
+            else math.atan2(heading[1], heading[0])
+        turn = math.atan2(math.sin(target_yaw - self.pose[3]), math.cos(target_yaw - self.pose[3]))
+        self.pose[3] += float(np.clip(turn, -p["yaw_rate"] * dt, p["yaw_rate"] * dt))
+        if not len(self.path) and abs(turn) < 0.1:
+            # At the view, facing the goal: it should vanish from the frontiers; if it stays, the
+            # camera cannot see it from here.
+            self.arrived = t if self.arrived is None else self.arrived
+            if t - self.arrived > p["view_dwell_s"]:
+                self.report_unreachable(goal, "cannot see")
+                self.path, self.arrived = None, None
+        if self.world.collides(position, p["radius"]) or not self.world.inside_bounds(position):
+            rospy.logerr("sim_mav: collision at (%.2f, %.2f, %.2f): the step is refused", *position)
+            self.path = None
+            return 0.0, 1
+        moved = float(np.linalg.norm(position - self.pose[:3]))
+        self.pose[:3] = position
+        return moved, 0
+
+    def report_unreachable(self, goal, why):
+        rospy.logwarn("sim_mav: %s (%.2f, %.2f, %.2f): blacklisting it", why, *goal)
+        try:
+            self.blacklist(center=Point(*goal), radius=self.p["blacklist_radius_m"])
+        except (rospy.ServiceException, rospy.ROSException) as e:
+            rospy.logwarn("sim_mav: blacklist failed: %s" % e)
+
+    def finish(self, times, coverage, path_length, goals, stop_reason, collisions, wall_s):
+        p = self.p
+        output_dir = os.path.abspath(os.path.expanduser(p["output_dir"]))
+        os.makedirs(output_dir, exist_ok=True)
+        map_file = os.path.join(output_dir, "map.bt")
+        try:
+            saved = self.save_map(path=map_file).success
+        except (rospy.ServiceException, rospy.ROSException):
+            saved = False
+        run = {"world": os.path.splitext(os.path.basename(world_mod.world_path(p["world"])))[0],
+               "strategy": p["strategy"], "times": times, "coverage": coverage, "path_length_m": path_length,
+               "goals": goals, "stop_reason": stop_reason, "collisions": collisions, "wall_s": wall_s,
+               "map_file": map_file if saved else None, "resolution": self.local.resolution if self.local else None,
+               "camera": "%d x %d at %.0f Hz" % (self.camera.width, self.camera.height, p["rate_hz"]),
+               "stages": {"fbet_server": {"insert": self.server_ms}, "fbet_frontier": self.stages_frontier,
+                          "sim_mav": self.stage_ms},
+               "peak_memory_mib": {n: peak_memory_mib("/" + n) for n in ("fbet_server", "fbet_frontier", "sim_mav")}}
+        summary = report.write(output_dir, run)
+        print(summary, flush=True)
+        self.out.finish()
+
+
+def peak_memory_mib(node):
+    """VmHWM of a ROS node's process, asked through its XML-RPC API (the node may run anywhere,
+    but this reads /proc, so only a node on this machine answers)."""
+    try:
+        uri = rosnode.get_api_uri(rosgraph.Master("/sim_mav"), node)
+        _, _, pid = xmlrpc.client.ServerProxy(uri).getPid("/sim_mav")
+        with open("/proc/%d/status" % pid) as f:
+            return next(int(line.split()[1]) / 1024.0 for line in f if line.startswith("VmHWM:"))
+    except (OSError, StopIteration, TypeError, rosnode.ROSNodeIOException, xmlrpc.client.Error):
+        return float("nan")
+
+
+def main():
+    rospy.init_node("sim_mav")
+    try:
+        params = load_params()
+        mav = SimMav(params)
+    except (ValueError, OSError, rospy.ROSException) as e:
+        rospy.logfatal("sim_mav: %s" % e)
+        raise SystemExit(1)
+    mav.run()
+    rospy.signal_shutdown("run complete")
