@@ -10,3 +10,6 @@ float32 frontier_ms         # incremental frontier update (with the get_neighbor
 float32 clustering_ms
 float32 evaluation_ms       # Eq. (1) (with the get_sphere_stats round trip) and goal choice
 float32 publish_ms
+bool has_goal               # this update's decision, for lockstep simulation (also on ~goal)
+geometry_msgs/Pose goal
+bool complete               # exploration complete (also on ~exploration_complete)

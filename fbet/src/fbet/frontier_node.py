@@ -77,9 +77,11 @@ class FrontierNode:
         self.pending = None  # changes fetched but not applied yet (a later call failed)
         self.blacklist = evaluation.Blacklist()
         self.goal = None  # code of the goal cell
+        self.goal_pose = None  # the PoseStamped last published for it
         self.progress = None  # (goal code, best distance, time of the last progress)
         self.complete = None
         self.map_seen = False  # whether the map has known cells
+        self.last_update_time = 0.0  # ROS time of the last map update
         self.last_marker_time = 0.0
         self.tf_buffer = tf2_ros.Buffer()
         self.tf_listener = tf2_ros.TransformListener(self.tf_buffer)
@@ -111,7 +113,7 @@ class FrontierNode:
             self.update(all_known=True)  # a (re)started node rebuilds from the whole map
         rospy.Subscriber(srv + "map_updates", MapUpdate, self.on_map_update, queue_size=1)
         # Between map updates too: the robot moves, and a goal it does not reach must time out.
-        rospy.Timer(rospy.Duration(self.p["idle_update_period_s"]), self.on_map_update)
+        rospy.Timer(rospy.Duration(self.p["idle_update_period_s"]), self.on_idle)
 
     def wait_for_robot_pose(self, timeout_s):
         """Waits (wall time: a simulated clock may not run yet) for the robot's tf, so that the
@@ -153,7 +155,15 @@ class FrontierNode:
 
     def on_map_update(self, _msg):
         with self.lock:
+            self.last_update_time = rospy.get_time()
             self.update(all_known=False)
+
+    def on_idle(self, _event):
+        """Updates when no map update came for idle_update_period_s (clouds stopped)."""
+        with self.lock:
+            if rospy.get_time() - self.last_update_time >= self.p["idle_update_period_s"]:
+                self.last_update_time = rospy.get_time()
+                self.update(all_known=False)
 
     # -- one update: changes, frontiers, clusters, evaluation, publishing --------------------
 
@@ -200,10 +210,13 @@ class FrontierNode:
         t.append(time.perf_counter())
         ms = [1e3 * (b - a) for a, b in zip(t[:-1], t[1:])]
         stats = FrontierStats(header=Header(stamp=self.map_stamp, frame_id=self.p["frame_id"]),
+                              has_goal=self.goal_pose is not None, complete=bool(self.complete),
                               changed_cells=len(codes), checked_cells=len(check),
                               frontier_cells=len(self.tracker.frontiers), new_frontier_cells=len(new),
                               candidates=len(candidates[0]), fetch_ms=ms[0], frontier_ms=ms[1], clustering_ms=ms[2],
                               evaluation_ms=ms[3], publish_ms=ms[4])
+        if self.goal_pose is not None:
+            stats.goal = self.goal_pose.pose
         self.stats_pub.publish(stats)
         rospy.logdebug("fbet_frontier: %d changes, %d frontier cells, %d new; fetch %.2f, frontier %.2f, "
                        "clustering %.2f, evaluation %.2f, publish %.2f ms", len(codes), len(self.tracker.frontiers),
@@ -344,6 +357,7 @@ class FrontierNode:
             if self.candidates_pub.get_num_connections():
                 self.candidates_pub.publish(_candidate_markers(
                     header, self.center(candidates[0]) if len(candidates[0]) else np.zeros((0, 3)), candidates[1], res))
+        self.goal_pose = None
         if self.goal is None:
             self.goal_marker_pub.publish(Marker(header=header, ns="frontier_goal", id=0, action=Marker.DELETE))
             return
@@ -354,6 +368,7 @@ class FrontierNode:
         q = conversions.yaw_quaternion(yaw)
         pose.pose.orientation.x, pose.pose.orientation.y, pose.pose.orientation.z, pose.pose.orientation.w = q
         self.goal_pub.publish(pose)
+        self.goal_pose = pose
         marker = _cube_list(header, "frontier_goal", c[None, :], res, YELLOW)
         marker.type, marker.pose, marker.points = Marker.CUBE, pose.pose, []
         self.goal_marker_pub.publish(marker)

@@ -22,12 +22,13 @@ def stage_stats(values):
 def write(output_dir, run):
     """Writes coverage.csv, report.json, coverage.png and summary.txt; returns the summary text.
 
-    run: dict with world, strategy, times, coverage, path_length_m, goals, stop_reason,
+    run: dict with world, strategy, times, coverage, trajectory (x, y, z, yaw per time), path_length_m, goals, stop_reason,
     collisions, stages {node: {stage: [ms]}}, peak_memory_mib {node: MiB}, map_file, wall_s."""
     os.makedirs(output_dir, exist_ok=True)
     times, coverage = np.asarray(run["times"]), np.asarray(run["coverage"])
-    np.savetxt(os.path.join(output_dir, "coverage.csv"), np.stack([times, coverage], axis=1), delimiter=",",
-               header="sim_time_s,coverage", comments="", fmt="%.3f")
+    poses = np.asarray(run["trajectory"], dtype=float).reshape(-1, 4)
+    np.savetxt(os.path.join(output_dir, "coverage.csv"), np.column_stack([times, coverage, poses]), delimiter=",",
+               header="sim_time_s,coverage,x_m,y_m,z_m,yaw_rad", comments="", fmt="%.4f")
     milestones = {"%d%%" % round(100 * lv): time_to(times, coverage, lv) for lv in (0.90, 0.95, 0.99)}
     stages = {node: {name: stage_stats(v) for name, v in per.items()} for node, per in run["stages"].items()}
     summary = {k: run[k] for k in ("world", "strategy", "path_length_m", "goals", "stop_reason", "collisions",

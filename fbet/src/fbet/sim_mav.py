@@ -15,7 +15,8 @@ import rospy
 from fbet.msg import FrontierStats, MapUpdate
 from fbet.srv import BlacklistRegion, GetChanges, SaveMap
 from geometry_msgs.msg import Point, PoseStamped
-from std_msgs.msg import Bool
+from std_msgs.msg import Bool, ColorRGBA, Header
+from visualization_msgs.msg import Marker
 
 from fbet import camera, conversions, planner, report, world as world_mod
 from fbet.sensor_nodes import FramePublisher
@@ -56,8 +57,9 @@ class SimMav:
         self.out = FramePublisher(p["map_frame"])
         srv, front = p["server"].rstrip("/") + "/", p["frontier"].rstrip("/") + "/"
         self.goal, self.complete = Latest(), Latest()
-        rospy.Subscriber(front + "goal", PoseStamped, self.goal, queue_size=1)
-        rospy.Subscriber(front + "exploration_complete", Bool, self.complete, queue_size=1)
+        if not self.out.lockstep:  # in lockstep, each frame's FrontierStats carries its decision
+            rospy.Subscriber(front + "goal", PoseStamped, self.goal, queue_size=1)
+            rospy.Subscriber(front + "exploration_complete", Bool, self.complete, queue_size=1)
         self.stats_cond = threading.Condition()
         self.frontier_stats, self.server_ms = {}, []
         rospy.Subscriber(front + "stats", FrontierStats, self.on_stats, queue_size=50)
@@ -69,6 +71,8 @@ class SimMav:
                                               persistent=True)
         self.save_map = rospy.ServiceProxy(srv + "save_map", SaveMap)
         self.blacklist = rospy.ServiceProxy(front + "blacklist", BlacklistRegion)
+        self.frontier_alive = True
+        self.path_pub = rospy.Publisher("~path", Marker, queue_size=1, latch=True)
         self.local = None
         self.pose = np.array(self.world.start, dtype=float)  # x, y, z, yaw
         self.path, self.planned_goal, self.arrived = None, None, None
@@ -81,14 +85,21 @@ class SimMav:
             self.stats_cond.notify_all()
 
     def wait_for_frontier(self, stamp):
-        """Lockstep with fbet_frontier too: its goal for this frame comes before its stats."""
+        """Lockstep with fbet_frontier too (its goal for this frame comes before its stats), while it
+        answers: once it has not, only a moment per frame, so that a dead node stalls nothing."""
         if not self.out.lockstep:
             return
         with self.stats_cond:
             self.stats_cond.wait_for(lambda: stamp in self.frontier_stats or rospy.is_shutdown(),
-                                     timeout=self.out.lockstep_timeout_s)
+                                     timeout=self.out.lockstep_timeout_s if self.frontier_alive else 0.05)
             msg = self.frontier_stats.pop(stamp, None)
+        if self.frontier_alive and msg is None:
+            rospy.logwarn("sim_mav: no answer from fbet_frontier for the frame at t = %.2f" % stamp.to_sec())
+        self.frontier_alive = msg is not None
         if msg is not None:
+            # This frame's decision, rather than whatever came last on the goal topics.
+            self.goal.msg = PoseStamped(header=msg.header, pose=msg.goal) if msg.has_goal else self.goal.msg
+            self.complete.msg = Bool(msg.complete)
             for name in self.stages_frontier:
                 self.stages_frontier[name].append(getattr(msg, name + "_ms"))
 
@@ -100,7 +111,7 @@ class SimMav:
             p["base_frame"], p["optical_frame"], stamp0, (0.0, 0.0, 0.0), camera.Q_BODY_OPTICAL))
         self.out.wait_for_server()
         rate = None if self.out.lockstep else rospy.Rate(p["rate_hz"])
-        times, coverage = [], []
+        times, coverage, trajectory = [], [], []
         path_length, collisions, goals, last_goal = 0.0, 0, 0, None
         free_idx = None
         wall_start = time.time()
@@ -130,6 +141,7 @@ class SimMav:
             self.local.sweep(self.pose[:3], max(p["radius"], p["min_range"]) if i == 0 else p["radius"])
             times.append(t)
             coverage.append(float(np.mean(self.local.states[free_idx] != 0)))
+            trajectory.append(self.pose.copy())
             if i % int(max(1, 5 * p["rate_hz"])) == 0:
                 rospy.loginfo("t = %6.1f s  coverage %5.1f %%  at (%.2f, %.2f, %.2f)  goals %3d  goal %s", t,
                               100 * coverage[-1], self.pose[0], self.pose[1], self.pose[2], goals,
@@ -160,7 +172,7 @@ class SimMav:
                 rate.sleep()
         else:
             stop_reason = "time limit"
-        self.finish(times, coverage, path_length, goals, stop_reason, collisions, time.time() - wall_start)
+        self.finish(times, coverage, trajectory, path_length, goals, stop_reason, collisions, time.time() - wall_start)
 
     def step(self, goal, t, dt):
         """Flies one time step towards a view of goal; returns (distance moved, 1 if a collision was
@@ -179,6 +191,7 @@ class SimMav:
                 self.report_unreachable(goal, "no path to a view of")
                 return 0.0, 0
             self.path = self.path[1:] if len(self.path) > 1 else self.path
+            self.publish_path()
         budget, position = p["max_speed"] * dt, self.pose[:3].copy()
         while budget > 1e-9 and len(self.path):
             step = self.path[0] - position
@@ -211,6 +224,14 @@ class SimMav:
         self.pose[:3] = position
         return moved, 0
 
+    def publish_path(self):
+        m = Marker(header=Header(stamp=rospy.Time.now(), frame_id=self.p["map_frame"]), ns="sim_mav_path",
+                   type=Marker.LINE_STRIP, action=Marker.ADD, color=ColorRGBA(0.0, 1.0, 1.0, 1.0))
+        m.pose.orientation.w = 1.0
+        m.scale.x = 0.03
+        m.points = [Point(*q) for q in np.vstack([self.pose[:3], self.path]).tolist()]
+        self.path_pub.publish(m)
+
     def report_unreachable(self, goal, why):
         rospy.logwarn("sim_mav: %s (%.2f, %.2f, %.2f): blacklisting it", why, *goal)
         try:
@@ -218,7 +239,7 @@ class SimMav:
         except (rospy.ServiceException, rospy.ROSException) as e:
             rospy.logwarn("sim_mav: blacklist failed: %s" % e)
 
-    def finish(self, times, coverage, path_length, goals, stop_reason, collisions, wall_s):
+    def finish(self, times, coverage, trajectory, path_length, goals, stop_reason, collisions, wall_s):
         p = self.p
         output_dir = os.path.abspath(os.path.expanduser(p["output_dir"]))
         os.makedirs(output_dir, exist_ok=True)
@@ -228,7 +249,8 @@ class SimMav:
         except (rospy.ServiceException, rospy.ROSException):
             saved = False
         run = {"world": os.path.splitext(os.path.basename(world_mod.world_path(p["world"])))[0],
-               "strategy": p["strategy"], "times": times, "coverage": coverage, "path_length_m": path_length,
+               "strategy": p["strategy"], "times": times, "coverage": coverage, "trajectory": trajectory,
+               "path_length_m": path_length,
                "goals": goals, "stop_reason": stop_reason, "collisions": collisions, "wall_s": wall_s,
                "map_file": map_file if saved else None, "resolution": self.local.resolution if self.local else None,
                "camera": "%d x %d at %.0f Hz" % (self.camera.width, self.camera.height, p["rate_hz"]),

@@ -1,0 +1,81 @@
+#!/usr/bin/python3
+"""Closed-loop exploration, through the real launch file and nodes: the small room is explored to
+95 % with no collision within a bounded simulated time, the same seed gives the same run, and the
+MAV holds its position when fbet_frontier's goals stop."""
+import json
+import os
+import subprocess
+import tempfile
+import threading
+import time
+import unittest
+
+import numpy as np
+import rosnode
+import rospy
+import rostest
+from rosgraph_msgs.msg import Clock
+
+
+def explore(output_dir, *args):
+    """Runs explore_sim.launch on the small room to its end; returns (report, coverage.csv rows)."""
+    cmd = ["roslaunch", "fbet", "explore_sim.launch", "world:=small_room", "output_dir:=" + output_dir] + list(args)
+    with open(os.path.join(output_dir, "roslaunch.log"), "w") as log:
+        subprocess.run(cmd, stdout=log, stderr=subprocess.STDOUT, timeout=600, check=False)
+    with open(os.path.join(output_dir, "report.json")) as f:
+        report = json.load(f)
+    return report, np.loadtxt(os.path.join(output_dir, "coverage.csv"), delimiter=",", skiprows=1)
+
+
+class ExploreSim(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        rospy.init_node("test_explore_sim")
+        cls.dirs = [tempfile.mkdtemp(prefix="fbet_explore_") for _ in range(2)]
+        cls.runs = [explore(d, "time_limit_s:=150") for d in cls.dirs]
+
+    def test_small_room_is_explored_to_95_percent_without_collisions(self):
+        report, rows = self.runs[0]
+        self.assertEqual(report["collisions"], 0)
+        self.assertGreaterEqual(report["final_coverage"], 0.95)
+        self.assertIsNotNone(report["time_to"]["95%"])
+        self.assertLessEqual(report["time_to"]["95%"], 150.0)
+        self.assertGreater(report["path_length_m"], 1.0)
+        for name in ("map.bt", "coverage.png", "summary.txt"):
+            self.assertGreater(os.path.getsize(os.path.join(self.dirs[0], name)), 100, name)
+        # Coverage never decreases: cells once known stay known.
+        self.assertTrue(np.all(np.diff(rows[:, 1]) >= -1e-9))
+        # The MAV stayed inside the room's bounds.
+        self.assertTrue(np.all((rows[:, 2:5] >= [0, 0, 0]) & (rows[:, 2:5] <= [4.0, 3.0, 2.4])))
+
+    def test_the_same_seed_gives_the_same_run(self):
+        (a, rows_a), (b, rows_b) = self.runs
+        np.testing.assert_array_equal(rows_a, rows_b)
+        self.assertEqual(a["goals"], b["goals"])
+
+    def test_the_mav_holds_its_position_when_goals_stop(self):
+        out = tempfile.mkdtemp(prefix="fbet_explore_")
+        clock = {"t": 0.0}
+        sub = rospy.Subscriber("/clock", Clock, lambda m: clock.update(t=m.clock.to_sec()))
+        killed = {}
+
+        def kill_frontier():
+            while clock["t"] < 15.0:
+                time.sleep(0.05)
+            killed["t"] = clock["t"]
+            rosnode.kill_nodes(["/fbet_frontier"])
+
+        killer = threading.Thread(target=kill_frontier, daemon=True)
+        killer.start()
+        report, rows = explore(out, "time_limit_s:=45")
+        sub.unregister()
+        self.assertIn("t", killed)
+        self.assertEqual(report["collisions"], 0)
+        # Clock starts at 1 s; the MAV holds once no goal came for no_goal_timeout_s (10 s).
+        after = rows[rows[:, 0] >= killed["t"] - 1.0 + 10.5]
+        self.assertGreater(len(after), 50)
+        self.assertEqual(np.ptp(after[:, 2:5], axis=0).max(), 0.0)
+
+
+if __name__ == "__main__":
+    rostest.rosrun("fbet", "explore_sim", ExploreSim)
