@@ -62,6 +62,7 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(test/tum_mapping.test)
   add_rostest(test/sim_frontier.test)
   add_rostest(test/explore_sim.test)
+  add_rostest(test/rviz.test)
 
   find_package(roslaunch REQUIRED)
   roslaunch_add_file_check(launch USE_TEST_DEPENDENCIES)

@@ -19,12 +19,14 @@
   <arg name="min_cluster_size" default="5" doc="smaller frontier clusters are ignored, cells"/>
   <arg name="realtime" default="false" doc="run in wall-clock time instead of lockstep simulated time"/>
   <arg name="output_dir" default="$(optenv PWD /tmp)/fbet_output" doc="where the report goes"/>
+  <arg name="marker_max_z" default="2.9" doc="cells above are left out of the map markers (the ceiling), m"/>
   <arg name="rviz" default="false"/>
 
   <param name="/use_sim_time" value="$(eval not realtime)"/>
   <!-- The world's bounds become fbet_frontier's exploration box (~bounds). -->
   <rosparam command="load" file="$(arg world_file)" ns="fbet_frontier"/>
   <param name="fbet_frontier/goal_timeout_s" value="20.0"/>
+  <param name="fbet_server/occupancy_max_z" value="$(arg marker_max_z)"/>
   <param name="fbet_frontier/min_cluster_size" value="$(arg min_cluster_size)"/>
   <include file="$(find fbet)/launch/fbet.launch">
     <arg name="cloud_in" value="camera/depth/points"/>

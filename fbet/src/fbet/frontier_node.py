@@ -369,7 +369,7 @@ class FrontierNode:
         pose.pose.orientation.x, pose.pose.orientation.y, pose.pose.orientation.z, pose.pose.orientation.w = q
         self.goal_pub.publish(pose)
         self.goal_pose = pose
-        marker = _cube_list(header, "frontier_goal", c[None, :], res, YELLOW)
+        marker = _cube_list(header, "frontier_goal", c[None, :], 2.0 * res, YELLOW)  # twice a cell: it stands out
         marker.type, marker.pose, marker.points = Marker.CUBE, pose.pose, []
         self.goal_marker_pub.publish(marker)
 

@@ -1,0 +1,71 @@
+#!/usr/bin/python3
+"""rviz with fbet.rviz under Xvfb during a short simulated exploration: a screenshot shows blue
+(occupied), red (frontier) and yellow (goal) cells."""
+import os
+import subprocess
+import tempfile
+import time
+import unittest
+
+import numpy as np
+import rosnode
+import rospy
+import rostest
+from PIL import Image
+from rosgraph_msgs.msg import Clock
+
+
+def free_display():
+    n = 90
+    while os.path.exists("/tmp/.X11-unix/X%d" % n) or os.path.exists("/tmp/.X%d-lock" % n):
+        n += 1
+    return ":%d" % n
+
+
+def colour_counts(path):
+    rgb = np.asarray(Image.open(path).convert("RGB")).astype(int)
+    r, g, b = rgb[..., 0], rgb[..., 1], rgb[..., 2]
+    return {"blue": int(np.sum((b > 120) & (r < 60) & (g < 60))),
+            "red": int(np.sum((r > 120) & (g < 60) & (b < 60))),
+            "yellow": int(np.sum((r > 120) & (g > 120) & (b < 60)))}
+
+
+class Rviz(unittest.TestCase):
+    def test_screenshot_shows_occupied_frontier_and_goal_cells(self):
+        rospy.init_node("test_rviz")
+        out = os.environ.get("FBET_SCREENSHOT_DIR") or tempfile.mkdtemp(prefix="fbet_rviz_")
+        shot = os.path.join(out, "rviz.png")
+        display = free_display()
+        env = dict(os.environ, DISPLAY=display)
+        procs = [subprocess.Popen(["Xvfb", display, "-screen", "0", "1200x800x24", "-nolisten", "tcp"])]
+        try:
+            time.sleep(1.0)
+            config = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "rviz", "fbet.rviz")
+            procs.append(subprocess.Popen(["rviz", "-d", config], env=env, stdout=subprocess.DEVNULL,
+                                          stderr=subprocess.DEVNULL))
+            deadline = time.time() + 60
+            while not any(n.startswith("/rviz") for n in rosnode.get_node_names()) and time.time() < deadline:
+                time.sleep(0.2)
+            clock = {"t": 0.0}
+            rospy.Subscriber("/clock", Clock, lambda m: clock.update(t=m.clock.to_sec()))
+            procs.append(subprocess.Popen(
+                ["roslaunch", "fbet", "explore_sim.launch", "world:=small_room", "time_limit_s:=90",
+                 "marker_max_z:=2.3", "output_dir:=" + tempfile.mkdtemp(prefix="fbet_rviz_run_")],
+                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+            while clock["t"] < 60.0 and time.time() < deadline + 240:
+                time.sleep(0.1)
+            time.sleep(4.0)  # let rviz draw the latest markers
+            subprocess.run(["import", "-window", "root", "-display", display, shot], check=True)
+        finally:
+            for p in reversed(procs):
+                p.terminate()
+                p.wait()
+        counts = colour_counts(shot)
+        rospy.loginfo("screenshot %s: %s", shot, counts)
+        self.assertGreater(counts["blue"], 2000, counts)
+        self.assertGreater(counts["red"], 50, counts)
+        self.assertGreater(counts["yellow"], 4, counts)
+
+
+if __name__ == "__main__":
+    rostest.rosrun("fbet", "rviz", Rviz)
