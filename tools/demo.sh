@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs what fbet needs, builds it, and runs the main job on the built-in default: the simulated
-# RGB-D camera flies its scripted path through the office world while fbet_server maps it; the map
-# and a summary go to ./fbet_output (or OUTPUT_DIR). Extra arguments go to roslaunch.
+# MAV explores the office world with fbet (fbet_server, fbet_frontier) until exploration is complete
+# or 300 s of simulated time pass; the report goes to ./fbet_output (or OUTPUT_DIR). Extra arguments
+# go to roslaunch (e.g. world:=meeting_room strategy:=nearest rviz:=true).
 set -euo pipefail
 repo="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 source "$repo/tools/ros_env.sh"
@@ -12,4 +13,4 @@ bash "$repo/tools/build.sh" > "$repo/ws/build.log" 2>&1 || { tail -n 40 "$repo/w
 set +u
 source "$repo/ws/devel/setup.bash"
 set -u
-exec roslaunch fbet sim_mapping.launch output_dir:="$output" "$@"
+exec roslaunch fbet explore_sim.launch world:=office time_limit_s:=300 output_dir:="$output" "$@"

@@ -72,6 +72,21 @@ class Planner:
         # The distance is to the nearest blocked cell's centre; the wall is half a cell nearer.
         return clearance - 0.5 * self.resolution >= self.radius
 
+    def sees(self, viewpoints, goal):
+        """Which viewpoints see goal: every map cell on the segment, but the goal's own and its
+        neighbours', is known free (or swept)."""
+        m = self.map
+        length = np.linalg.norm(goal - viewpoints, axis=1)
+        steps = int(np.ceil(length.max() / (0.5 * m.resolution))) if len(length) else 0
+        f = np.linspace(0.0, 1.0, max(steps, 2))
+        samples = viewpoints[:, None, :] + f[None, :, None] * (goal - viewpoints)[:, None, :]
+        near_goal = (1.0 - f)[None, :] * length[:, None] <= 1.5 * m.resolution
+        idx, inside = m.index(samples.reshape(-1, 3))
+        clear = np.zeros(len(idx), dtype=bool)
+        i = idx[inside]
+        clear[inside] = (m.states[i[:, 0], i[:, 1], i[:, 2]] == frontier.FREE) | m.swept[i[:, 0], i[:, 1], i[:, 2]]
+        return np.all(clear.reshape(samples.shape[:2]) | near_goal, axis=1)
+
     def plan(self, start, goal, view_min, view_max, half_vfov, tolerance):
         """Waypoints (N x 3, m) from start to the nearest (by path length) reachable safe cell from
         which a level camera sees goal: horizontally view_min..view_max (m) away, within half_vfov
@@ -106,6 +121,7 @@ class Planner:
         horizontal = np.hypot(offset[:, 0], offset[:, 1])
         views = np.isfinite(dist) & (horizontal >= view_min) & (horizontal <= view_max) & \
             (np.abs(offset[:, 2]) <= horizontal * np.tan(half_vfov))
+        views[views] = self.sees(centers[views], np.asarray(goal, dtype=float))
         if views.any():
             best = int(np.argmin(np.where(views, dist, np.inf)))
         else:

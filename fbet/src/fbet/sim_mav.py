@@ -28,11 +28,13 @@ def load_params(get=rospy.get_param):
         ("min_range", 0.5), ("max_range", 4.0), ("noise_stddev", 0.0), ("seed", 0), ("rate_hz", 10.0),
         ("max_speed", 0.5), ("yaw_rate", 0.75), ("radius", 0.2), ("time_limit_s", 300.0),
         ("goal_tolerance_m", 1.0), ("replan_distance_m", 0.5), ("no_goal_timeout_s", 10.0),
-        ("blacklist_radius_m", 0.5), ("view_dwell_s", 2.0), ("plan_resolution", 0.1), ("output_dir", "fbet_output"),
+        ("blacklist_radius_m", 0.5), ("view_dwell_s", 2.0), ("view_min_m", 0.8), ("view_max_m", 2.0),
+        ("plan_resolution", 0.1), ("output_dir", "fbet_output"),
         ("strategy", "fbet"), ("map_frame", "map"), ("base_frame", "base_link"),
         ("optical_frame", "camera_depth_optical_frame"), ("server", "fbet_server"), ("frontier", "fbet_frontier"))}
     for name in ("rate_hz", "max_speed", "yaw_rate", "radius", "time_limit_s", "goal_tolerance_m",
-                 "replan_distance_m", "no_goal_timeout_s", "blacklist_radius_m", "view_dwell_s", "plan_resolution"):
+                 "replan_distance_m", "no_goal_timeout_s", "blacklist_radius_m", "view_dwell_s", "view_min_m",
+                 "view_max_m", "plan_resolution"):
         p[name] = float(p[name])
         if not p[name] > 0.0:
             raise ValueError("~%s must be > 0" % name)
@@ -181,14 +183,13 @@ class SimMav:
         if self.path is None or np.linalg.norm(goal - self.planned_goal) > p["replan_distance_m"]:
             self.arrived = None
             start = time.perf_counter()
-            # A view of the goal from the middle of the camera's depth range, not nearer than 1 m.
-            self.path = self.planner.plan(self.pose[:3], goal, p["min_range"] + 0.3,
-                                          max(p["min_range"] + 0.8, 0.5 * p["max_range"]),
+            # A view of the goal within the camera's depth range and (with a margin) its vertical field.
+            self.path = self.planner.plan(self.pose[:3], goal, p["view_min_m"], p["view_max_m"],
                                           math.radians(p["vfov_deg"]) / 2.0 * 0.8, p["goal_tolerance_m"])
             self.stage_ms["plan"].append(1e3 * (time.perf_counter() - start))
             self.planned_goal = goal
             if self.path is None:
-                self.report_unreachable(goal, "no path to a view of")
+                self.report_unreachable(goal, "no path to a view of", p["blacklist_radius_m"])
                 return 0.0, 0
             self.path = self.path[1:] if len(self.path) > 1 else self.path
             self.publish_path()
@@ -214,7 +215,7 @@ class SimMav:
             # camera cannot see it from here.
             self.arrived = t if self.arrived is None else self.arrived
             if t - self.arrived > p["view_dwell_s"]:
-                self.report_unreachable(goal, "cannot see")
+                self.report_unreachable(goal, "cannot see", 2.0 * self.local.resolution)
                 self.path, self.arrived = None, None
         if self.world.collides(position, p["radius"]) or not self.world.inside_bounds(position):
             rospy.logerr("sim_mav: collision at (%.2f, %.2f, %.2f): the step is refused", *position)
@@ -232,10 +233,10 @@ class SimMav:
         m.points = [Point(*q) for q in np.vstack([self.pose[:3], self.path]).tolist()]
         self.path_pub.publish(m)
 
-    def report_unreachable(self, goal, why):
-        rospy.logwarn("sim_mav: %s (%.2f, %.2f, %.2f): blacklisting it", why, *goal)
+    def report_unreachable(self, goal, why, radius):
+        rospy.logwarn("sim_mav: %s (%.2f, %.2f, %.2f): blacklisting %.2f m around it", why, *goal, radius)
         try:
-            self.blacklist(center=Point(*goal), radius=self.p["blacklist_radius_m"])
+            self.blacklist(center=Point(*goal), radius=radius)
         except (rospy.ServiceException, rospy.ROSException) as e:
             rospy.logwarn("sim_mav: blacklist failed: %s" % e)
 
