@@ -14,7 +14,7 @@ for world in ${worlds[@]}; do
   for strategy in fbet nearest gain; do
     dir="$out/${world}_${strategy}"
     mkdir -p "$dir"
-    roslaunch fbet explore_sim.launch world:="$world" strategy:="$strategy" time_limit_s:=400 \
+    roslaunch fbet explore_sim.launch world:="$world" strategy:="$strategy" time_limit_s:=300 \
       output_dir:="$dir" > "$dir/roslaunch.log" 2>&1 || true
   done
 done

@@ -49,10 +49,8 @@ def tum_frames(directory):
     seq = TumSequence(directory)
     frames = []
     for i in range(len(seq)):
-        _, t, (x, y, z, w) = seq.pose(i)
-        r = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                      [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                      [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+        _, t, q = seq.pose(i)
+        r = camera.quaternion_matrix(q)
         points, _ = seq.points(i)
         frames.append((t, points @ r.T + t))
     return frames

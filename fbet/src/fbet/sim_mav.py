@@ -26,12 +26,15 @@ def load_params(get=rospy.get_param):
     p = {name: get("~" + name, default) for name, default in (
         ("world", "office"), ("width", 160), ("height", 120), ("hfov_deg", 58.0), ("vfov_deg", 45.0),
         ("min_range", 0.5), ("max_range", 4.0), ("noise_stddev", 0.0), ("seed", 0), ("rate_hz", 10.0),
-        ("max_speed", 0.5), ("yaw_rate", 0.75), ("radius", 0.2), ("time_limit_s", 300.0),
+        ("max_speed", 0.5), ("yaw_rate", 0.75), ("radius", 0.2), ("clearance_margin_m", 0.1), ("time_limit_s", 300.0),
         ("goal_tolerance_m", 1.0), ("replan_distance_m", 0.5), ("no_goal_timeout_s", 10.0),
         ("blacklist_radius_m", 0.5), ("view_dwell_s", 2.0), ("view_min_m", 0.8), ("view_max_m", 2.0),
         ("plan_resolution", 0.1), ("output_dir", "fbet_output"),
         ("strategy", "fbet"), ("map_frame", "map"), ("base_frame", "base_link"),
         ("optical_frame", "camera_depth_optical_frame"), ("server", "fbet_server"), ("frontier", "fbet_frontier"))}
+    p["clearance_margin_m"] = float(p["clearance_margin_m"])
+    if p["clearance_margin_m"] < 0.0:
+        raise ValueError("~clearance_margin_m must be >= 0")
     for name in ("rate_hz", "max_speed", "yaw_rate", "radius", "time_limit_s", "goal_tolerance_m",
                  "replan_distance_m", "no_goal_timeout_s", "blacklist_radius_m", "view_dwell_s", "view_min_m",
                  "view_max_m", "plan_resolution"):
@@ -133,7 +136,8 @@ class SimMav:
             answer = self.get_changes(all_known=False)
             if self.local is None:
                 self.local = planner.LocalMap(world.bounds, answer.resolution)
-                self.planner = planner.Planner(self.local, p["radius"],
+                # Plan with a margin: thin things seen edge-on may be missing from the map.
+                self.planner = planner.Planner(self.local, p["radius"] + p["clearance_margin_m"],
                                                max(1, int(round(p["plan_resolution"] / answer.resolution))))
                 idx, inside = self.local.index(world.free_cell_centers(answer.resolution))
                 free_idx = tuple(idx[inside].T)
@@ -219,6 +223,7 @@ class SimMav:
                 self.path, self.arrived = None, None
         if self.world.collides(position, p["radius"]) or not self.world.inside_bounds(position):
             rospy.logerr("sim_mav: collision at (%.2f, %.2f, %.2f): the step is refused", *position)
+            self.report_unreachable(goal, "collided on the way to", p["blacklist_radius_m"])
             self.path = None
             return 0.0, 1
         moved = float(np.linalg.norm(position - self.pose[:3]))

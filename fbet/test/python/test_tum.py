@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from conftest import SHARED
+from fbet import camera
 from fbet.tum import TumSequence, read_intrinsics
 
 CABINET = os.path.join(SHARED, "data", "tum_fr3_cabinet")
@@ -41,11 +42,8 @@ def test_points_are_metric_with_nan_for_missing_depth(seq):
 def test_world_floor_is_near_zero(seq):
     """With the ground-truth pose, the lowest returns lie on the floor at z = 0."""
     points, _ = seq.points(10, step=4)
-    _, t, (x, y, z, w) = seq.pose(10)
-    r = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                  [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                  [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
-    world = points[np.isfinite(points[:, 2])] @ r.T + t
+    _, t, q = seq.pose(10)
+    world = points[np.isfinite(points[:, 2])] @ camera.quaternion_matrix(q).T + t
     assert abs(np.percentile(world[:, 2], 5)) < 0.1
 
 

@@ -86,11 +86,9 @@ def test_depth_noise_is_seeded():
 
 
 def test_body_optical_quaternion_matches_the_matrix():
-    x, y, z, w = camera.Q_BODY_OPTICAL
-    m = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                  [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                  [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
-    np.testing.assert_allclose(m, camera.R_BODY_OPTICAL, atol=1e-12)
+    np.testing.assert_allclose(camera.quaternion_matrix(camera.Q_BODY_OPTICAL), camera.R_BODY_OPTICAL, atol=1e-12)
+    np.testing.assert_allclose(camera.quaternion_matrix((0, 0, np.sin(0.3), np.cos(0.3))), camera.yaw_matrix(0.6),
+                               atol=1e-12)
 
 
 def test_sampled_path_respects_speed_and_yaw_rate():
