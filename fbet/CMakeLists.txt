@@ -64,6 +64,11 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(test/explore_sim.test)
   add_rostest(test/rviz.test)
 
+  # Each launch file here; launch/examples name driver and SLAM packages fbet does not depend on,
+  # test/python/test_example_launch_files.py checks those.
   find_package(roslaunch REQUIRED)
-  roslaunch_add_file_check(launch USE_TEST_DEPENDENCIES)
+  file(GLOB launch_files launch/*.launch)
+  foreach(launch_file ${launch_files})
+    roslaunch_add_file_check(${launch_file} USE_TEST_DEPENDENCIES)
+  endforeach()
 endif()

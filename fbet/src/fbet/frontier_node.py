@@ -226,11 +226,17 @@ class FrontierNode:
         return grid.centers_of(frontier.keys_from_codes(np.atleast_1d(codes)), self.tracker.resolution)
 
     def robot_position(self):
+        """P_O: the robot's position when the newest cloud in the map was taken (its tf may still
+        be on its way: a short wall-time wait), else the latest known."""
+        frame, robot = self.p["frame_id"], self.p["robot_frame"]
+        deadline = time.monotonic() + 0.2
+        while not self.tf_buffer.can_transform(frame, robot, self.map_stamp) and time.monotonic() < deadline:
+            time.sleep(0.002)
         try:
-            tf = self.tf_buffer.lookup_transform(self.p["frame_id"], self.p["robot_frame"], rospy.Time(0))
+            stamp = self.map_stamp if self.tf_buffer.can_transform(frame, robot, self.map_stamp) else rospy.Time(0)
+            tf = self.tf_buffer.lookup_transform(frame, robot, stamp)
         except (tf2_ros.LookupException, tf2_ros.ConnectivityException, tf2_ros.ExtrapolationException) as e:
-            rospy.logwarn_throttle(5.0, "fbet_frontier: no transform from %s to %s: %s" % (
-                self.p["robot_frame"], self.p["frame_id"], e))
+            rospy.logwarn_throttle(5.0, "fbet_frontier: no transform from %s to %s: %s" % (robot, frame, e))
             return None
         v = tf.transform.translation
         return np.array([v.x, v.y, v.z])
