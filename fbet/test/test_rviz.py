@@ -1,6 +1,7 @@
 #!/usr/bin/python3
 """rviz with fbet.rviz under Xvfb during a short simulated exploration: a screenshot shows blue
-(occupied), red (frontier) and yellow (goal) cells."""
+(occupied), red (frontier) and yellow (goal) cells. The simulation runs in real time, so that the
+screenshot catches the exploration in progress however fast this machine runs a lockstep one."""
 import os
 import subprocess
 import tempfile
@@ -12,7 +13,7 @@ import rosnode
 import rospy
 import rostest
 from PIL import Image
-from rosgraph_msgs.msg import Clock
+from geometry_msgs.msg import PoseStamped
 
 
 def free_display():
@@ -46,22 +47,29 @@ class Rviz(unittest.TestCase):
             deadline = time.time() + 60
             while not any(n.startswith("/rviz") for n in rosnode.get_node_names()) and time.time() < deadline:
                 time.sleep(0.2)
-            clock = {"t": 0.0}
-            rospy.Subscriber("/clock", Clock, lambda m: clock.update(t=m.clock.to_sec()))
+            goals = []
+            rospy.Subscriber("/fbet_frontier/goal", PoseStamped, goals.append)
             procs.append(subprocess.Popen(
-                ["roslaunch", "fbet", "explore_sim.launch", "world:=small_room", "time_limit_s:=90",
-                 "marker_max_z:=2.3", "output_dir:=" + tempfile.mkdtemp(prefix="fbet_rviz_run_")],
+                ["roslaunch", "fbet", "explore_sim.launch", "world:=small_room", "realtime:=true",
+                 "time_limit_s:=120", "marker_max_z:=2.3", "output_dir:=" + tempfile.mkdtemp(prefix="fbet_rviz_run_")],
                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
-            while clock["t"] < 60.0 and time.time() < deadline + 240:
+            deadline = time.time() + 120
+            while not goals and time.time() < deadline:
                 time.sleep(0.1)
-            time.sleep(4.0)  # let rviz draw the latest markers
-            subprocess.run(["import", "-window", "root", "-display", display, shot], check=True)
+            self.assertTrue(goals, "no goal from fbet_frontier")
+            # The goal may hide behind cells from rviz's fixed view: look every few seconds while
+            # the room is being explored.
+            for _ in range(12):
+                time.sleep(5.0)
+                subprocess.run(["import", "-window", "root", "-display", display, shot], check=True)
+                counts = colour_counts(shot)
+                rospy.loginfo("screenshot %s: %s", shot, counts)
+                if counts["blue"] > 2000 and counts["red"] > 50 and counts["yellow"] > 4:
+                    break
         finally:
             for p in reversed(procs):
                 p.terminate()
                 p.wait()
-        counts = colour_counts(shot)
-        rospy.loginfo("screenshot %s: %s", shot, counts)
         self.assertGreater(counts["blue"], 2000, counts)
         self.assertGreater(counts["red"], 50, counts)
         self.assertGreater(counts["yellow"], 4, counts)
