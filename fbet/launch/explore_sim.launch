@@ -9,6 +9,8 @@
   <arg name="width" default="160" doc="camera image width, px"/>
   <arg name="height" default="120" doc="camera image height, px"/>
   <arg name="rate_hz" default="10.0" doc="camera frame rate, Hz"/>
+  <arg name="camera_max_range" default="8.0" doc="farthest depth the camera returns, m"/>
+  <arg name="max_range" default="4.0" doc="sensor_model/max_range: longer rays only clear free space up to it, m"/>
   <arg name="time_limit_s" default="600.0" doc="simulated time limit, s"/>
   <arg name="seed" default="0" doc="seed of the depth noise"/>
   <arg name="noise_stddev" default="0.0" doc="depth noise at 1 m, m"/>
@@ -31,6 +33,7 @@
   <include file="$(find fbet)/launch/fbet.launch">
     <arg name="cloud_in" value="camera/depth/points"/>
     <arg name="resolution" value="$(arg resolution)"/>
+    <arg name="max_range" value="$(arg max_range)"/>
     <arg name="strategy" value="$(arg strategy)"/>
     <arg name="sphere_radius_m" value="$(arg sphere_radius_m)"/>
     <arg name="rviz" value="$(arg rviz)"/>
@@ -41,6 +44,7 @@
     <param name="width" value="$(arg width)"/>
     <param name="height" value="$(arg height)"/>
     <param name="rate_hz" value="$(arg rate_hz)"/>
+    <param name="max_range" value="$(arg camera_max_range)"/>
     <param name="time_limit_s" value="$(arg time_limit_s)"/>
     <param name="seed" value="$(arg seed)"/>
     <param name="noise_stddev" value="$(arg noise_stddev)"/>

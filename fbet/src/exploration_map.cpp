@@ -205,6 +205,20 @@ bool ExplorationMap::keyOf(const octomap::point3d& p, OcTreeKey* key) const {
   return tree_->coordToKeyChecked(p, *key);
 }
 
+bool ExplorationMap::cellsInBox(const octomap::point3d& min, const octomap::point3d& max, KeyBox* box) const {
+  // Key k's centre is (k - 32768 + 0.5) * resolution.
+  const double offset = double(int64_t(1) << (kDepth - 1)) - 0.5;
+  for (int a = 0; a < 3; ++a) {
+    const double lo = std::ceil(min(a) / config_.resolution + offset);
+    const double hi = std::floor(max(a) / config_.resolution + offset);
+    if (!(std::isfinite(lo) && std::isfinite(hi))) return false;
+    box->lo[a] = static_cast<int64_t>(std::max(lo, 0.0));
+    box->hi[a] = static_cast<int64_t>(std::min(hi, 65535.0));
+    if (box->hi[a] < box->lo[a]) return false;
+  }
+  return true;
+}
+
 octomap::point3d ExplorationMap::centerOf(const OcTreeKey& key) const {
   return tree_->keyToCoord(key);
 }
@@ -391,18 +405,26 @@ uint32_t ExplorationMap::ballSize(int64_t radius_sq) const {
   return n;
 }
 
-SphereCounts ExplorationMap::sphereCounts(const OcTreeKey& center, double radius) const {
+SphereCounts ExplorationMap::sphereCounts(const OcTreeKey& center, double radius, const KeyBox& clip) const {
   // In cell units a cell centre is inside when its integer offset (i, j, k) from the centre cell
   // has i^2 + j^2 + k^2 <= r2, which makes every count exact.
   const double r_cells = radius / config_.resolution;
   const int64_t r2 = static_cast<int64_t>(std::floor(r_cells * r_cells + 1e-9));
+  const int64_t r = isqrt(r2);
+  const int64_t c[3] = {center[0], center[1], center[2]};
+  int64_t lo[3], hi[3];
+  bool whole_ball = true;
+  for (int a = 0; a < 3; ++a) {
+    lo[a] = std::max(clip.lo[a] - c[a], -r);
+    hi[a] = std::min(clip.hi[a] - c[a], r);
+    whole_ball = whole_ball && lo[a] == -r && hi[a] == r;
+  }
   SphereCounts counts;
-  counts.total = ballSize(r2);
+  counts.total = static_cast<uint32_t>(whole_ball ? ballSize(r2) : latticePointsInBall(lo, hi, r2));
   SubtreeCounts known;
-  if (tree_->getRoot() != nullptr) {
-    const int64_t c[3] = {center[0], center[1], center[2]};
+  if (tree_->getRoot() != nullptr && counts.total > 0) {
     const int64_t base[3] = {0, 0, 0};
-    countInSphere(tree_->getRoot(), 0, base, c, r2, &known);
+    countInSphere(tree_->getRoot(), 0, base, c, r2, clip, &known);
   }
   counts.free = static_cast<uint32_t>(known.free);
   counts.occupied = static_cast<uint32_t>(known.occupied);
@@ -411,23 +433,28 @@ SphereCounts ExplorationMap::sphereCounts(const OcTreeKey& center, double radius
 }
 
 void ExplorationMap::countInSphere(const OcTreeNode* node, int depth, const int64_t* base, const int64_t* c,
-                                   int64_t r2, SubtreeCounts* counts) const {
+                                   int64_t r2, const KeyBox& clip, SubtreeCounts* counts) const {
   const int64_t size = int64_t(1) << (kDepth - depth);
   int64_t lo[3], hi[3], near2 = 0, far2 = 0;
+  bool unclipped = true;
   for (int a = 0; a < 3; ++a) {
-    lo[a] = base[a] - c[a];
-    hi[a] = lo[a] + size - 1;
+    // The node's cells inside the clip box, relative to the centre.
+    lo[a] = std::max(base[a], clip.lo[a]) - c[a];
+    hi[a] = std::min(base[a] + size - 1, clip.hi[a]) - c[a];
+    if (hi[a] < lo[a]) return;
+    unclipped = unclipped && base[a] >= clip.lo[a] && base[a] + size - 1 <= clip.hi[a];
     const int64_t n = lo[a] > 0 ? lo[a] : (hi[a] < 0 ? hi[a] : 0);
     near2 += n * n;
     far2 += std::max(lo[a] * lo[a], hi[a] * hi[a]);
   }
   if (near2 > r2) return;
   if (!tree_->nodeHasChildren(node)) {  // a leaf, maybe a pruned block of cells of one state
-    const uint64_t n = far2 <= r2 ? uint64_t(size * size * size) : latticePointsInBall(lo, hi, r2);
+    const uint64_t n = far2 <= r2 ? uint64_t((hi[0] - lo[0] + 1) * (hi[1] - lo[1] + 1) * (hi[2] - lo[2] + 1))
+                                  : latticePointsInBall(lo, hi, r2);
     (tree_->isNodeOccupied(node) ? counts->occupied : counts->free) += n;
     return;
   }
-  if (far2 <= r2) {  // wholly inside: the subtree's counts
+  if (far2 <= r2 && unclipped) {  // wholly inside: the subtree's counts
     const SubtreeCounts inside = subtreeCounts(node, depth, base);
     counts->free += inside.free;
     counts->occupied += inside.occupied;
@@ -438,7 +465,7 @@ void ExplorationMap::countInSphere(const OcTreeNode* node, int depth, const int6
     if (!tree_->nodeChildExists(node, i)) continue;
     const int64_t child_base[3] = {base[0] + ((i & 1) ? half : 0), base[1] + ((i & 2) ? half : 0),
                                    base[2] + ((i & 4) ? half : 0)};
-    countInSphere(tree_->getNodeChild(node, i), depth + 1, child_base, c, r2, counts);
+    countInSphere(tree_->getNodeChild(node, i), depth + 1, child_base, c, r2, clip, counts);
   }
 }
 

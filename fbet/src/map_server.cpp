@@ -198,9 +198,16 @@ bool MapServer::getSphereStats(GetSphereStats::Request& req, GetSphereStats::Res
     res.success = false;
     res.message = "radius must be > 0";
   }
+  KeyBox clip;
+  if (res.success && !req.bounds.empty()) {
+    const std::vector<float>& b = req.bounds;
+    res.success = b.size() == 6 && map_.cellsInBox(octomap::point3d(b[0], b[1], b[2]),
+                                                   octomap::point3d(b[3], b[4], b[5]), &clip);
+    if (!res.success) res.message = "bounds must be [xmin ymin zmin xmax ymax zmax] around at least one cell";
+  }
   if (!res.success) return true;
   for (const octomap::OcTreeKey& key : keys) {
-    const SphereCounts c = map_.sphereCounts(key, req.radius);
+    const SphereCounts c = map_.sphereCounts(key, req.radius, clip);
     res.unknown.push_back(c.unknown);
     res.free.push_back(c.free);
     res.occupied.push_back(c.occupied);

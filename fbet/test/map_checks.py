@@ -55,15 +55,20 @@ def check_neighbors(test, resolution, cells, keys, count=300, seed=1):
         test.assertEqual(got[i].tolist(), expected)
 
 
-def check_spheres(test, resolution, cells, centers, radius):
-    answer = service("get_sphere_stats", GetSphereStats)(centers=np.ravel(centers).astype(np.float32), radius=radius)
+def check_spheres(test, resolution, cells, centers, radius, bounds=()):
+    """Counts against the cells one by one; with bounds, only the cells whose centre lies in them."""
+    answer = service("get_sphere_stats", GetSphereStats)(centers=np.ravel(centers).astype(np.float32), radius=radius,
+                                                         bounds=np.asarray(bounds, np.float32))
     test.assertTrue(answer.success, answer.message)
     r = int(np.ceil(radius / resolution))
     span = np.arange(-r, r + 1)
     offsets = np.stack(np.meshgrid(span, span, span, indexing="ij"), axis=-1).reshape(-1, 3)
     offsets = offsets[np.sum(offsets ** 2, axis=1) * resolution ** 2 <= radius ** 2 + 1e-9]
     for i, center in enumerate(np.reshape(centers, (-1, 3))):
-        key = grid.keys_of(center, resolution)[0]
-        states = np.array([cells.get(int(c), 0) for c in grid.codes_of(key + offsets)])
+        keys = grid.keys_of(center, resolution)[0] + offsets
+        if len(bounds):
+            c = grid.centers_of(keys, resolution)
+            keys = keys[np.all((c >= bounds[:3]) & (c <= bounds[3:]), axis=1)]
+        states = np.array([cells.get(int(c), 0) for c in grid.codes_of(keys)])
         test.assertEqual((answer.unknown[i], answer.free[i], answer.occupied[i], answer.total[i]),
-                         (np.sum(states == 0), np.sum(states == 1), np.sum(states == 2), len(offsets)))
+                         (np.sum(states == 0), np.sum(states == 1), np.sum(states == 2), len(keys)))

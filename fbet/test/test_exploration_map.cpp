@@ -249,7 +249,7 @@ TEST(Neighbors, DocumentedOrderAndStates) {
 }
 
 // Exact against counting cell by cell, also while the map changes between queries (the cached
-// subtree counts must follow every change).
+// subtree counts must follow every change), whole and clipped to a box.
 TEST(SphereCounts, MatchBruteForceWhileTheMapChanges) {
   for (bool prune : {false, true}) {
     MapConfig config = testConfig(0.1);
@@ -258,6 +258,9 @@ TEST(SphereCounts, MatchBruteForceWhileTheMapChanges) {
     std::mt19937 rng(5);
     OcTreeKey origin;
     map.keyOf(point3d(0, 0, 1), &origin);
+    const point3d box_min(-0.83f, -1.2f, 0.77f), box_max(0.6f, 0.4f, 1.31f);
+    fbet::KeyBox box;
+    ASSERT_TRUE(map.cellsInBox(box_min, box_max, &box));
     std::uniform_int_distribution<int> u(-25, 25);
     for (int round = 0; round < 4; ++round) {
       for (int i = 0; i < 8; ++i) {
@@ -268,19 +271,30 @@ TEST(SphereCounts, MatchBruteForceWhileTheMapChanges) {
         const OcTreeKey c(origin[0] + u(rng), origin[1] + u(rng), origin[2] + u(rng) / 3);
         const double radius = 0.35 + 0.25 * trial;
         const fbet::SphereCounts got = map.sphereCounts(c, radius);
+        const fbet::SphereCounts clipped = map.sphereCounts(c, radius, box);
         const int r = static_cast<int>(std::ceil(radius / 0.1));
-        uint32_t n[3] = {0, 0, 0};
+        uint32_t n[3] = {0, 0, 0}, in_box[3] = {0, 0, 0};
         for (int i = -r; i <= r; ++i)
           for (int j = -r; j <= r; ++j)
             for (int k = -r; k <= r; ++k) {
               if (0.01 * (i * i + j * j + k * k) > radius * radius + 1e-9) continue;
-              ++n[static_cast<int>(map.state(OcTreeKey(c[0] + i, c[1] + j, c[2] + k)))];
+              const OcTreeKey key(c[0] + i, c[1] + j, c[2] + k);
+              const int state = static_cast<int>(map.state(key));
+              ++n[state];
+              const point3d p = map.centerOf(key);
+              if (p.x() >= box_min.x() && p.y() >= box_min.y() && p.z() >= box_min.z() && p.x() <= box_max.x() &&
+                  p.y() <= box_max.y() && p.z() <= box_max.z())
+                ++in_box[state];
             }
         EXPECT_EQ(got.unknown, n[0]) << "radius " << radius << " round " << round;
         EXPECT_EQ(got.free, n[1]);
         EXPECT_EQ(got.occupied, n[2]);
         EXPECT_EQ(got.total, n[0] + n[1] + n[2]);
         EXPECT_GT(got.free, 0u);
+        EXPECT_EQ(clipped.unknown, in_box[0]) << "radius " << radius << " round " << round;
+        EXPECT_EQ(clipped.free, in_box[1]);
+        EXPECT_EQ(clipped.occupied, in_box[2]);
+        EXPECT_EQ(clipped.total, in_box[0] + in_box[1] + in_box[2]);
       }
     }
   }

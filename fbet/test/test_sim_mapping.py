@@ -69,6 +69,10 @@ class SimMapping(unittest.TestCase):
         free = self.keys[self.states == MapUpdate.FREE]
         centers = map_checks.grid.centers_of(free[rng.choice(len(free), 5, replace=False)], self.resolution)
         map_checks.check_spheres(self, self.resolution, self.cells, centers, 0.55)
+        # Clipped to a box that cuts every sphere (the centres' cells lie in it).
+        low = centers.min(axis=0) - 0.27
+        map_checks.check_spheres(self, self.resolution, self.cells, centers, 0.55,
+                                 np.concatenate([low, centers.max(axis=0) + 0.13]))
 
     def test_malformed_requests_get_an_error_answer(self):
         neighbors = map_checks.service("get_neighbors", GetNeighbors)
@@ -77,8 +81,13 @@ class SimMapping(unittest.TestCase):
         self.assertFalse(answer.success)
         self.assertIn("multiple of 3", answer.message)
         self.assertFalse(neighbors(points=np.array([np.nan, 1.0, 1.0], np.float32)).success)
-        self.assertFalse(spheres(centers=np.ones(3, np.float32), radius=0.0).success)
-        self.assertFalse(spheres(centers=np.ones(3, np.float32), radius=-1.0).success)
+        unclipped = np.zeros(0, np.float32)
+        self.assertFalse(spheres(centers=np.ones(3, np.float32), radius=0.0, bounds=unclipped).success)
+        self.assertFalse(spheres(centers=np.ones(3, np.float32), radius=-1.0, bounds=unclipped).success)
+        for bounds in ([0.0, 0.0, 0.0, 1.0, 1.0], [1.0, 1.0, 1.0, 0.0, 0.0, 0.0], [np.nan, 0, 0, 1, 1, 1]):
+            answer = spheres(centers=np.ones(3, np.float32), radius=0.5, bounds=np.array(bounds, np.float32))
+            self.assertFalse(answer.success, bounds)
+            self.assertIn("bounds", answer.message)
         self.assertFalse(map_checks.service("save_map", SaveMap)(path="/tmp/map.txt").success)
         self.assertEqual(len(map_checks.full_map()[3]), len(self.states))  # nothing lost
 

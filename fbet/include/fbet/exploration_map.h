@@ -64,6 +64,12 @@ struct SphereCounts {
   uint32_t total = 0;
 };
 
+/// A box of cells by key, bounds included: the cells a sphere count is clipped to.
+struct KeyBox {
+  int64_t lo[3] = {0, 0, 0};
+  int64_t hi[3] = {65535, 65535, 65535};  ///< the default box holds every cell of the map
+};
+
 /// Answer of collectChanges().
 struct ChangeSet {
   bool full = false;                  ///< the whole known map, not a difference
@@ -99,9 +105,9 @@ class ExplorationMap {
   void neighborStates(const std::vector<octomap::OcTreeKey>& keys,
                       std::vector<CellState>* states) const;
 
-  /// Exact counts of the cells whose centre lies within `radius` (m, > 0) of `center`'s centre.
-  /// Cost grows with the known leaves in the sphere, not with its volume.
-  SphereCounts sphereCounts(const octomap::OcTreeKey& center, double radius) const;
+  /// Exact counts of the cells of `clip` whose centre lies within `radius` (m, > 0) of
+  /// `center`'s centre. Cost grows with the known leaves in the sphere, not with its volume.
+  SphereCounts sphereCounts(const octomap::OcTreeKey& center, double radius, const KeyBox& clip = KeyBox()) const;
 
   CellState state(const octomap::OcTreeKey& key) const;
 
@@ -119,6 +125,8 @@ class ExplorationMap {
   bool save(const std::string& path) const;
 
   bool keyOf(const octomap::point3d& p, octomap::OcTreeKey* key) const;
+  /// The cells whose centre lies in the box from `min` to `max` (m); false if there are none.
+  bool cellsInBox(const octomap::point3d& min, const octomap::point3d& max, KeyBox* box) const;
   octomap::point3d centerOf(const octomap::OcTreeKey& key) const;
 
  private:
@@ -138,7 +146,7 @@ class ExplorationMap {
 
   CellState stateOfNode(const octomap::OcTreeNode* node) const;
   void countInSphere(const octomap::OcTreeNode* node, int depth, const int64_t* base, const int64_t* center,
-                     int64_t r2, SubtreeCounts* counts) const;
+                     int64_t r2, const KeyBox& clip, SubtreeCounts* counts) const;
   SubtreeCounts subtreeCounts(const octomap::OcTreeNode* node, int depth, const int64_t* base) const;
   void invalidateCountsAlong(const std::vector<std::pair<uint64_t, CellState>>& changes);
   void forgetClientViews();

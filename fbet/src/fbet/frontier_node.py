@@ -307,8 +307,11 @@ class FrontierNode:
 
     def score(self, cands, position):
         try:
+            # Only the space to explore counts: the unknown beyond the bounds (behind the walls,
+            # under the floor) would draw the goals to the bounds.
             reply = self.get_sphere_stats(centers=self.center(cands).astype(np.float32).ravel(),
-                                          radius=self.p["sphere_radius_m"])
+                                          radius=self.p["sphere_radius_m"],
+                                          bounds=[] if self.p["bounds"] is None else self.p["bounds"].astype(np.float32))
             if not reply.success:
                 raise rospy.ServiceException(reply.message)
         except (rospy.ServiceException, rospy.ROSException) as e:
