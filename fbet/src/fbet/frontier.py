@@ -1,6 +1,10 @@
 """Frontier cells (free cells with at least one unknown 26-neighbour), kept up to date from the
 map's state changes (the paper's Algorithm 1 and its history queue). numpy in, numpy out.
 
+With an exploration box (bounds), only the cells inside can be frontiers, and only unknown
+neighbours inside count: the unknown beyond the box is not to be explored, and the cells in a
+wall's or floor's edge outside it cannot be seen from anywhere.
+
 Cells are int64 codes of octomap keys (see grid.codes_of). States: 0 unknown, 1 free, 2 occupied.
 """
 import numpy as np
@@ -21,11 +25,14 @@ def neighbor_codes(codes):
     return np.asarray(codes, dtype=np.int64)[:, None] + CODE_OFFSETS[None, :]
 
 
-def unknown_masks(neighbor_states, require_free_neighbor=False):
-    """Per cell, the 26-bit mask of its unknown neighbours (0: not a frontier by its neighbours).
-    With require_free_neighbor, a cell also needs a free neighbour (the original tool's rule)."""
+def unknown_masks(neighbor_states, require_free_neighbor=False, inside=None):
+    """Per cell, the 26-bit mask of its unknown neighbours (0: not a frontier by its neighbours),
+    counting only the neighbours where `inside` (M x 26 bool, None: all) is true. With
+    require_free_neighbor, a cell also needs a free neighbour (the original tool's rule)."""
     states = np.asarray(neighbor_states, dtype=np.uint8).reshape(-1, 26)
     unknown = states == UNKNOWN
+    if inside is not None:
+        unknown &= inside
     masks = (unknown.astype(np.int64) << np.arange(26, dtype=np.int64)).sum(axis=1)
     if require_free_neighbor:
         masks[~np.any(states == FREE, axis=1)] = 0
@@ -40,6 +47,13 @@ def in_box(codes, resolution, bounds):
     c = grid.centers_of(keys_from_codes(codes), resolution)
     b = np.asarray(bounds, dtype=float)
     return np.all((c >= b[:3]) & (c <= b[3:]), axis=1)
+
+
+def neighbors_in_box(codes, resolution, bounds):
+    """M x 26: which neighbours of M cells have their centre inside bounds (None if no bounds)."""
+    if bounds is None:
+        return None
+    return in_box(neighbor_codes(codes).ravel(), resolution, bounds).reshape(-1, 26)
 
 
 def keys_from_codes(codes):
@@ -61,7 +75,7 @@ def full_frontiers(codes, states, resolution, bounds=None, require_free_neighbor
     nb = neighbor_codes(free)
     idx = np.clip(np.searchsorted(codes, nb), 0, len(codes) - 1)
     nb_states = np.where(codes[idx] == nb, states[idx], UNKNOWN)
-    masks = unknown_masks(nb_states, require_free_neighbor)
+    masks = unknown_masks(nb_states, require_free_neighbor, neighbors_in_box(free, resolution, bounds))
     keep = masks != 0
     return dict(zip(free[keep].tolist(), masks[keep].tolist()))
 
@@ -111,7 +125,8 @@ class FrontierTracker:
         checked = np.asarray(checked, dtype=np.int64)
         for c in codes[states != FREE].tolist():
             self.frontiers.pop(c, None)
-        masks = unknown_masks(neighbor_states, self.require_free_neighbor)
+        masks = unknown_masks(neighbor_states, self.require_free_neighbor,
+                              neighbors_in_box(checked, self.resolution, self.bounds))
         new = []
         for c, m in zip(checked.tolist(), masks.tolist()):
             if m:

@@ -311,7 +311,8 @@ class FrontierNode:
             # under the floor) would draw the goals to the bounds.
             reply = self.get_sphere_stats(centers=self.center(cands).astype(np.float32).ravel(),
                                           radius=self.p["sphere_radius_m"],
-                                          bounds=[] if self.p["bounds"] is None else self.p["bounds"].astype(np.float32))
+                                          bounds=np.zeros(0, np.float32) if self.p["bounds"] is None
+                                          else self.p["bounds"].astype(np.float32))
             if not reply.success:
                 raise rospy.ServiceException(reply.message)
         except (rospy.ServiceException, rospy.ROSException) as e:
@@ -322,13 +323,13 @@ class FrontierNode:
                                           self.p["w1"], self.p["w2"])
 
     def check_progress(self, position):
-        """Blacklists a goal the robot has not come 0.1 m closer to for goal_timeout_s (ROS time,
-        so that it follows a simulated clock)."""
+        """Blacklists a goal the robot has not come 0.1 m closer to for goal_timeout_s, timed by the
+        map's stamps: they follow a simulated clock, and unlike /clock they arrive with the map."""
         if self.goal is None:
             self.progress = None
             return
         d = float(np.linalg.norm(self.center(self.goal)[0] - position))
-        now = rospy.get_time()
+        now = self.map_stamp.to_sec()
         if self.progress is None or self.progress[0] != self.goal or d < self.progress[1] - 0.1:
             self.progress = (self.goal, d, now)
         elif now - self.progress[2] > self.p["goal_timeout_s"]:

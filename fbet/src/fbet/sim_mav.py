@@ -26,7 +26,7 @@ def load_params(get=rospy.get_param):
     p = {name: get("~" + name, default) for name, default in (
         ("world", "office"), ("width", 160), ("height", 120), ("hfov_deg", 58.0), ("vfov_deg", 45.0),
         ("min_range", 0.5), ("max_range", 4.0), ("noise_stddev", 0.0), ("seed", 0), ("rate_hz", 10.0),
-        ("max_speed", 0.5), ("yaw_rate", 0.75), ("radius", 0.2), ("clearance_margin_m", 0.05), ("time_limit_s", 300.0),
+        ("max_speed", 0.5), ("yaw_rate", 0.75), ("radius", 0.2), ("clearance_margin_m", 0.1), ("time_limit_s", 300.0),
         ("goal_tolerance_m", 1.0), ("replan_distance_m", 0.5), ("no_goal_timeout_s", 10.0),
         ("blacklist_radius_m", 0.5), ("view_dwell_s", 2.0), ("view_min_m", 0.8), ("view_max_m", 2.0),
         ("plan_resolution", 0.1), ("output_dir", "fbet_output"),

@@ -42,6 +42,25 @@ def test_a_free_cell_with_an_unknown_neighbour_is_a_frontier():
     assert all(cells[c] == frontier.FREE for c in found)
 
 
+def test_unknown_beyond_the_bounds_makes_no_frontier():
+    # (0, 0, 0) on the box's face x = 0: its unknown neighbours at x < 0 lie outside.
+    cells = {code(0, 0, 0): frontier.FREE}
+    for dx, dy, dz in frontier.OFFSETS.tolist():
+        if dx >= 0:
+            cells[code(dx, dy, dz)] = frontier.OCCUPIED
+    codes, states = np.array(list(cells)), np.array(list(cells.values()))
+    bounds = [0.0, -0.5, -0.5, 0.5, 0.5, 0.5]
+    assert code(0, 0, 0) in frontier.full_frontiers(codes, states, RES)
+    assert frontier.full_frontiers(codes, states, RES, bounds) == {}
+    tracker = frontier.FrontierTracker(RES, bounds)
+    assert len(step(tracker, {}, cells)) == 0
+    # An unknown neighbour inside the box makes it a frontier again.
+    del cells[code(1, 1, 1)]
+    n = [tuple(o) for o in frontier.OFFSETS.tolist()].index((1, 1, 1))
+    assert frontier.full_frontiers(np.array(list(cells)), np.array(list(cells.values())), RES, bounds) == \
+        {code(0, 0, 0): 1 << n}
+
+
 def test_the_original_rule_also_needs_a_free_neighbour():
     cells = {code(0, 0, 0): frontier.FREE}
     codes, states = np.array(list(cells)), np.array(list(cells.values()))
