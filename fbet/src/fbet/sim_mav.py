@@ -219,7 +219,7 @@ class SimMav:
             # camera cannot see it from here.
             self.arrived = t if self.arrived is None else self.arrived
             if t - self.arrived > p["view_dwell_s"]:
-                self.report_unreachable(goal, "cannot see", 2.0 * self.local.resolution)
+                self.report_unreachable(goal, "cannot see", p["blacklist_radius_m"])
                 self.path, self.arrived = None, None
         if self.world.collides(position, p["radius"]) or not self.world.inside_bounds(position):
             rospy.logerr("sim_mav: collision at (%.2f, %.2f, %.2f): the step is refused", *position)
