@@ -12,7 +12,8 @@ from fbet import frontier, grid
 class LocalMap:
     """A dense copy of the map's cell states over a box, kept from fbet_server's change sets, plus
     the space the MAV's body has swept (free by construction, though no camera saw it: the
-    camera sees nothing closer than its minimum range)."""
+    camera sees nothing closer than its minimum range), and the cells ever seen occupied (rays
+    that graze a thin desk top clear the cell it lies in, seen from elsewhere)."""
 
     def __init__(self, bounds, resolution):
         self.resolution = resolution
@@ -22,6 +23,7 @@ class LocalMap:
         self.shape = tuple(int(v) for v in hi - lo + 1)
         self.states = np.zeros(self.shape, dtype=np.uint8)
         self.swept = np.zeros(self.shape, dtype=bool)
+        self.ever_occupied = np.zeros(self.shape, dtype=bool)
 
     def index(self, points):
         """Grid indices (N x 3) of points, and which lie inside the grid."""
@@ -32,9 +34,13 @@ class LocalMap:
     def apply(self, points, states, full):
         if full:
             self.states[:] = frontier.UNKNOWN
+            self.ever_occupied[:] = False
         idx, inside = self.index(points)
         idx = idx[inside]
-        self.states[idx[:, 0], idx[:, 1], idx[:, 2]] = np.asarray(states)[inside]
+        states = np.asarray(states)[inside]
+        self.states[idx[:, 0], idx[:, 1], idx[:, 2]] = states
+        hit = idx[states == frontier.OCCUPIED]
+        self.ever_occupied[hit[:, 0], hit[:, 1], hit[:, 2]] = True
 
     def sweep(self, position, radius):
         """Marks the cells within radius of the MAV's position as free space it has been in."""
@@ -52,7 +58,8 @@ class LocalMap:
 
 class Planner:
     """Shortest paths over the cells of a planning grid (the map's cells pooled by `stride`) that
-    are known free, or swept, and at least `radius` away from any other cell."""
+    are swept, or known free and never seen occupied, and at least `radius` away from any other
+    cell."""
 
     def __init__(self, local_map, radius, stride=1):
         self.map = local_map
@@ -62,7 +69,7 @@ class Planner:
 
     def safe_cells(self):
         m, s = self.map, self.stride
-        passable = (m.states == frontier.FREE) | m.swept
+        passable = ((m.states == frontier.FREE) & ~m.ever_occupied) | m.swept
         shape = tuple(int(np.ceil(n / s)) for n in passable.shape)
         padded = np.zeros(tuple(n * s for n in shape), dtype=bool)
         padded[:passable.shape[0], :passable.shape[1], :passable.shape[2]] = passable

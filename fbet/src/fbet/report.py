@@ -19,6 +19,18 @@ def stage_stats(values):
     return {"median": float(np.median(v)), "p95": float(np.percentile(v, 95))}
 
 
+def tenths(per_stage):
+    """Median time per update (the sum of the stages) over the first and the last tenth of the
+    updates, ms: whether an update costs more as the map grows. None if the stages were not
+    recorded once per update (lists of different lengths) or there are fewer than ten updates."""
+    lengths = {len(v) for v in per_stage.values()}
+    if len(lengths) != 1 or lengths.pop() < 10:
+        return None
+    total = np.sum([np.asarray(v, dtype=float) for v in per_stage.values()], axis=0)
+    n = len(total) // 10
+    return {"first_tenth_ms": float(np.median(total[:n])), "last_tenth_ms": float(np.median(total[-n:]))}
+
+
 def write(output_dir, run):
     """Writes coverage.csv, report.json, coverage.png and summary.txt; returns the summary text.
 
@@ -31,11 +43,12 @@ def write(output_dir, run):
                header="sim_time_s,coverage,x_m,y_m,z_m,yaw_rad", comments="", fmt="%.4f")
     milestones = {"%d%%" % round(100 * lv): time_to(times, coverage, lv) for lv in (0.90, 0.95, 0.99)}
     stages = {node: {name: stage_stats(v) for name, v in per.items()} for node, per in run["stages"].items()}
+    per_update = {node: tenths(per) for node, per in run["stages"].items()}
     summary = {k: run[k] for k in ("world", "strategy", "path_length_m", "goals", "stop_reason", "collisions",
                                    "peak_memory_mib", "map_file", "wall_s", "resolution", "camera")}
     summary.update(sim_time_s=float(times[-1]) if len(times) else 0.0,
                    final_coverage=float(coverage[-1]) if len(coverage) else 0.0,
-                   time_to=milestones, stages=stages)
+                   time_to=milestones, stages=stages, per_update=per_update)
     with open(os.path.join(output_dir, "report.json"), "w") as f:
         json.dump(summary, f, indent=2)
     _plot(os.path.join(output_dir, "coverage.png"), times, coverage, run["world"], run["strategy"], milestones)
@@ -50,6 +63,9 @@ def write(output_dir, run):
         parts = ["%s %s/%s" % (name, _ms(s["median"]), _ms(s["p95"])) for name, s in per.items()]
         lines.append("  %-18s %s (ms, median/p95); peak memory %.1f MiB" % (
             node, ", ".join(parts), run["peak_memory_mib"].get(node, float("nan"))))
+        if per_update[node] is not None:
+            lines.append("  %-18s per update %.1f ms in the first tenth of the run, %.1f ms in the last" % (
+                "", per_update[node]["first_tenth_ms"], per_update[node]["last_tenth_ms"]))
     lines.append("  output             %s (coverage.csv, coverage.png, report.json, map.bt)" % output_dir)
     text = "\n".join(lines)
     with open(os.path.join(output_dir, "summary.txt"), "w") as f:

@@ -1,0 +1,30 @@
+import json
+
+import numpy as np
+import pytest
+
+from fbet import report
+
+
+def test_milestones_and_per_update_tenths(tmp_path):
+    times = np.arange(100) * 0.1
+    coverage = np.linspace(0.0, 0.96, 100)
+    run = {"world": "office", "strategy": "fbet", "times": times, "coverage": coverage,
+           "trajectory": np.zeros((100, 4)), "path_length_m": 3.0, "goals": 4, "stop_reason": "time limit",
+           "collisions": 0, "wall_s": 2.0, "map_file": None, "resolution": 0.1, "camera": "160 x 120 at 10 Hz",
+           # fbet_frontier: two stages per update, the updates getting dearer; sim_mav: plans now and then
+           "stages": {"fbet_frontier": {"a": np.linspace(1.0, 2.0, 100), "b": np.ones(100)},
+                      "sim_mav": {"render": np.ones(100), "plan": np.ones(7)}},
+           "peak_memory_mib": {"fbet_frontier": 50.0}}
+    text = report.write(str(tmp_path), run)
+    r = json.load(open(tmp_path / "report.json"))
+    assert r["time_to"]["90%"] == pytest.approx(times[np.argmax(coverage >= 0.9)])
+    assert r["time_to"]["99%"] is None
+    tenth = r["per_update"]["fbet_frontier"]
+    assert tenth["first_tenth_ms"] == pytest.approx(1.0 + np.median(np.linspace(1.0, 2.0, 100)[:10]))
+    assert tenth["last_tenth_ms"] == pytest.approx(1.0 + np.median(np.linspace(1.0, 2.0, 100)[-10:]))
+    assert r["per_update"]["sim_mav"] is None
+    assert "first tenth" in text
+    assert (tmp_path / "coverage.png").stat().st_size > 0
+    rows = np.loadtxt(tmp_path / "coverage.csv", delimiter=",", skiprows=1)
+    assert rows.shape == (100, 6)
