@@ -17,6 +17,7 @@
   <arg name="max_speed" default="0.5" doc="m/s"/>
   <arg name="yaw_rate" default="0.75" doc="rad/s"/>
   <arg name="radius" default="0.2" doc="MAV radius, m"/>
+  <arg name="plan_resolution" default="0.1" doc="cell of the MAV's planning grid, m (coarser plans faster in a large world)"/>
   <arg name="sphere_radius_m" default="1.5" doc="R of Eq. (1), m"/>
   <arg name="min_cluster_size" default="5" doc="smaller frontier clusters are ignored, cells"/>
   <arg name="realtime" default="false" doc="run in wall-clock time instead of lockstep simulated time"/>
@@ -51,6 +52,7 @@
     <param name="max_speed" value="$(arg max_speed)"/>
     <param name="yaw_rate" value="$(arg yaw_rate)"/>
     <param name="radius" value="$(arg radius)"/>
+    <param name="plan_resolution" value="$(arg plan_resolution)"/>
     <param name="lockstep" value="$(eval not realtime)"/>
     <param name="output_dir" value="$(arg output_dir)"/>
     <remap from="map_updates" to="fbet_server/map_updates"/>

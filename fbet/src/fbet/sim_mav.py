@@ -28,7 +28,7 @@ def load_params(get=rospy.get_param):
         ("min_range", 0.5), ("max_range", 4.0), ("noise_stddev", 0.0), ("seed", 0), ("rate_hz", 10.0),
         ("max_speed", 0.5), ("yaw_rate", 0.75), ("radius", 0.2), ("clearance_margin_m", 0.1), ("time_limit_s", 300.0),
         ("goal_tolerance_m", 1.0), ("replan_distance_m", 0.5), ("no_goal_timeout_s", 10.0),
-        ("blacklist_radius_m", 0.5), ("view_dwell_s", 2.0), ("view_min_m", 0.8), ("view_max_m", 2.0),
+        ("blacklist_radius_m", 0.5), ("view_dwell_s", 1.0), ("view_min_m", 0.8), ("view_max_m", 2.0),
         ("plan_resolution", 0.1), ("output_dir", "fbet_output"),
         ("strategy", "fbet"), ("map_frame", "map"), ("base_frame", "base_link"),
         ("optical_frame", "camera_depth_optical_frame"), ("server", "fbet_server"), ("frontier", "fbet_frontier"))}
