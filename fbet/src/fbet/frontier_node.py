@@ -90,6 +90,10 @@ class FrontierNode:
         self.get_changes = Persistent(srv + "get_changes", GetChanges)
         self.get_neighbors = Persistent(srv + "get_neighbors", GetNeighbors)
         self.get_sphere_stats = Persistent(srv + "get_sphere_stats", GetSphereStats)
+        # Eq. (1) counts only the space to explore: the unknown beyond the bounds (behind the walls,
+        # under the floor) would draw the goals to them.
+        self.sphere_bounds = np.zeros(0, np.float32) if self.p["bounds"] is None else \
+            self.p["bounds"].astype(np.float32)
         self.cells_pub = rospy.Publisher("frontier_cells_vis_array", MarkerArray, queue_size=1, latch=True)
         self.goal_marker_pub = rospy.Publisher("frontier_goal_marker", Marker, queue_size=1, latch=True)
         self.goal_pub = rospy.Publisher("~goal", PoseStamped, queue_size=1, latch=True)
@@ -260,11 +264,12 @@ class FrontierNode:
         if len(cands) == 0:
             # Nothing new (or another strategy): the whole history, specks dropped.
             allowed = self.selectable(self.tracker.codes(), position)
-            if self.p["strategy"] == "fbet":
-                history = _members_of_big_clusters(allowed, min_size)
-            else:
+            history = _members_of_big_clusters(allowed, min_size)
+            if self.p["strategy"] != "fbet" and (self.goal is None or not np.isin(self.goal, history)):
+                # The other strategies choose among the centres of all clusters, anew only once the
+                # goal is explored (as Yamauchi's robot does): choosing at every update made the
+                # goal alternate between two clusters and the MAV turn back and forth for ever.
                 cands, _ = clustering.candidates(allowed, res, min_size)
-                history = cands
             if self.map_seen:  # an empty map is not explored yet
                 self.set_complete(len(history) == 0, len(self.tracker.frontiers))
             if len(history) == 0:
@@ -275,8 +280,9 @@ class FrontierNode:
             self.set_complete(False, len(self.tracker.frontiers))
         t.append(time.perf_counter())
         scores = np.zeros(0)
-        if len(cands) and self.goal is not None and self.goal in self.tracker.frontiers and \
-                self.goal not in cands and len(self.selectable(np.array([self.goal]), position)):
+        if self.p["strategy"] == "fbet" and len(cands) and self.goal is not None and \
+                self.goal in self.tracker.frontiers and self.goal not in cands and \
+                len(self.selectable(np.array([self.goal]), position)):
             # The goal competes with the new candidates: it moves for a better score, or when it
             # stops being a frontier, not with every update.
             cands = np.append(cands, self.goal)
@@ -307,12 +313,8 @@ class FrontierNode:
 
     def score(self, cands, position):
         try:
-            # Only the space to explore counts: the unknown beyond the bounds (behind the walls,
-            # under the floor) would draw the goals to the bounds.
             reply = self.get_sphere_stats(centers=self.center(cands).astype(np.float32).ravel(),
-                                          radius=self.p["sphere_radius_m"],
-                                          bounds=np.zeros(0, np.float32) if self.p["bounds"] is None
-                                          else self.p["bounds"].astype(np.float32))
+                                          radius=self.p["sphere_radius_m"], bounds=self.sphere_bounds)
             if not reply.success:
                 raise rospy.ServiceException(reply.message)
         except (rospy.ServiceException, rospy.ROSException) as e:
