@@ -53,7 +53,16 @@ def neighbors_in_box(codes, resolution, bounds):
     """M x 26: which neighbours of M cells have their centre inside bounds (None if no bounds)."""
     if bounds is None:
         return None
-    return in_box(neighbor_codes(codes).ravel(), resolution, bounds).reshape(-1, 26)
+    codes = np.asarray(codes, dtype=np.int64)
+    inside = np.ones((len(codes), 26), dtype=bool)
+    # Only cells within two cells of a face can have a neighbour outside; the others cost nothing.
+    b = np.asarray(bounds, dtype=float)
+    keys = keys_from_codes(codes)
+    near_face = np.any((keys <= grid.keys_of(b[:3], resolution)[0] + 1) |
+                       (keys >= grid.keys_of(b[3:], resolution)[0] - 1), axis=1)
+    if near_face.any():
+        inside[near_face] = in_box(neighbor_codes(codes[near_face]).ravel(), resolution, b).reshape(-1, 26)
+    return inside
 
 
 def keys_from_codes(codes):

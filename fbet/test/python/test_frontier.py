@@ -193,3 +193,12 @@ def test_default_frontier_parameters():
     from fbet.frontier_node import load_params
     p = load_params(lambda n, default: default)
     assert (p["w1"], p["w2"], p["sphere_radius_m"], p["strategy"], p["bounds"]) == (1.0, 0.1, 1.5, "fbet", None)
+
+
+def test_neighbors_in_box_match_checking_every_neighbour():
+    rng = np.random.default_rng(3)
+    bounds = [-0.73, -0.5, 0.05, 0.61, 0.8, 0.4]  # faces on and between cell centres
+    codes = grid.codes_of(rng.integers(-12, 13, size=(3000, 3)) + BASE)
+    expected = frontier.in_box(frontier.neighbor_codes(codes).ravel(), RES, bounds).reshape(-1, 26)
+    np.testing.assert_array_equal(frontier.neighbors_in_box(codes, RES, bounds), expected)
+    assert not expected.all() and expected.any()
