@@ -5,6 +5,7 @@
 N counted over the sphere of radius R around the candidate, P_O the robot's position.
 """
 import numpy as np
+from scipy.spatial import cKDTree
 
 STRATEGIES = ("fbet", "nearest", "gain")
 
@@ -34,23 +35,59 @@ class Blacklist:
     def __init__(self):
         self.centers = np.zeros((0, 3))
         self.radii = np.zeros(0)
+        self.trees = None  # per radius, a k-d tree of the centres: regions accumulate over a run
 
     def add(self, center, radius):
         if not radius > 0.0:
             raise ValueError("radius must be > 0")
         self.centers = np.vstack([self.centers, np.asarray(center, dtype=float).reshape(1, 3)])
         self.radii = np.append(self.radii, float(radius))
+        self.trees = None
 
     def allowed(self, points):
         """Which points lie in no blacklisted region."""
         points = np.asarray(points, dtype=float).reshape(-1, 3)
-        if len(self.radii) == 0:
-            return np.ones(len(points), dtype=bool)
-        d2 = np.sum((points[:, None, :] - self.centers[None, :, :]) ** 2, axis=2)
-        return np.all(d2 > self.radii[None, :] ** 2, axis=1)
+        if self.trees is None:
+            self.trees = [(r, cKDTree(self.centers[self.radii == r])) for r in np.unique(self.radii)]
+        keep = np.ones(len(points), dtype=bool)
+        for r, tree in self.trees:
+            d, _ = tree.query(points, distance_upper_bound=2.0 * r)
+            keep &= d > r
+        return keep
 
     def __len__(self):
         return len(self.radii)
+
+
+class GoalProgress:
+    """Whether the robot still gets somewhere with its goals. A record per goal region (goals
+    within `radius` of its first share it): progress is coming 0.1 m closer or a goal cell new
+    to the region (its frontier retreats as it is seen); a region without progress for `timeout`
+    has failed. Records outlive goal changes, so goals that alternate fail as well; a region not
+    chosen for `timeout` starts anew."""
+
+    def __init__(self, radius, timeout):
+        self.radius, self.timeout = radius, timeout
+        self.records = []  # [centre, goal codes, best distance, time of the last progress, time last chosen]
+
+    def failed(self, code, center, distance, now):
+        """Records that the cell `code` at `center` was the goal at time `now`, `distance` away;
+        True if its region has failed (its record is then dropped)."""
+        self.records = [r for r in self.records if now - r[4] <= self.timeout]
+        center = np.asarray(center, dtype=float)
+        record = next((r for r in self.records if np.linalg.norm(r[0] - center) <= self.radius), None)
+        if record is None:
+            self.records.append([center, {code}, distance, now, now])
+            return False
+        record[4] = now
+        if distance < record[2] - 0.1 or code not in record[1]:
+            record[1].add(code)
+            record[2], record[3] = min(distance, record[2]), now
+            return False
+        if now - record[3] > self.timeout:
+            self.records = [r for r in self.records if r is not record]
+            return True
+        return False
 
 
 def facing_yaw(mask, offsets):

@@ -78,7 +78,7 @@ class FrontierNode:
         self.blacklist = evaluation.Blacklist()
         self.goal = None  # code of the goal cell
         self.goal_pose = None  # the PoseStamped last published for it
-        self.progress = None  # (goal code, best distance, time of the last progress)
+        self.progress = evaluation.GoalProgress(self.p["blacklist_radius_m"], self.p["goal_timeout_s"])
         self.complete = None
         self.map_seen = False  # whether the map has known cells
         self.last_update_time = 0.0  # ROS time of the last map update
@@ -112,10 +112,12 @@ class FrontierNode:
                     break
                 except rospy.ROSException:
                     rospy.loginfo("fbet_frontier: waiting for %s%s", srv, name)
+        # Listening before the robot's tf comes: the first cloud and its tf come together.
+        rospy.Subscriber(srv + "map_updates", MapUpdate, self.on_map_update, queue_size=1)
         self.wait_for_robot_pose(10.0)
         with self.lock:
-            self.update(all_known=True)  # a (re)started node rebuilds from the whole map
-        rospy.Subscriber(srv + "map_updates", MapUpdate, self.on_map_update, queue_size=1)
+            if self.tracker is None:  # no map update came yet
+                self.update(all_known=True)
         # Between map updates too: the robot moves, and a goal it does not reach must time out.
         rospy.Timer(rospy.Duration(self.p["idle_update_period_s"]), self.on_idle)
 
@@ -172,6 +174,7 @@ class FrontierNode:
     # -- one update: changes, frontiers, clusters, evaluation, publishing --------------------
 
     def update(self, all_known):
+        all_known = all_known or self.tracker is None  # a (re)started node rebuilds from the whole map
         t = [time.perf_counter()]
         try:
             answer = self.get_changes(all_known=all_known)
@@ -325,21 +328,17 @@ class FrontierNode:
                                           self.p["w1"], self.p["w2"])
 
     def check_progress(self, position):
-        """Blacklists a goal the robot has not come 0.1 m closer to for goal_timeout_s, timed by the
-        map's stamps: they follow a simulated clock, and unlike /clock they arrive with the map."""
+        """Blacklists a goal that the robot has not come 0.1 m closer to for goal_timeout_s, however
+        often it changed to other goals and back, timed by the map's stamps: they follow a
+        simulated clock, and unlike /clock they arrive with the map."""
         if self.goal is None:
-            self.progress = None
             return
-        d = float(np.linalg.norm(self.center(self.goal)[0] - position))
-        now = self.map_stamp.to_sec()
-        if self.progress is None or self.progress[0] != self.goal or d < self.progress[1] - 0.1:
-            self.progress = (self.goal, d, now)
-        elif now - self.progress[2] > self.p["goal_timeout_s"]:
-            c = self.center(self.goal)[0]
+        c = self.center(self.goal)[0]
+        if self.progress.failed(self.goal, c, float(np.linalg.norm(c - position)), self.map_stamp.to_sec()):
             self.blacklist.add(c, self.p["blacklist_radius_m"])
             rospy.logwarn("fbet_frontier: no progress towards (%.2f, %.2f, %.2f) for %.0f s: blacklisted",
                           c[0], c[1], c[2], self.p["goal_timeout_s"])
-            self.goal, self.progress = None, None
+            self.goal = None
 
     def set_complete(self, complete, remaining):
         if complete != self.complete:

@@ -24,6 +24,18 @@ class LocalMap:
         self.states = np.zeros(self.shape, dtype=np.uint8)
         self.swept = np.zeros(self.shape, dtype=bool)
         self.ever_occupied = np.zeros(self.shape, dtype=bool)
+        self.tracked, self.tracked_total, self.tracked_known = np.zeros(self.shape, dtype=bool), 0, 0
+
+    def track(self, idx):
+        """Counts from now on how many of these cells (grid indices, N x 3) are known: recounting
+        a large world at every frame would cost more than the frame."""
+        self.tracked[idx[:, 0], idx[:, 1], idx[:, 2]] = True
+        self.tracked_total = int(np.count_nonzero(self.tracked))
+        self.tracked_known = int(np.count_nonzero(self.tracked & (self.states != frontier.UNKNOWN)))
+
+    def coverage(self):
+        """The fraction of the tracked cells that are known."""
+        return self.tracked_known / self.tracked_total if self.tracked_total else 1.0
 
     def index(self, points):
         """Grid indices (N x 3) of points, and which lie inside the grid."""
@@ -35,10 +47,15 @@ class LocalMap:
         if full:
             self.states[:] = frontier.UNKNOWN
             self.ever_occupied[:] = False
+            self.tracked_known = 0
         idx, inside = self.index(points)
         idx = idx[inside]
         states = np.asarray(states)[inside]
-        self.states[idx[:, 0], idx[:, 1], idx[:, 2]] = states
+        cells = idx[:, 0], idx[:, 1], idx[:, 2]
+        tracked, was_known, known = self.tracked[cells], self.states[cells] != frontier.UNKNOWN, states != frontier.UNKNOWN
+        self.tracked_known += int(np.count_nonzero(tracked & known & ~was_known)) - \
+            int(np.count_nonzero(tracked & was_known & ~known))
+        self.states[cells] = states
         hit = idx[states == frontier.OCCUPIED]
         self.ever_occupied[hit[:, 0], hit[:, 1], hit[:, 2]] = True
 
@@ -67,17 +84,30 @@ class Planner:
         self.stride = int(stride)
         self.resolution = local_map.resolution * self.stride
 
-    def safe_cells(self):
+    def grid_shape(self):
+        return tuple(int(np.ceil(n / self.stride)) for n in self.map.shape)
+
+    def safe_cells(self, lo, hi):
+        """Which planning cells of the window [lo, hi) (planning-grid indices) are safe. The
+        clearance also counts the blocked cells around the window; outside the map is blocked."""
         m, s = self.map, self.stride
-        passable = ((m.states == frontier.FREE) & ~m.ever_occupied) | m.swept
-        shape = tuple(int(np.ceil(n / s)) for n in passable.shape)
-        padded = np.zeros(tuple(n * s for n in shape), dtype=bool)
-        padded[:passable.shape[0], :passable.shape[1], :passable.shape[2]] = passable
+        pad = int(np.ceil(self.radius / self.resolution)) + 1
+        plo, phi = np.asarray(lo) - pad, np.asarray(hi) + pad
+        fine = np.zeros(tuple((phi - plo) * s), dtype=bool)
+        a, b = np.maximum(plo * s, 0), np.minimum(phi * s, m.shape)
+        window = tuple(slice(i, j) for i, j in zip(a, b))
+        fine[tuple(slice(i, j) for i, j in zip(a - plo * s, b - plo * s))] = \
+            ((m.states[window] == frontier.FREE) & ~m.ever_occupied[window]) | m.swept[window]
+        shape = tuple(int(n) for n in phi - plo)
         # A planning cell is passable when all the map cells in it are.
-        coarse = padded.reshape(shape[0], s, shape[1], s, shape[2], s).all(axis=(1, 3, 5))
+        coarse = fine.reshape(shape[0], s, shape[1], s, shape[2], s).all(axis=(1, 3, 5))
+        # Blocked rim: the distance transform needs a blocked cell, and the rim is farther than
+        # the radius from the window.
+        coarse[[0, -1], :, :] = coarse[:, [0, -1], :] = coarse[:, :, [0, -1]] = False
         clearance = ndimage.distance_transform_edt(coarse) * self.resolution
         # The distance is to the nearest blocked cell's centre; the wall is half a cell nearer.
-        return clearance - 0.5 * self.resolution >= self.radius
+        safe = clearance - 0.5 * self.resolution >= self.radius
+        return safe[pad:-pad, pad:-pad, pad:-pad]
 
     def sees(self, viewpoints, goal):
         """Which viewpoints see goal: every map cell on the segment, but the goal's own and its
@@ -98,12 +128,31 @@ class Planner:
         """Waypoints (N x 3, m) from start to the nearest (by path length) reachable safe cell from
         which a level camera sees goal: horizontally view_min..view_max (m) away, within half_vfov
         (rad) of the horizon. Without such a cell, to the reachable cell nearest the goal if it is
-        within `tolerance` (m); else None (unreachable)."""
-        safe = self.safe_cells()
+        within `tolerance` (m); else None (unreachable).
+
+        The search starts in a box around start and goal and doubles its margin while it finds
+        no view, up to the whole map: most paths are short, and the cost grows with the box."""
+        shape = np.array(self.grid_shape())
         origin = self.map.center(np.zeros(3)) - 0.5 * self.map.resolution  # corner of the grid
         start_idx = np.floor((np.asarray(start) - origin) / self.resolution).astype(int)
-        if np.any(start_idx < 0) or np.any(start_idx >= safe.shape):
+        if np.any(start_idx < 0) or np.any(start_idx >= shape):
             return None
+        goal_idx = np.clip(np.floor((np.asarray(goal) - origin) / self.resolution).astype(int), 0, shape - 1)
+        margin = int(np.ceil((view_max + 1.0) / self.resolution))
+        while True:
+            lo = np.maximum(np.minimum(start_idx, goal_idx) - margin, 0)
+            hi = np.minimum(np.maximum(start_idx, goal_idx) + margin + 1, shape)
+            whole = bool(np.all(lo == 0) and np.all(hi == shape))
+            path = self.search(lo, hi, start_idx - lo, origin + lo * self.resolution, goal, view_min, view_max,
+                               half_vfov, tolerance if whole else None)
+            if path is not None or whole:
+                return path
+            margin *= 2
+
+    def search(self, lo, hi, start_idx, origin, goal, view_min, view_max, half_vfov, tolerance):
+        """plan() in the window [lo, hi) whose corner is at origin (m); start_idx is relative to
+        it. With tolerance None, no fallback: None unless a view is found."""
+        safe = self.safe_cells(lo, hi)
         safe[tuple(start_idx)] = True  # wherever the MAV is, it can leave
         flat = np.flatnonzero(safe)
         index_of = -np.ones(safe.size, dtype=np.int64)
@@ -131,6 +180,8 @@ class Planner:
         views[views] = self.sees(centers[views], np.asarray(goal, dtype=float))
         if views.any():
             best = int(np.argmin(np.where(views, dist, np.inf)))
+        elif tolerance is None:
+            return None
         else:
             to_goal = np.where(np.isfinite(dist), np.linalg.norm(offset, axis=1), np.inf)
             best = int(np.argmin(to_goal))

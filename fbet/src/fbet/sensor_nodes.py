@@ -3,6 +3,7 @@
 import threading
 import time
 
+import rosgraph
 import rospy
 import tf2_ros
 from fbet.msg import MapUpdate
@@ -42,9 +43,17 @@ class FramePublisher:
             self._inserted.notify_all()
 
     def wait_for_server(self):
-        """Waits until something (fbet_server) listens to the cloud topic, so no frame is lost."""
-        while not rospy.is_shutdown() and self.cloud_pub.get_num_connections() == 0:
-            rospy.loginfo_throttle(5.0, "Waiting for a subscriber on %s" % self.cloud_pub.resolved_name)
+        """Waits until something (fbet_server) listens to the cloud topic and every node that
+        subscribes to /tf is connected to this one's tf, so that no frame is lost: a cloud whose
+        tf a new subscriber missed is dropped, and the run is not repeatable."""
+        master = rosgraph.Master(rospy.get_name())
+        while not rospy.is_shutdown():
+            _, subscribers, _ = master.getSystemState()
+            tf_nodes = next((len(nodes) for topic, nodes in subscribers if topic == self.tf_pub.pub_tf.resolved_name), 0)
+            if self.cloud_pub.get_num_connections() and self.tf_pub.pub_tf.get_num_connections() >= tf_nodes:
+                return
+            rospy.loginfo_throttle(5.0, "Waiting for a subscriber on %s and for the tf listeners" %
+                                   self.cloud_pub.resolved_name)
             time.sleep(0.05)  # wall time: in simulation the clock is ours and stands still
 
     def stamp(self, start, index, rate_hz):

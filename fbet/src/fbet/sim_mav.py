@@ -67,7 +67,7 @@ class SimMav:
             rospy.Subscriber(front + "exploration_complete", Bool, self.complete, queue_size=1)
         self.stats_cond = threading.Condition()
         self.frontier_stats, self.server_ms = {}, []
-        rospy.Subscriber(front + "stats", FrontierStats, self.on_stats, queue_size=50)
+        self.stats_sub = rospy.Subscriber(front + "stats", FrontierStats, self.on_stats, queue_size=50)
         rospy.Subscriber(srv + "map_updates", MapUpdate, lambda m: self.server_ms.append(m.insert_ms), queue_size=50)
         for name in ("get_changes", "save_map"):
             rospy.wait_for_service(srv + name, 60.0)
@@ -80,6 +80,10 @@ class SimMav:
         self.path_pub = rospy.Publisher("~path", Marker, queue_size=1, latch=True)
         self.local = None
         self.pose = np.array(self.world.start, dtype=float)  # x, y, z, yaw
+        self.start_bubble_m = min(p["min_range"] + p["radius"] + p["clearance_margin_m"],
+                                  self.world.distance(self.pose[:3]) - 1e-3)
+        if self.start_bubble_m < p["radius"]:
+            raise ValueError("the world's start is within ~radius of a box")
         self.path, self.planned_goal, self.arrived = None, None, None
         self.stage_ms = {"render": [], "plan": []}
         self.stages_frontier = {k: [] for k in ("fetch", "frontier", "clustering", "evaluation", "publish")}
@@ -88,6 +92,24 @@ class SimMav:
         with self.stats_cond:
             self.frontier_stats.setdefault(msg.header.stamp, msg)
             self.stats_cond.notify_all()
+
+    def wait_for_frontier_node(self, timeout_s=60.0):
+        """In lockstep, until fbet_frontier listens to the map updates and its stats reach this
+        node: a first frame it missed would stall the run for lockstep_timeout_s and make it
+        unrepeatable."""
+        if not self.out.lockstep:
+            return
+        topic = rospy.resolve_name(self.p["server"].rstrip("/") + "/map_updates")
+        node = rospy.resolve_name(self.p["frontier"])
+        master = rosgraph.Master(rospy.get_name())
+        deadline = time.monotonic() + timeout_s
+        while not rospy.is_shutdown() and time.monotonic() < deadline:
+            _, subscribers, _ = master.getSystemState()
+            if node in next((nodes for t, nodes in subscribers if t == topic), []) and \
+                    self.stats_sub.get_num_connections():
+                return
+            time.sleep(0.05)  # wall time: the simulated clock stands still
+        rospy.logwarn("sim_mav: %s does not listen to %s: going on without waiting" % (node, topic))
 
     def wait_for_frontier(self, stamp):
         """Lockstep with fbet_frontier too (its goal for this frame comes before its stats), while it
@@ -115,10 +137,10 @@ class SimMav:
         self.out.static_tf_pub.sendTransform(conversions.transform(
             p["base_frame"], p["optical_frame"], stamp0, (0.0, 0.0, 0.0), camera.Q_BODY_OPTICAL))
         self.out.wait_for_server()
+        self.wait_for_frontier_node()
         rate = None if self.out.lockstep else rospy.Rate(p["rate_hz"])
         times, coverage, trajectory = [], [], []
         path_length, collisions, goals, last_goal = 0.0, 0, 0, None
-        free_idx = None
         wall_start = time.time()
         stop_reason = "shutdown"
         for i in range(int(p["time_limit_s"] * p["rate_hz"]) + 1):
@@ -140,13 +162,15 @@ class SimMav:
                 self.planner = planner.Planner(self.local, p["radius"] + p["clearance_margin_m"],
                                                max(1, int(round(p["plan_resolution"] / answer.resolution))))
                 idx, inside = self.local.index(world.free_cell_centers(answer.resolution))
-                free_idx = tuple(idx[inside].T)
+                self.local.track(idx[inside])
             self.local.apply(answer.points.reshape(-1, 3), np.frombuffer(answer.states, np.uint8), answer.full)
-            # The MAV starts in free space: the camera's blind bubble around the start is free;
-            # afterwards the body sweeps free space that the camera saw from further back.
-            self.local.sweep(self.pose[:3], max(p["radius"], p["min_range"]) if i == 0 else p["radius"])
+            # The MAV starts in free space: a bubble around the start is free (the camera sees nothing
+            # nearer than min_range and only a narrow cone just beyond it, so the MAV could not leave
+            # a bubble smaller than min_range + its planning radius); afterwards the body sweeps
+            # free space that the camera saw from further back.
+            self.local.sweep(self.pose[:3], self.start_bubble_m if i == 0 else p["radius"])
             times.append(t)
-            coverage.append(float(np.mean(self.local.states[free_idx] != 0)))
+            coverage.append(self.local.coverage())
             trajectory.append(self.pose.copy())
             if i % int(max(1, 5 * p["rate_hz"])) == 0:
                 rospy.loginfo("t = %6.1f s  coverage %5.1f %%  at (%.2f, %.2f, %.2f)  goals %3d  goal %s", t,

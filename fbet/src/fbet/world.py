@@ -41,6 +41,14 @@ class World:
         nearest = np.clip(p, self.boxes[:, :3], self.boxes[:, 3:])
         return bool(np.any(np.sum((nearest - p) ** 2, axis=1) <= radius * radius)) if len(self.boxes) else False
 
+    def distance(self, p):
+        """Distance (m) from p to the nearest box (inf without boxes)."""
+        if not len(self.boxes):
+            return float("inf")
+        p = np.asarray(p, dtype=float)
+        nearest = np.clip(p, self.boxes[:, :3], self.boxes[:, 3:])
+        return float(np.sqrt(np.min(np.sum((nearest - p) ** 2, axis=1))))
+
     def boxes_near(self, origin, max_t):
         """Boxes with a point within max_t of origin."""
         nearest = np.clip(origin, self.boxes[:, :3], self.boxes[:, 3:])

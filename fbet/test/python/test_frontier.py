@@ -202,3 +202,36 @@ def test_neighbors_in_box_match_checking_every_neighbour():
     expected = frontier.in_box(frontier.neighbor_codes(codes).ravel(), RES, bounds).reshape(-1, 26)
     np.testing.assert_array_equal(frontier.neighbors_in_box(codes, RES, bounds), expected)
     assert not expected.all() and expected.any()
+
+
+def test_blacklist_with_many_regions_and_radii_matches_brute_force():
+    rng = np.random.default_rng(3)
+    b = evaluation.Blacklist()
+    centers, radii = rng.uniform(0, 10, (200, 3)), rng.choice([0.3, 0.5, 1.0], 200)
+    for c, r in zip(centers, radii):
+        b.add(c, r)
+    points = rng.uniform(0, 10, (5000, 3))
+    d2 = np.sum((points[:, None, :] - centers[None, :, :]) ** 2, axis=2)
+    assert np.array_equal(b.allowed(points), np.all(d2 > radii ** 2, axis=1))
+
+
+def test_a_goal_without_progress_fails_after_the_timeout():
+    g = evaluation.GoalProgress(radius=0.5, timeout=10.0)
+    assert not g.failed(1, [0, 0, 0], 3.0, 0.0)
+    assert not g.failed(1, [0, 0, 0], 2.5, 8.0)  # closer: progress
+    assert not g.failed(1, [0, 0, 0], 2.45, 17.0)
+    assert g.failed(1, [0, 0, 0], 2.45, 18.5)
+    assert not g.failed(1, [0, 0, 0], 2.45, 19.0)  # a failed region starts anew
+
+
+def test_goals_that_alternate_without_progress_fail_together():
+    g = evaluation.GoalProgress(radius=0.5, timeout=10.0)
+    results = [g.failed(i % 2, [4.0 * (i % 2), 0, 0], 2.0, 0.2 * i) for i in range(60)]
+    assert results.index(True) > 50 and sum(results) == 2
+
+
+def test_a_retreating_frontier_is_progress_and_an_old_region_starts_anew():
+    g = evaluation.GoalProgress(radius=0.5, timeout=10.0)
+    assert not any(g.failed(code, [0.1 * (code % 3), 0, 0], 2.0, 3.0 * code) for code in range(10))
+    assert not g.failed(99, [5, 0, 0], 2.0, 40.0)
+    assert not g.failed(0, [0, 0, 0], 2.0, 41.0)  # not chosen since t = 27: a fresh record

@@ -40,3 +40,47 @@ def test_a_slab_once_seen_occupied_stays_an_obstacle():
         for z in np.arange(0.1, 1.0, 0.1):
             m.sweep([1.05, y, z], 0.1)
     assert plan(m) is not None
+
+
+def hall():
+    """A 6 m x 1 m x 1 m hall, known free, with a wall along its middle from x = 0 to 5.5 m: from
+    one side to the other at x = 0.5 the way goes round the wall's end, far outside a box around
+    start and goal."""
+    m = planner.LocalMap([0.0, 0.0, 0.0, 6.0, 1.0, 1.0], RES)
+    g = np.arange(RES / 2, 6.0, RES)
+    centers = np.stack(np.meshgrid(g, g[g < 1.0], g[g < 1.0], indexing="ij"), axis=-1).reshape(-1, 3)
+    wall = (np.abs(centers[:, 1] - 0.55) < 1e-6) & (centers[:, 0] < 5.5)
+    states = np.where(wall, frontier.OCCUPIED, frontier.FREE).astype(np.uint8)
+    m.apply(centers, states, True)
+    return m
+
+
+def test_a_window_sees_the_blocked_cells_around_it():
+    m = hall()
+    p = planner.Planner(m, 0.15)
+    whole = p.safe_cells(np.zeros(3, int), np.array(p.grid_shape()))
+    lo, hi = np.array([10, 2, 2]), np.array([30, 9, 8])
+    assert np.array_equal(p.safe_cells(lo, hi), whole[10:30, 2:9, 2:8])
+
+
+def test_the_search_grows_until_it_finds_the_way_round():
+    m = hall()
+    path = planner.Planner(m, 0.15).plan([0.5, 0.25, 0.5], [0.5, 0.85, 0.5], 0.0, 0.2, 1.5, 0.05)
+    assert path is not None
+    assert path[:, 0].max() > 5.5  # round the wall's end
+    assert np.hypot(*(path[-1][:2] - [0.5, 0.85])) <= 0.2 + 1e-9
+
+
+def test_coverage_is_kept_count_of_the_tracked_cells_known():
+    m = planner.LocalMap([0.0, 0.0, 0.0, 1.0, 1.0, 1.0], RES)
+    rng = np.random.default_rng(1)
+    tracked = rng.integers(0, m.shape[0], size=(300, 3))
+    m.track(tracked)
+    mask = np.zeros(m.shape, dtype=bool)
+    mask[tuple(tracked.T)] = True
+    for full in (False, False, True, False):
+        cells = rng.integers(0, m.shape[0], size=(200, 3))
+        cells = cells[np.unique(cells, axis=0, return_index=True)[1]]
+        states = rng.choice([frontier.UNKNOWN, frontier.FREE, frontier.OCCUPIED], size=len(cells)).astype(np.uint8)
+        m.apply(m.center(cells), states, full)
+        assert m.coverage() == np.count_nonzero(mask & (m.states != frontier.UNKNOWN)) / mask.sum()

@@ -17,6 +17,13 @@ def test_builtin_office_is_valid_and_cluttered():
     assert not w.collides(w.start[:3], 0.2)
 
 
+def test_distance_to_the_nearest_box():
+    w = one_box_world()
+    assert w.distance([5.5, 2.0, 1.0]) == pytest.approx(2.0)  # to the face at y = 4
+    assert w.distance([7.0, 7.0, 3.0]) == pytest.approx(math.sqrt(3.0))  # to the corner (6, 6, 2)
+    assert w.distance([5.5, 5.0, 1.0]) == 0.0
+
+
 @pytest.mark.parametrize("bad, message", [
     ({"bounds": [0, 0, 0, 1, 1], "start": [0, 0, 0, 0]}, "bounds"),
     ({"bounds": [0, 0, 0, -1, 1, 1], "start": [0, 0, 0, 0]}, "bounds"),
