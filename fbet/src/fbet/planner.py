@@ -17,6 +17,7 @@ class LocalMap:
 
     def __init__(self, bounds, resolution):
         self.resolution = resolution
+        self.bounds = np.asarray(bounds, dtype=float)
         lo = grid.keys_of(np.asarray(bounds[:3], dtype=float), resolution)[0] - 1
         hi = grid.keys_of(np.asarray(bounds[3:], dtype=float), resolution)[0] + 1
         self.lo = lo
@@ -71,6 +72,20 @@ class LocalMap:
 
     def center(self, idx):
         return grid.centers_of(np.asarray(idx) + self.lo, self.resolution)
+
+    def unknown_direction(self, point):
+        """Unit horizontal direction (2,) from the cell at point to the mean of its unknown
+        26-neighbours inside the bounds, or zeros if they lie straight above or below (or none)."""
+        idx, _ = self.index(np.asarray(point, dtype=float))
+        nb = idx[0] + frontier.OFFSETS
+        centers = self.center(nb)
+        ok = np.all((nb >= 0) & (nb < np.array(self.shape)), axis=1) & \
+            np.all((centers >= self.bounds[:3]) & (centers <= self.bounds[3:]), axis=1)
+        unknown = np.zeros(len(nb), dtype=bool)
+        unknown[ok] = self.states[nb[ok, 0], nb[ok, 1], nb[ok, 2]] == frontier.UNKNOWN
+        direction = frontier.OFFSETS[unknown, :2].sum(axis=0).astype(float)
+        norm = np.linalg.norm(direction)
+        return direction / norm if norm > 0 else np.zeros(2)
 
 
 class Planner:
@@ -178,6 +193,11 @@ class Planner:
         views = np.isfinite(dist) & (horizontal >= view_min) & (horizontal <= view_max) & \
             (np.abs(offset[:, 2]) <= horizontal * np.tan(half_vfov))
         views[views] = self.sees(centers[views], np.asarray(goal, dtype=float))
+        # Rather a view that looks through the goal into the unknown beside it: seen from the side,
+        # a frontier cell hides the unknown cell behind it and stays a frontier.
+        facing = views & (offset[:, :2] @ self.map.unknown_direction(goal) >= 0.5 * horizontal)
+        if facing.any():
+            views = facing
         if views.any():
             best = int(np.argmin(np.where(views, dist, np.inf)))
         elif tolerance is None:

@@ -84,3 +84,17 @@ def test_coverage_is_kept_count_of_the_tracked_cells_known():
         states = rng.choice([frontier.UNKNOWN, frontier.FREE, frontier.OCCUPIED], size=len(cells)).astype(np.uint8)
         m.apply(m.center(cells), states, full)
         assert m.coverage() == np.count_nonzero(mask & (m.states != frontier.UNKNOWN)) / mask.sum()
+
+
+def test_the_view_looks_through_the_goal_into_the_unknown_beside_it():
+    m, centers = room()
+    patch = centers[(np.abs(centers[:, 0] - 1.65) < 1e-6) & (np.abs(centers[:, 1] - 0.55) < 0.11) &
+                    (np.abs(centers[:, 2] - 0.55) < 0.11)]
+    m.apply(patch, np.full(len(patch), frontier.UNKNOWN, np.uint8), False)
+    goal = np.array([1.55, 0.55, 0.55])
+    np.testing.assert_allclose(m.unknown_direction(goal), [1.0, 0.0], atol=1e-9)
+    # From the start beyond the patch, the nearest views are on its side; the chosen one is not.
+    path = planner.Planner(m, 0.15).plan([1.85, 0.2, 0.55], goal, 0.2, 0.4, 1.5, 0.05)
+    assert path is not None
+    offset = goal[:2] - path[-1][:2]
+    assert offset[0] >= 0.5 * np.linalg.norm(offset)
