@@ -142,7 +142,8 @@ class Planner:
     def plan(self, start, goal, view_min, view_max, half_vfov, tolerance):
         """Waypoints (N x 3, m) from start to the nearest (by path length) reachable safe cell from
         which a level camera sees goal: horizontally view_min..view_max (m) away, within half_vfov
-        (rad) of the horizon. Without such a cell, to the reachable cell nearest the goal if it is
+        (rad) of the horizon, and looking into the goal's unknown neighbours if any such view is
+        reachable. Without such a cell, to the reachable cell nearest the goal if it is
         within `tolerance` (m); else None (unreachable).
 
         The search starts in a box around start and goal and doubles its margin while it finds
