@@ -33,7 +33,7 @@ add_library(fbet_map src/exploration_map.cpp)
 target_link_libraries(fbet_map ${OCTOMAP_LIBRARIES})
 
 # The node: a thin adapter over the library.
-add_executable(fbet_server src/fbet_server_node.cpp src/map_server.cpp)
+add_executable(fbet_server src/fbet_server_node.cpp src/map_server.cpp src/cloud_reader.cpp)
 target_link_libraries(fbet_server fbet_map ${catkin_LIBRARIES})
 add_dependencies(fbet_server ${PROJECT_NAME}_generate_messages_cpp ${catkin_EXPORTED_TARGETS})
 
@@ -57,12 +57,16 @@ if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)
   catkin_add_gtest(test_exploration_map test/test_exploration_map.cpp)
   target_link_libraries(test_exploration_map fbet_map)
+  catkin_add_gtest(test_cloud_reader test/test_cloud_reader.cpp src/cloud_reader.cpp)
+  target_link_libraries(test_cloud_reader ${OCTOMAP_LIBRARIES})
+  add_dependencies(test_cloud_reader ${catkin_EXPORTED_TARGETS})
 
   add_rostest(test/sim_mapping.test)
   add_rostest(test/tum_mapping.test)
   add_rostest(test/sim_frontier.test)
   add_rostest(test/explore_sim.test)
   add_rostest(test/rviz.test)
+  add_rostest(test/hardening.test)
 
   # Each launch file here; launch/examples name driver and SLAM packages fbet does not depend on,
   # test/python/test_example_launch_files.py checks those.

@@ -109,7 +109,8 @@ int main(int argc, char** argv) {
     const double radius = std::atof(argv[4]);
     const int centres = std::atoi(argv[5]);
     std::vector<octomap::OcTreeKey> free_cells;
-    map.forEachKnownCell([&](const octomap::OcTreeKey& k, fbet::CellState s) {
+    // Leaf corners: the sphere centres sample free space, each leaf equally.
+    map.forEachKnownLeaf([&](const octomap::OcTreeKey& k, uint32_t, fbet::CellState s) {
       if (s == fbet::CellState::kFree) free_cells.push_back(k);
     });
     std::mt19937 rng(1);

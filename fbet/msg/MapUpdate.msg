@@ -1,11 +1,20 @@
-# Published by fbet_server after every cloud it inserted, so that clients need not poll.
+# Published by fbet_server after every cloud it inserted (and after a reset), so that clients need
+# not poll. The cloud counters run from the server's start; every cloud received is inserted or
+# skipped for one reason: received = inserted + bad_layout + no_transform + overtaken + failed
+# (+ the one being inserted).
 uint8 UNKNOWN=0
 uint8 FREE=1
 uint8 OCCUPIED=2
 
-Header header           # stamp of the inserted cloud, frame_id of the map
-uint32 revision         # increases by one with every insertion (and on reset/load)
-uint32 changed_cells    # cells whose state (unknown/free/occupied) changed in this insertion
-uint32 points_inserted  # points that made it into the map
-uint32 points_dropped   # non-finite, filtered by z or range, or outside the octree
-float32 insert_ms       # wall time of the insertion (transform, ray casting, update)
+Header header               # stamp of the inserted cloud, frame_id of the map
+uint32 revision             # increases by one with every insertion (and on reset/load)
+uint32 changed_cells        # cells whose state (unknown/free/occupied) changed in this insertion
+uint32 points_inserted      # points that made it into the map
+uint32 points_dropped       # non-finite, filtered by z or range, or outside the octree
+float32 insert_ms           # wall time of the insertion (transform, ray casting, update)
+uint64 clouds_received      # clouds that arrived on cloud_in
+uint64 clouds_inserted
+uint64 clouds_bad_layout    # skipped: fields, steps or data length that cannot be read
+uint64 clouds_no_transform  # skipped: no tf to the map frame at the cloud's stamp in time
+uint64 clouds_overtaken     # skipped: a newer cloud arrived before this one was taken
+uint64 clouds_failed        # skipped: the insertion itself failed (out of memory)

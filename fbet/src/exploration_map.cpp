@@ -14,6 +14,10 @@ namespace {
 constexpr int kDepth = 16;  // octomap's maximum tree depth: keys have 16 bits
 // Inner nodes down to this depth (blocks of 8^(16 - depth) cells and more) cache their counts.
 constexpr int kCountsDepth = 13;
+// A ball of 1000 cells' radius holds 4.19e9 cells, just below 2^32: the counts cannot overflow.
+constexpr double kMaxSphereRadiusCells = 1000.0;
+// Distinct radii whose ball sizes are cached; callers cycling through radii cannot grow it further.
+constexpr size_t kMaxBallSizes = 64;
 
 uint64_t nodeCode(int depth, const int64_t* base) {
   return (uint64_t(depth) << 48) | (uint64_t(base[0]) << 32) | (uint64_t(base[1]) << 16) | uint64_t(base[2]);
@@ -186,10 +190,22 @@ void MapConfig::validate() const {
   require(pointcloud_min_z < pointcloud_max_z, "pointcloud_min_z", "must be < pointcloud_max_z");
   require(max_range / resolution < 4096.0, "sensor_model/max_range",
           "must be < 4096 cells (resolution * 4096)");
+  require(std::isfinite(max_sphere_radius_m) && max_sphere_radius_m > 0.0 &&
+              max_sphere_radius_m / resolution <= kMaxSphereRadiusCells,
+          "max_sphere_radius_m", "must be > 0 and at most 1000 cells (resolution * 1000)");
 }
 
-ExplorationMap::ExplorationMap(const MapConfig& config) : config_(config) {
+void ChangeLogConfig::validate() const {
+  if (max_entries < 1) throw std::invalid_argument("max_change_log must be >= 1");
+  if (max_clients < 1) throw std::invalid_argument("max_clients must be >= 1");
+  if (!(std::isfinite(client_timeout_s) && client_timeout_s > 0.0))
+    throw std::invalid_argument("client_timeout_s must be > 0");
+}
+
+ExplorationMap::ExplorationMap(const MapConfig& config, const ChangeLogConfig& log_config)
+    : config_(config), log_config_(log_config) {
   config_.validate();
+  log_config_.validate();
   tree_.reset(new Tree(config_.resolution));
   tree_->setProbHit(config_.prob_hit);
   tree_->setProbMiss(config_.prob_miss);
@@ -325,60 +341,100 @@ InsertStats ExplorationMap::insertCloud(const octomap::Pointcloud& points,
   }
   stats.changed_cells = changes_.size();
   invalidateCountsAlong(changes_);
-  for (auto& entry : clients_) {
-    if (!entry.second.needs_full) entry.second.record(changes_);
-  }
+  appendToJournal();
   ++revision_;
   return stats;
 }
 
-ChangeSet ExplorationMap::collectChanges(const std::string& client_name, bool all_known) {
-  Client& client = clients_[client_name];
+void ExplorationMap::appendToJournal() {
+  bool listening = false;
+  for (const auto& entry : clients_) listening |= !entry.second.needs_full;
+  if (!listening) return;  // every client gets a full answer next: nobody needs these changes
+  for (const auto& change : changes_) journal_.push_back(change.first << 2 | static_cast<uint64_t>(change.second));
+  // Over the bound: forget the clients that lag most (a full answer next time) until the log fits,
+  // but never one that was up to date before this insertion, whose changes are one cloud's.
+  const uint64_t this_insertion = journal_start_ + journal_.size() - changes_.size();
+  while (journal_.size() > log_config_.max_entries) {
+    Client* laggard = nullptr;
+    for (auto& entry : clients_) {
+      Client& c = entry.second;
+      if (!c.needs_full && c.cursor < this_insertion && (laggard == nullptr || c.cursor < laggard->cursor)) {
+        laggard = &c;
+      }
+    }
+    if (laggard == nullptr) break;
+    laggard->needs_full = true;
+    trimJournal();
+  }
+}
+
+void ExplorationMap::trimJournal() {
+  uint64_t oldest = journal_start_ + journal_.size();
+  for (const auto& entry : clients_) {
+    if (!entry.second.needs_full) oldest = std::min(oldest, entry.second.cursor);
+  }
+  const size_t drop = static_cast<size_t>(oldest - journal_start_);
+  if (drop == 0) return;
+  if (drop == journal_.size()) {
+    std::deque<uint64_t>().swap(journal_);  // hands the blocks back instead of keeping them
+  } else {
+    journal_.erase(journal_.begin(), journal_.begin() + drop);
+  }
+  journal_start_ = oldest;
+}
+
+void ExplorationMap::expireClients(double now_s) {
+  for (auto it = clients_.begin(); it != clients_.end();) {
+    it = now_s - it->second.last_seen_s > log_config_.client_timeout_s ? clients_.erase(it) : std::next(it);
+  }
+  trimJournal();
+}
+
+ChangeSet ExplorationMap::collectChanges(const std::string& client_name, bool all_known, double now_s) {
+  expireClients(now_s);
+  auto it = clients_.find(client_name);
+  if (it == clients_.end()) {
+    if (clients_.size() >= log_config_.max_clients) {
+      clients_.erase(std::min_element(clients_.begin(), clients_.end(), [](const auto& a, const auto& b) {
+        return a.second.last_seen_s < b.second.last_seen_s;
+      }));
+    }
+    it = clients_.emplace(client_name, Client()).first;
+  }
+  Client& client = it->second;
+  const uint64_t end = journal_start_ + journal_.size();
   ChangeSet out;
   if (all_known || client.needs_full) {
     out.full = true;
-    forEachKnownCell([&out](const OcTreeKey& k, CellState s) {
+    forEachKnownLeaf([&out](const OcTreeKey& k, uint32_t size, CellState s) {
       out.keys.push_back(k);
+      out.sizes.push_back(size);
       out.states.push_back(s);
     });
   } else {
-    client.compact();
-    out.keys.reserve(client.pending.size());
-    out.states.reserve(client.pending.size());
+    // This client's changes, each cell once with its state before the first of them (a stable
+    // sort by code keeps the earliest first), in scan order, which the path reader walks quickly.
+    std::vector<uint64_t> seen(journal_.begin() + static_cast<std::ptrdiff_t>(client.cursor - journal_start_),
+                               journal_.end());
+    std::stable_sort(seen.begin(), seen.end(), [](uint64_t a, uint64_t b) { return (a >> 2) < (b >> 2); });
+    seen.erase(std::unique(seen.begin(), seen.end(), [](uint64_t a, uint64_t b) { return (a >> 2) == (b >> 2); }),
+               seen.end());
+    out.keys.reserve(seen.size());
+    out.states.reserve(seen.size());
     PathReader reader(*tree_);
-    for (const auto& seen : client.pending) {
-      const OcTreeKey k = keyFromCode(seen.first);
+    for (uint64_t entry : seen) {
+      const OcTreeKey k = keyFromCode(entry >> 2);
       const CellState now = stateOfNode(reader.find(k));
-      if (now == seen.second) continue;  // changed and changed back: nothing to report
+      if (now == static_cast<CellState>(entry & 3)) continue;  // changed and changed back
       out.keys.push_back(k);
       out.states.push_back(now);
     }
   }
   client.needs_full = false;
-  client.pending.clear();
+  client.cursor = end;
+  client.last_seen_s = now_s;
+  trimJournal();
   return out;
-}
-
-void ExplorationMap::Client::record(const std::vector<std::pair<uint64_t, CellState>>& changes) {
-  pending.insert(pending.end(), changes.begin(), changes.end());
-  // A client that stops collecting must not grow the log without bound: keep each cell once.
-  if (pending.size() > compact_at) {
-    compact();
-    compact_at = 2 * pending.size() + (size_t(1) << 20);
-  }
-}
-
-void ExplorationMap::Client::compact() {
-  // Sorting by code keeps the earliest entry of each cell (its state before the changes) first,
-  // and puts the cells in scan order, which the path reader walks quickly.
-  std::stable_sort(pending.begin(), pending.end(),
-                   [](const std::pair<uint64_t, CellState>& a, const std::pair<uint64_t, CellState>& b) {
-                     return a.first < b.first;
-                   });
-  pending.erase(std::unique(pending.begin(), pending.end(),
-                            [](const std::pair<uint64_t, CellState>& a,
-                               const std::pair<uint64_t, CellState>& b) { return a.first == b.first; }),
-                pending.end());
 }
 
 void ExplorationMap::neighborStates(const std::vector<OcTreeKey>& keys,
@@ -401,6 +457,7 @@ uint32_t ExplorationMap::ballSize(int64_t radius_sq) const {
   const int64_t r = isqrt(radius_sq);
   const int64_t lo[3] = {-r, -r, -r}, hi[3] = {r, r, r};
   const uint32_t n = static_cast<uint32_t>(latticePointsInBall(lo, hi, radius_sq));
+  if (ball_sizes_.size() >= kMaxBallSizes) ball_sizes_.clear();
   ball_sizes_.emplace(radius_sq, n);
   return n;
 }
@@ -408,6 +465,9 @@ uint32_t ExplorationMap::ballSize(int64_t radius_sq) const {
 SphereCounts ExplorationMap::sphereCounts(const OcTreeKey& center, double radius, const KeyBox& clip) const {
   // In cell units a cell centre is inside when its integer offset (i, j, k) from the centre cell
   // has i^2 + j^2 + k^2 <= r2, which makes every count exact.
+  if (!(radius > 0.0 && radius <= config_.max_sphere_radius_m)) {
+    throw std::invalid_argument("radius must be in (0, max_sphere_radius_m]");
+  }
   const double r_cells = radius / config_.resolution;
   const int64_t r2 = static_cast<int64_t>(std::floor(r_cells * r_cells + 1e-9));
   const int64_t r = isqrt(r2);
@@ -535,16 +595,11 @@ void visitLeaves(const octomap::OcTree& tree, const OcTreeNode* node, int depth,
 
 }  // namespace
 
-void ExplorationMap::forEachKnownCell(
-    const std::function<void(const OcTreeKey&, CellState)>& f) const {
+void ExplorationMap::forEachKnownLeaf(const std::function<void(const OcTreeKey&, uint32_t, CellState)>& f) const {
   if (tree_->getRoot() == nullptr) return;
   const unsigned base[3] = {0, 0, 0};
   visitLeaves(*tree_, tree_->getRoot(), 0, base, [&](const OcTreeNode* node, int depth, const unsigned* b) {
-    const CellState s = stateOfNode(node);
-    const unsigned size = 1u << (kDepth - depth);
-    for (unsigned x = 0; x < size; ++x)
-      for (unsigned y = 0; y < size; ++y)
-        for (unsigned z = 0; z < size; ++z) f(OcTreeKey(b[0] + x, b[1] + y, b[2] + z), s);
+    f(OcTreeKey(b[0], b[1], b[2]), 1u << (kDepth - depth), stateOfNode(node));
   });
 }
 
@@ -563,11 +618,10 @@ void ExplorationMap::forEachLeaf(const std::function<void(const octomap::point3d
 
 void ExplorationMap::forgetClientViews() {
   subtree_counts_.clear();
-  for (auto& entry : clients_) {
-    entry.second.needs_full = true;
-    entry.second.pending.clear();
-  }
+  for (auto& entry : clients_) entry.second.needs_full = true;
+  trimJournal();
   ++revision_;
+  ++epoch_;
 }
 
 void ExplorationMap::reset() {

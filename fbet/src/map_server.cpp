@@ -1,12 +1,23 @@
 #include "fbet/map_server.h"
 
 #include <fbet/MapUpdate.h>
-#include <sensor_msgs/point_cloud2_iterator.h>
 #include <tf2_eigen/tf2_eigen.h>
 #include <visualization_msgs/MarkerArray.h>
 
+#include <fcntl.h>
+#include <malloc.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <chrono>
 #include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <sstream>
 #include <stdexcept>
+
+#include "fbet/cloud_reader.h"
 
 namespace fbet {
 
@@ -27,16 +38,40 @@ std_msgs::ColorRGBA color(float r, float g, float b, float a) {
   return c;
 }
 
+double steadyNow() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+std::string defaultMapDir() {
+  const char* ros_home = std::getenv("ROS_HOME");
+  if (ros_home != nullptr && *ros_home != '\0') return ros_home;
+  const char* home = std::getenv("HOME");
+  return std::string(home != nullptr ? home : ".") + "/.ros";
+}
+
+// Chunks of a service answer: each takes a few milliseconds at most, and a waiting insertion
+// goes between two of them.
+constexpr size_t kNeighborChunk = 20000;
+constexpr size_t kSphereChunk = 16;
+
 }  // namespace
+
+std::string stripSlash(const std::string& frame) {
+  const size_t first = frame.find_first_not_of('/');
+  return first == std::string::npos ? std::string() : frame.substr(first);
+}
 
 void ServerConfig::validate() const {
   require(!frame_id.empty(), "frame_id", "must not be empty");
+  require(!map_dir.empty(), "map_dir", "must not be empty");
   require(marker_rate_hz > 0.0, "marker_rate_hz", "must be > 0");
   require(occupancy_min_z < occupancy_max_z, "occupancy_min_z", "must be < occupancy_max_z");
-  require(cloud_queue_size > 0, "cloud_queue_size", "must be > 0");
+  require(std::isfinite(transform_timeout_s) && transform_timeout_s >= 0.0, "transform_timeout_s", "must be >= 0");
+  require(max_query_cells > 0, "max_query_cells", "must be > 0");
+  require(max_sphere_centers > 0, "max_sphere_centers", "must be > 0");
 }
 
-void loadConfig(const ros::NodeHandle& pnh, MapConfig* m, ServerConfig* s) {
+void loadConfig(const ros::NodeHandle& pnh, MapConfig* m, ChangeLogConfig* l, ServerConfig* s) {
   pnh.param("resolution", m->resolution, m->resolution);
   pnh.param("sensor_model/hit", m->prob_hit, m->prob_hit);
   pnh.param("sensor_model/miss", m->prob_miss, m->prob_miss);
@@ -47,21 +82,40 @@ void loadConfig(const ros::NodeHandle& pnh, MapConfig* m, ServerConfig* s) {
   pnh.param("pointcloud_min_z", m->pointcloud_min_z, m->pointcloud_min_z);
   pnh.param("pointcloud_max_z", m->pointcloud_max_z, m->pointcloud_max_z);
   pnh.param("compress_map", m->compress_map, m->compress_map);
+  pnh.param("max_sphere_radius_m", m->max_sphere_radius_m, m->max_sphere_radius_m);
+  int max_change_log = static_cast<int>(l->max_entries), max_clients = static_cast<int>(l->max_clients);
+  pnh.param("max_change_log", max_change_log, max_change_log);
+  pnh.param("max_clients", max_clients, max_clients);
+  pnh.param("client_timeout_s", l->client_timeout_s, l->client_timeout_s);
+  require(max_change_log > 0, "max_change_log", "must be > 0");
+  require(max_clients > 0, "max_clients", "must be > 0");
+  l->max_entries = static_cast<size_t>(max_change_log);
+  l->max_clients = static_cast<size_t>(max_clients);
   pnh.param("frame_id", s->frame_id, s->frame_id);
+  if (s->frame_id != stripSlash(s->frame_id)) {
+    ROS_WARN("fbet_server: ~frame_id '%s' has a leading slash, which tf2 does not use: taking '%s'",
+             s->frame_id.c_str(), stripSlash(s->frame_id).c_str());
+    s->frame_id = stripSlash(s->frame_id);
+  }
   pnh.param("map_file", s->map_file, s->map_file);
+  s->map_dir = defaultMapDir();
+  pnh.param("map_dir", s->map_dir, s->map_dir);
   pnh.param("latch", s->latch, s->latch);
   pnh.param("filter_speckles", s->filter_speckles, s->filter_speckles);
   pnh.param("marker_rate_hz", s->marker_rate_hz, s->marker_rate_hz);
   pnh.param("occupancy_min_z", s->occupancy_min_z, s->occupancy_min_z);
   pnh.param("occupancy_max_z", s->occupancy_max_z, s->occupancy_max_z);
-  pnh.param("cloud_queue_size", s->cloud_queue_size, s->cloud_queue_size);
+  pnh.param("transform_timeout_s", s->transform_timeout_s, s->transform_timeout_s);
+  pnh.param("max_query_cells", s->max_query_cells, s->max_query_cells);
+  pnh.param("max_sphere_centers", s->max_sphere_centers, s->max_sphere_centers);
   m->validate();
+  l->validate();
   s->validate();
 }
 
 MapServer::MapServer(ros::NodeHandle nh, ros::NodeHandle pnh, const MapConfig& map_config,
-                     const ServerConfig& server_config)
-    : nh_(nh), pnh_(pnh), config_(server_config), map_(map_config), tf_listener_(tf_buffer_) {
+                     const ChangeLogConfig& log_config, const ServerConfig& server_config)
+    : nh_(nh), pnh_(pnh), config_(server_config), map_(map_config, log_config), tf_listener_(tf_buffer_) {
   if (!config_.map_file.empty()) {
     std::string error;
     if (!map_.load(config_.map_file, &error)) throw std::runtime_error("map_file: " + error);
@@ -78,58 +132,118 @@ MapServer::MapServer(ros::NodeHandle nh, ros::NodeHandle pnh, const MapConfig& m
   // Wall time: the bound is on compute, and simulated time may stand still.
   marker_timer_ = nh_.createWallTimer(ros::WallDuration(1.0 / config_.marker_rate_hz), &MapServer::publishMarkers, this);
 
-  cloud_sub_.subscribe(nh_, "cloud_in", config_.cloud_queue_size);
-  cloud_filter_.reset(new tf2_ros::MessageFilter<sensor_msgs::PointCloud2>(
-      cloud_sub_, tf_buffer_, config_.frame_id, config_.cloud_queue_size, nh_));
-  cloud_filter_->registerCallback(&MapServer::insertCloud, this);
-  cloud_filter_->registerFailureCallback(
-      [this](const sensor_msgs::PointCloud2ConstPtr& cloud, tf2_ros::filter_failure_reasons::FilterFailureReason) {
-        cloudDropped(cloud);
-      });
+  inserter_ = std::thread(&MapServer::insertLoop, this);
+  ros::NodeHandle cloud_nh(nh_);
+  cloud_nh.setCallbackQueue(&cloud_queue_);
+  // A short transport queue: the receiving thread only swaps a pointer, so it keeps up, and the
+  // newest-cloud slot does the dropping, where it is counted.
+  cloud_sub_ = cloud_nh.subscribe("cloud_in", 3, &MapServer::receiveCloud, this);
+  cloud_spinner_.reset(new ros::AsyncSpinner(1, &cloud_queue_));
+  cloud_spinner_->start();
   ROS_INFO("fbet_server: resolution %.3f m, frame %s, listening on %s", map_config.resolution,
            config_.frame_id.c_str(), cloud_sub_.getTopic().c_str());
 }
 
-void MapServer::cloudDropped(const sensor_msgs::PointCloud2ConstPtr& cloud) {
-  ROS_WARN_THROTTLE(2.0, "Dropped a cloud: no transform from %s to %s at t = %.3f",
-                    cloud->header.frame_id.c_str(), config_.frame_id.c_str(), cloud->header.stamp.toSec());
+MapServer::~MapServer() {
+  cloud_spinner_->stop();
+  {
+    std::lock_guard<std::mutex> lock(slot_mutex_);
+    stopping_ = true;
+  }
+  slot_cv_.notify_all();
+  inserter_.join();
 }
 
-void MapServer::insertCloud(const sensor_msgs::PointCloud2ConstPtr& cloud) {
-  const ros::WallTime start = ros::WallTime::now();
-  Eigen::Isometry3f sensor_to_map;
+void MapServer::receiveCloud(const sensor_msgs::PointCloud2ConstPtr& cloud) {
+  {
+    std::lock_guard<std::mutex> lock(slot_mutex_);
+    ++counts_.received;
+    if (slot_) ++counts_.overtaken;
+    slot_ = cloud;
+  }
+  slot_cv_.notify_one();
+}
+
+void MapServer::insertLoop() {
+  while (true) {
+    sensor_msgs::PointCloud2ConstPtr cloud;
+    {
+      std::unique_lock<std::mutex> lock(slot_mutex_);
+      slot_cv_.wait(lock, [this] { return stopping_ || slot_; });
+      if (stopping_) return;
+      cloud.swap(slot_);
+    }
+    insertCloud(*cloud);
+  }
+}
+
+bool MapServer::waitForTransform(const std::string& frame, const ros::Time& stamp, Eigen::Isometry3f* sensor_to_map,
+                                 std::string* error) {
+  const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(config_.transform_timeout_s);
+  while (!tf_buffer_.canTransform(config_.frame_id, frame, stamp, error)) {
+    if (ros::WallTime::now() >= deadline || !ros::ok()) return false;
+    ros::WallDuration(0.002).sleep();
+    error->clear();
+  }
   try {
-    sensor_to_map = tf2::transformToEigen(
-                        tf_buffer_.lookupTransform(config_.frame_id, cloud->header.frame_id, cloud->header.stamp))
-                        .cast<float>();
+    *sensor_to_map = tf2::transformToEigen(tf_buffer_.lookupTransform(config_.frame_id, frame, stamp)).cast<float>();
   } catch (const tf2::TransformException& e) {
-    ROS_WARN_THROTTLE(2.0, "Dropped a cloud: no transform from %s to %s: %s", cloud->header.frame_id.c_str(),
-                      config_.frame_id.c_str(), e.what());
+    *error = e.what();
+    return false;
+  }
+  return true;
+}
+
+void MapServer::insertCloud(const sensor_msgs::PointCloud2& cloud) {
+  const ros::WallTime start = ros::WallTime::now();
+  auto skip = [this](uint64_t CloudCounts::*counter) {
+    std::lock_guard<std::mutex> lock(slot_mutex_);
+    ++(counts_.*counter);
+  };
+  CloudLayout layout;
+  const std::string bad = checkCloudLayout(cloud, &layout);
+  if (!bad.empty()) {
+    skip(&CloudCounts::bad_layout);
+    ROS_WARN_THROTTLE(2.0, "fbet_server: skipped a cloud (frame %s): %s", cloud.header.frame_id.c_str(), bad.c_str());
     return;
   }
-  bool has_xyz = false;
-  for (const auto& field : cloud->fields) has_xyz |= field.name == "z";
-  if (!has_xyz || cloud->width * cloud->height == 0) {
-    if (!has_xyz) ROS_WARN_THROTTLE(2.0, "Dropped a cloud without x, y, z fields");
-    publishUpdate(cloud->header.stamp, InsertStats(), 0.0);
+  const std::string frame = stripSlash(cloud.header.frame_id);
+  if (frame != cloud.header.frame_id && !warned_slash_.exchange(true)) {
+    ROS_WARN("fbet_server: cloud frame '%s' has a leading slash, which tf2 does not use: taking '%s' (said once)",
+             cloud.header.frame_id.c_str(), frame.c_str());
+  }
+  Eigen::Isometry3f sensor_to_map;
+  std::string error;
+  if (frame.empty() || !waitForTransform(frame, cloud.header.stamp, &sensor_to_map, &error)) {
+    skip(&CloudCounts::no_transform);
+    ROS_WARN_THROTTLE(2.0, "fbet_server: skipped a cloud: no transform from '%s' to '%s' at t = %.3f within %.2f s: %s",
+                      frame.c_str(), config_.frame_id.c_str(), cloud.header.stamp.toSec(),
+                      config_.transform_timeout_s, frame.empty() ? "the cloud has no frame_id" : error.c_str());
     return;
   }
-  octomap::Pointcloud points;
-  points.reserve(cloud->width * cloud->height);
-  for (sensor_msgs::PointCloud2ConstIterator<float> x(*cloud, "x"), y(*cloud, "y"), z(*cloud, "z"); x != x.end();
-       ++x, ++y, ++z) {
-    const Eigen::Vector3f p = sensor_to_map * Eigen::Vector3f(*x, *y, *z);
-    points.push_back(p.x(), p.y(), p.z());
+  try {
+    octomap::Pointcloud points;
+    readCloud(cloud, layout, sensor_to_map, &points);
+    const Eigen::Vector3f o = sensor_to_map.translation();
+    ++inserts_waiting_;
+    std::lock_guard<std::mutex> lock(map_mutex_);
+    --inserts_waiting_;
+    const InsertStats stats = map_.insertCloud(points, octomap::point3d(o.x(), o.y(), o.z()));
+    map_.expireClients(steadyNow());
+    releaseFreedMemory();
+    map_stamp_ = cloud.header.stamp;
+    {
+      std::lock_guard<std::mutex> counts_lock(slot_mutex_);
+      ++counts_.inserted;
+    }
+    if (stats.dropped_out_of_map > 0) {
+      ROS_WARN_THROTTLE(2.0, "fbet_server: dropped %zu points outside the octree's range", stats.dropped_out_of_map);
+    }
+    publishUpdate(cloud.header.stamp, stats, (ros::WallTime::now() - start).toSec() * 1e3);
+  } catch (const std::exception& e) {  // std::bad_alloc above all: the cloud goes, the node stays
+    skip(&CloudCounts::failed);
+    ROS_ERROR_THROTTLE(2.0, "fbet_server: skipped a cloud: insertion failed: %s", e.what());
   }
-  const Eigen::Vector3f o = sensor_to_map.translation();
-  const InsertStats stats = map_.insertCloud(points, octomap::point3d(o.x(), o.y(), o.z()));
-  map_stamp_ = cloud->header.stamp;
-  if (stats.dropped_out_of_map > 0) {
-    ROS_WARN_THROTTLE(2.0, "Dropped %zu points outside the octree's range", stats.dropped_out_of_map);
-  }
-  publishUpdate(cloud->header.stamp, stats, (ros::WallTime::now() - start).toSec() * 1e3);
-  ROS_DEBUG("Inserted %zu of %zu points, %zu cells changed, in %.2f ms", stats.inserted, stats.points_in,
-            stats.changed_cells, (ros::WallTime::now() - start).toSec() * 1e3);
 }
 
 void MapServer::publishUpdate(const ros::Time& stamp, const InsertStats& stats, double insert_ms) {
@@ -141,23 +255,55 @@ void MapServer::publishUpdate(const ros::Time& stamp, const InsertStats& stats, 
   update.points_inserted = stats.inserted;
   update.points_dropped = stats.points_in - stats.inserted;
   update.insert_ms = insert_ms;
+  {
+    std::lock_guard<std::mutex> lock(slot_mutex_);
+    update.clouds_received = counts_.received;
+    update.clouds_inserted = counts_.inserted;
+    update.clouds_bad_layout = counts_.bad_layout;
+    update.clouds_no_transform = counts_.no_transform;
+    update.clouds_overtaken = counts_.overtaken;
+    update.clouds_failed = counts_.failed;
+  }
   update_pub_.publish(update);
 }
 
+void MapServer::releaseFreedMemory() {
+  // The log's blocks go back to the heap when clients catch up or expire, but the heap keeps
+  // them: once a megabyte or more is free, hand it back, so that callers long gone leave no trace.
+  const size_t now = map_.changeLogSize();
+  log_peak_ = std::max(log_peak_, now);
+  if (log_peak_ - now > (size_t(1) << 17)) {
+    malloc_trim(0);
+    log_peak_ = now;
+  }
+}
+
+std::unique_lock<std::mutex> MapServer::lockForQuery() {
+  while (inserts_waiting_ > 0) std::this_thread::yield();
+  return std::unique_lock<std::mutex>(map_mutex_);
+}
+
 bool MapServer::getChanges(ChangesEvent& event) {
-  const ChangeSet changes = map_.collectChanges(event.getCallerName(), event.getRequest().all_known);
+  ChangeSet changes;
   GetChanges::Response& res = event.getResponse();
+  {
+    std::unique_lock<std::mutex> lock = lockForQuery();
+    changes = map_.collectChanges(event.getCallerName(), event.getRequest().all_known, steadyNow());
+    releaseFreedMemory();
+    res.revision = map_.revision();
+    res.epoch = map_.epoch();
+    res.stamp = map_stamp_;
+  }
+  const double resolution = map_.config().resolution;
   res.full = changes.full;
-  res.revision = map_.revision();
-  res.stamp = map_stamp_;
-  res.resolution = map_.config().resolution;
+  res.resolution = resolution;
   res.points.resize(3 * changes.keys.size());
   res.states.resize(changes.keys.size());
+  res.sizes = changes.sizes;
+  constexpr double kKeyOffset = 32768.0;  // key of the cell whose lower corner is the origin
   for (size_t i = 0; i < changes.keys.size(); ++i) {
-    const octomap::point3d c = map_.centerOf(changes.keys[i]);
-    res.points[3 * i] = c.x();
-    res.points[3 * i + 1] = c.y();
-    res.points[3 * i + 2] = c.z();
+    const double half = changes.full ? changes.sizes[i] / 2.0 : 0.5;
+    for (int a = 0; a < 3; ++a) res.points[3 * i + a] = static_cast<float>((changes.keys[i][a] - kKeyOffset + half) * resolution);
     res.states[i] = static_cast<uint8_t>(changes.states[i]);
   }
   return true;
@@ -181,11 +327,23 @@ bool MapServer::toKeys(const std::vector<float>& points, std::vector<octomap::Oc
 }
 
 bool MapServer::getNeighbors(GetNeighbors::Request& req, GetNeighbors::Response& res) {
+  if (req.points.size() / 3 > static_cast<size_t>(config_.max_query_cells)) {
+    res.success = false;
+    res.message = std::to_string(req.points.size() / 3) + " cells in one request, more than ~max_query_cells = " +
+                  std::to_string(config_.max_query_cells) + ": send them in parts";
+    return true;
+  }
   std::vector<octomap::OcTreeKey> keys;
   res.success = toKeys(req.points, &keys, &res.message);
   if (!res.success) return true;
   std::vector<CellState> states;
-  map_.neighborStates(keys, &states);
+  states.reserve(keys.size() * kNumNeighbors);
+  for (size_t first = 0; first < keys.size(); first += kNeighborChunk) {
+    const std::vector<octomap::OcTreeKey> chunk(keys.begin() + first,
+                                                keys.begin() + std::min(keys.size(), first + kNeighborChunk));
+    std::unique_lock<std::mutex> lock = lockForQuery();
+    map_.neighborStates(chunk, &states);
+  }
   res.states.resize(states.size());
   for (size_t i = 0; i < states.size(); ++i) res.states[i] = static_cast<uint8_t>(states[i]);
   return true;
@@ -193,10 +351,17 @@ bool MapServer::getNeighbors(GetNeighbors::Request& req, GetNeighbors::Response&
 
 bool MapServer::getSphereStats(GetSphereStats::Request& req, GetSphereStats::Response& res) {
   std::vector<octomap::OcTreeKey> keys;
-  res.success = toKeys(req.centers, &keys, &res.message);
-  if (res.success && !(std::isfinite(req.radius) && req.radius > 0.0)) {
+  const double max_radius = map_.config().max_sphere_radius_m;
+  if (req.centers.size() / 3 > static_cast<size_t>(config_.max_sphere_centers)) {
     res.success = false;
-    res.message = "radius must be > 0";
+    res.message = std::to_string(req.centers.size() / 3) + " centres in one request, more than ~max_sphere_centers = " +
+                  std::to_string(config_.max_sphere_centers) + ": send them in parts";
+    return true;
+  }
+  res.success = toKeys(req.centers, &keys, &res.message);
+  if (res.success && !(req.radius > 0.0 && req.radius <= max_radius)) {
+    res.success = false;
+    res.message = "radius must be > 0 and <= ~max_sphere_radius_m = " + std::to_string(max_radius) + " m";
   }
   KeyBox clip;
   if (res.success && !req.bounds.empty()) {
@@ -206,17 +371,21 @@ bool MapServer::getSphereStats(GetSphereStats::Request& req, GetSphereStats::Res
     if (!res.success) res.message = "bounds must be [xmin ymin zmin xmax ymax zmax] around at least one cell";
   }
   if (!res.success) return true;
-  for (const octomap::OcTreeKey& key : keys) {
-    const SphereCounts c = map_.sphereCounts(key, req.radius, clip);
-    res.unknown.push_back(c.unknown);
-    res.free.push_back(c.free);
-    res.occupied.push_back(c.occupied);
-    res.total.push_back(c.total);
+  for (size_t first = 0; first < keys.size(); first += kSphereChunk) {
+    std::unique_lock<std::mutex> lock = lockForQuery();
+    for (size_t i = first; i < std::min(keys.size(), first + kSphereChunk); ++i) {
+      const SphereCounts c = map_.sphereCounts(keys[i], req.radius, clip);
+      res.unknown.push_back(c.unknown);
+      res.free.push_back(c.free);
+      res.occupied.push_back(c.occupied);
+      res.total.push_back(c.total);
+    }
   }
   return true;
 }
 
 bool MapServer::reset(std_srvs::Empty::Request&, std_srvs::Empty::Response&) {
+  std::unique_lock<std::mutex> lock = lockForQuery();
   map_.reset();
   marker_revision_ = std::numeric_limits<uint32_t>::max();
   publishUpdate(ros::Time::now(), InsertStats(), 0.0);
@@ -225,15 +394,49 @@ bool MapServer::reset(std_srvs::Empty::Request&, std_srvs::Empty::Response&) {
 }
 
 bool MapServer::saveMap(SaveMap::Request& req, SaveMap::Response& res) {
-  const std::string& path = req.path;
+  res.success = false;
+  const std::string path = !req.path.empty() && req.path[0] != '/' ? config_.map_dir + "/" + req.path : req.path;
+  struct stat st;
   if (path.size() < 3 || path.compare(path.size() - 3, 3, ".bt") != 0) {
-    res.success = false;
     res.message = "path must end in .bt";
+  } else if (lstat(path.c_str(), &st) == 0 && S_ISLNK(st.st_mode)) {
+    res.message = path + " is a symbolic link: refused";
+  } else if (lstat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode)) {
+    res.message = path + " exists and is not a regular file: refused";
+  } else if (lstat(path.c_str(), &st) == 0 && !req.overwrite) {
+    res.message = path + " exists: set overwrite to replace it";
   } else {
-    res.success = map_.save(path);
-    res.message = res.success ? "saved " + path : "cannot write " + path;
+    std::ostringstream data;
+    {
+      std::unique_lock<std::mutex> lock = lockForQuery();
+      map_.tree().writeBinaryConst(data);
+    }
+    // A new file beside the target (O_EXCL: never an existing file or link), renamed over it:
+    // rename replaces a directory entry and follows no link.
+    std::string tmp = path + ".XXXXXX";
+    const int fd = mkstemp(&tmp[0]);
+    const std::string bytes = data.str();
+    bool written = fd >= 0;
+    for (size_t done = 0; written && done < bytes.size();) {
+      const ssize_t n = write(fd, bytes.data() + done, bytes.size() - done);
+      written = n > 0;
+      done += written ? static_cast<size_t>(n) : 0;
+    }
+    written = written && fchmod(fd, 0644) == 0;
+    if (fd >= 0) written = close(fd) == 0 && written;
+    if (written && rename(tmp.c_str(), path.c_str()) == 0) {
+      res.success = true;
+      res.message = "saved " + path;
+    } else {
+      res.message = "cannot write " + path + ": " + std::strerror(errno);
+      if (fd >= 0) unlink(tmp.c_str());
+    }
   }
-  ROS_INFO("%s", res.message.c_str());
+  if (res.success) {
+    ROS_INFO("fbet_server: %s", res.message.c_str());
+  } else {
+    ROS_WARN("fbet_server: save_map: %s", res.message.c_str());
+  }
   return true;
 }
 
@@ -252,6 +455,7 @@ void MapServer::publishMarkers(const ros::WallTimerEvent&) {
   const uint32_t subscribers = occupied_pub_.getNumSubscribers() + free_pub_.getNumSubscribers();
   const bool new_subscriber = subscribers > marker_subscribers_;
   marker_subscribers_ = subscribers;
+  std::unique_lock<std::mutex> lock = lockForQuery();
   if (subscribers == 0 || (map_.revision() == marker_revision_ && !new_subscriber)) return;
   marker_revision_ = map_.revision();
 

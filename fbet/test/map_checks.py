@@ -33,8 +33,8 @@ def full_map():
     """(resolution, {key code: state}, keys N x 3, states N) of every known cell."""
     answer = service("get_changes", GetChanges)(all_known=True)
     assert answer.full
-    keys = grid.keys_of(np.array(answer.points, dtype=np.float64).reshape(-1, 3), answer.resolution)
-    states = states_of(answer)
+    keys, states = grid.expand_leaves(*grid.leaves_of(answer.points, answer.sizes, answer.resolution),
+                                      states_of(answer))
     return answer.resolution, dict(zip(grid.codes_of(keys).tolist(), states.tolist())), keys, states
 
 

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
 #include <limits>
 #include <map>
 #include <random>
@@ -23,9 +24,23 @@ MapConfig testConfig(double resolution = 0.1) {
   return c;
 }
 
+void expandLeaf(const OcTreeKey& k, uint32_t size, CellState s, std::map<uint64_t, CellState>* cells) {
+  for (uint32_t x = 0; x < size; ++x)
+    for (uint32_t y = 0; y < size; ++y)
+      for (uint32_t z = 0; z < size; ++z) (*cells)[fbet::keyCode(OcTreeKey(k[0] + x, k[1] + y, k[2] + z))] = s;
+}
+
 std::map<uint64_t, CellState> snapshot(const ExplorationMap& map) {
   std::map<uint64_t, CellState> cells;
-  map.forEachKnownCell([&](const OcTreeKey& k, CellState s) { cells[fbet::keyCode(k)] = s; });
+  map.forEachKnownLeaf([&](const OcTreeKey& k, uint32_t size, CellState s) { expandLeaf(k, size, s, &cells); });
+  return cells;
+}
+
+std::map<uint64_t, CellState> expand(const fbet::ChangeSet& changes) {
+  std::map<uint64_t, CellState> cells;
+  for (size_t i = 0; i < changes.keys.size(); ++i) {
+    expandLeaf(changes.keys[i], changes.full ? changes.sizes[i] : 1, changes.states[i], &cells);
+  }
   return cells;
 }
 
@@ -93,10 +108,10 @@ TEST(Insertion, RaysBeyondMaxRangeClearButMarkNothing) {
   map.insertCloud(cloud, point3d(0.05f, 0.05f, 0.05f));
   size_t occupied = 0;
   float max_x = 0.0f;
-  map.forEachKnownCell([&](const OcTreeKey& k, CellState s) {
-    occupied += s == CellState::kOccupied;
-    max_x = std::max(max_x, map.centerOf(k).x());
-  });
+  for (const auto& cell : snapshot(map)) {
+    occupied += cell.second == CellState::kOccupied;
+    max_x = std::max(max_x, map.centerOf(fbet::keyFromCode(cell.first)).x());
+  }
   EXPECT_EQ(occupied, 0u);
   EXPECT_NEAR(max_x, 4.05f, 1e-4);
 }
@@ -170,7 +185,7 @@ TEST(Insertion, MatchesOctomapDiscretizedInsertion) {
 TEST(ChangeTracking, ReportsEveryChangeOncePerClient) {
   ExplorationMap map(testConfig(0.1));
   std::mt19937 rng(3);
-  EXPECT_TRUE(map.collectChanges("a", false).full);
+  EXPECT_TRUE(map.collectChanges("a", false, 0.0).full);
   std::map<uint64_t, CellState> seen_a;  // what client a believes the map is
   std::map<uint64_t, CellState> seen_b;
   bool b_started = false;
@@ -178,7 +193,7 @@ TEST(ChangeTracking, ReportsEveryChangeOncePerClient) {
     const point3d origin(0.1f * (step % 7), -0.1f * (step % 5), 1.0f + 0.05f * (step % 3));
     map.insertCloud(randomScan(&rng, origin, 500), origin);
     if (step % 3 == 0) {
-      const fbet::ChangeSet changes = map.collectChanges("a", false);
+      const fbet::ChangeSet changes = map.collectChanges("a", false, 0.0);
       EXPECT_FALSE(changes.full);
       std::map<uint64_t, CellState> reported;
       for (size_t i = 0; i < changes.keys.size(); ++i) {
@@ -192,20 +207,21 @@ TEST(ChangeTracking, ReportsEveryChangeOncePerClient) {
       EXPECT_EQ(seen_a, truth) << "step " << step;
     }
     if (step == 10 || (b_started && step % 4 == 1)) {
-      const fbet::ChangeSet changes = map.collectChanges("b", false);
+      const fbet::ChangeSet changes = map.collectChanges("b", false, 0.0);
       EXPECT_EQ(changes.full, !b_started);
       if (changes.full) seen_b.clear();
-      for (size_t i = 0; i < changes.keys.size(); ++i) seen_b[fbet::keyCode(changes.keys[i])] = changes.states[i];
+      for (const auto& cell : expand(changes)) seen_b[cell.first] = cell.second;
       b_started = true;
       EXPECT_EQ(seen_b, snapshot(map));
     }
   }
-  const fbet::ChangeSet all = map.collectChanges("a", true);
+  const fbet::ChangeSet all = map.collectChanges("a", true, 0.0);
   EXPECT_TRUE(all.full);
-  EXPECT_EQ(all.keys.size(), snapshot(map).size());
-  EXPECT_TRUE(map.collectChanges("a", false).keys.empty());
+  EXPECT_EQ(expand(all), snapshot(map));
+  EXPECT_LT(all.keys.size(), snapshot(map).size());  // pruned leaves travel as one
+  EXPECT_TRUE(map.collectChanges("a", false, 0.0).keys.empty());
   map.reset();
-  const fbet::ChangeSet after_reset = map.collectChanges("a", false);
+  const fbet::ChangeSet after_reset = map.collectChanges("a", false, 0.0);
   EXPECT_TRUE(after_reset.full);
   EXPECT_TRUE(after_reset.keys.empty());
 }
@@ -310,11 +326,100 @@ TEST(Persistence, SaveAndLoadKeepTheMap) {
   std::string error;
   ASSERT_TRUE(loaded.load(path, &error)) << error;
   EXPECT_EQ(snapshot(loaded), snapshot(map));
-  EXPECT_TRUE(loaded.collectChanges("client", false).full);
+  EXPECT_TRUE(loaded.collectChanges("client", false, 0.0).full);
   ExplorationMap other(testConfig(0.05));
   EXPECT_FALSE(other.load(path, &error));
   EXPECT_NE(error.find("resolution"), std::string::npos);
   EXPECT_FALSE(other.load("/nonexistent/map.bt", &error));
+}
+
+// Many one-off clients, clients that fall behind and clients that go silent cost no memory for
+// long: each is forgotten in the end, and its next call is a full answer.
+TEST(ChangeLog, MemoryIsBoundedForAnyCallerPattern) {
+  fbet::ChangeLogConfig log;
+  log.max_entries = 2000;
+  log.max_clients = 4;
+  log.client_timeout_s = 10.0;
+  ExplorationMap map(testConfig(0.1), log);
+  std::mt19937 rng(5);
+  // The bound: max_entries, plus one cloud's changes when every client is up to date.
+  auto insert = [&](int step) {
+    const point3d origin(0.1f * (step % 7), -0.1f * (step % 5), 1.0f);
+    const size_t changed = map.insertCloud(randomScan(&rng, origin, 300), origin).changed_cells;
+    EXPECT_LE(map.changeLogSize(), std::max<size_t>(2000, changed)) << "step " << step;
+  };
+  // The steady client (fbet_frontier) calls at the cloud rate, between the one-off callers.
+  for (int i = 0; i < 100; ++i) {
+    map.collectChanges("one_off_" + std::to_string(i), false, 0.0);
+    map.collectChanges("steady", false, 0.0);
+  }
+  EXPECT_LE(map.numClients(), 4u);
+  for (int step = 0; step < 30; ++step) {
+    insert(step);
+    const fbet::ChangeSet changes = map.collectChanges("steady", false, 0.1 * step);
+    // The steady client calls after every insertion: it is never dropped.
+    EXPECT_FALSE(changes.full) << "step " << step;
+  }
+  // The silent ones time out, and the log then holds nothing nobody needs.
+  map.expireClients(11.0);
+  EXPECT_EQ(map.numClients(), 1u);
+  EXPECT_EQ(map.changeLogSize(), 0u);
+  EXPECT_TRUE(map.collectChanges("one_off_99", false, 11.0).full);
+
+  // A client that lags by more than the log holds is dropped, not buffered without end.
+  map.collectChanges("slow", false, 11.0);
+  for (int step = 0; step < 40; ++step) insert(step);
+  const fbet::ChangeSet late = map.collectChanges("slow", false, 12.0);
+  EXPECT_TRUE(late.full);
+  EXPECT_EQ(expand(late), snapshot(map));
+}
+
+TEST(ChangeLog, ParametersAreValidated) {
+  fbet::ChangeLogConfig log;
+  log.client_timeout_s = 0.0;
+  EXPECT_THROW(ExplorationMap(testConfig(), log), std::invalid_argument);
+}
+
+// A tiny valid .bt whose root has 8 free leaves of 2^45 cells each: the full answer is 8 leaves,
+// and queries and insertion stay cheap.
+TEST(Persistence, HugePrunedLeavesAreAnsweredAsLeaves) {
+  const std::string path = testing::TempDir() + "fbet_huge_leaves.bt";
+  {
+    std::ofstream f(path, std::ios::binary);
+    f << "# Octomap OcTree binary file\nid OcTree\nsize 9\nres 0.1\ndata\n";
+    f.put(char(0x55));  // four free leaves (bit pattern 10 each)
+    f.put(char(0x55));
+  }
+  ExplorationMap map(testConfig(0.1));
+  std::string error;
+  ASSERT_TRUE(map.load(path, &error)) << error;
+  const fbet::ChangeSet all = map.collectChanges("a", false, 0.0);
+  ASSERT_TRUE(all.full);
+  ASSERT_EQ(all.keys.size(), 8u);
+  for (uint32_t size : all.sizes) EXPECT_EQ(size, 32768u);
+  OcTreeKey c;
+  ASSERT_TRUE(map.keyOf(point3d(0.05f, 0.05f, 0.05f), &c));
+  const fbet::SphereCounts counts = map.sphereCounts(c, 1.0);
+  EXPECT_EQ(counts.free, counts.total);
+  octomap::Pointcloud cloud;
+  cloud.push_back(1.05f, 0.05f, 0.05f);
+  for (int i = 0; i < 3; ++i) map.insertCloud(cloud, point3d(0.05f, 0.05f, 0.05f));  // clamped free: 3 hits
+  EXPECT_EQ(map.state(c), CellState::kFree);
+  OcTreeKey hit;
+  map.keyOf(point3d(1.05f, 0.05f, 0.05f), &hit);
+  EXPECT_EQ(map.state(hit), CellState::kOccupied);
+}
+
+TEST(SphereCounts, RadiusBeyondTheLimitIsRefused) {
+  MapConfig config = testConfig(0.1);
+  config.max_sphere_radius_m = 100.0;  // 1000 cells: the most whose counts fit 32 bits
+  ExplorationMap map(config);
+  OcTreeKey c;
+  map.keyOf(point3d(0.05f, 0.05f, 0.05f), &c);
+  EXPECT_EQ(map.sphereCounts(c, 100.0).total, 4188781437u);  // lattice points of a ball of radius 1000
+  EXPECT_THROW(map.sphereCounts(c, 100.1), std::invalid_argument);
+  config.max_sphere_radius_m = 100.1;
+  EXPECT_THROW(config.validate(), std::invalid_argument);
 }
 
 }  // namespace

@@ -15,6 +15,7 @@ from fbet.msg import MapUpdate
 from fbet.srv import BlacklistRegion
 from geometry_msgs.msg import Point, PoseStamped
 from std_msgs.msg import Bool, Header
+from std_srvs.srv import Empty
 from visualization_msgs.msg import Marker, MarkerArray
 
 from fbet import conversions, frontier, grid, world as world_mod
@@ -111,8 +112,14 @@ class SimFrontier(unittest.TestCase):
     def test_zz_blacklisting_everything_completes_exploration(self):
         rospy.wait_for_service("/fbet_frontier/blacklist", 10.0)
         blacklist = rospy.ServiceProxy("/fbet_frontier/blacklist", BlacklistRegion)
-        self.assertFalse(blacklist(center=Point(1, 1, 1), radius=0.0).success)
-        self.assertTrue(blacklist(center=Point(3.5, 3.0, 1.5), radius=20.0).success)
+        for center, radius in ((Point(1, 1, 1), 0.0), (Point(3.5, 3.0, 1.5), 20.0), (Point(1, 1, 1), float("inf")),
+                               (Point(float("nan"), 1, 1), 0.5), (Point(1, 1, 1), float("nan"))):
+            answer = blacklist(center=center, radius=radius)
+            self.assertFalse(answer.success, (center, radius))
+            self.assertTrue(answer.message)
+        self.assertFalse(self.complete.msg.data)  # nothing refused took effect
+        for x, y in ((2.0, 2.0), (5.5, 2.0), (2.0, 5.0), (5.5, 5.0)):  # the office, within ~max_blacklist_radius_m
+            self.assertTrue(blacklist(center=Point(x, y, 1.5), radius=5.0).success)
         # The next map update makes the node re-select; nudge it with one more (tiny) cloud.
         map_checks.service("get_changes", map_checks.GetChanges)(all_known=False)
         deadline = time.time() + 20.0
@@ -121,6 +128,13 @@ class SimFrontier(unittest.TestCase):
             pub.publish(conversions.xyz_to_cloud([[1.0, 1.0, 1.0]], Header(frame_id="map")))
             time.sleep(0.5)
         self.assertTrue(self.complete.msg.data)
+        # Cleared, the frontiers are goals again.
+        rospy.ServiceProxy("/fbet_frontier/clear_blacklist", Empty)()
+        deadline = time.time() + 20.0
+        while self.complete.msg.data and time.time() < deadline:
+            pub.publish(conversions.xyz_to_cloud([[1.0, 1.0, 1.0]], Header(frame_id="map")))
+            time.sleep(0.5)
+        self.assertFalse(self.complete.msg.data)
 
 
 if __name__ == "__main__":

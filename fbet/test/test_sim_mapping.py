@@ -40,7 +40,7 @@ class SimMapping(unittest.TestCase):
         assert map_checks.wait_until_done("/sim_camera/done", 600.0), "the flight did not finish"
         # The test node's first call: every known cell, as for any new client.
         first = map_checks.service("get_changes", GetChanges)(all_known=False)
-        cls.first_full, cls.first_count = first.full, len(first.states)
+        cls.first_full, cls.first_count = first.full, int(np.sum(np.asarray(first.sizes, dtype=np.int64) ** 3))
         cls.resolution, cls.cells, cls.keys, cls.states = map_checks.full_map()
 
     def test_first_call_of_a_client_is_the_whole_map(self):

@@ -9,6 +9,7 @@
 #include <octomap/OcTree.h>
 
 #include <cstdint>
+#include <deque>
 #include <functional>
 #include <limits>
 #include <map>
@@ -40,6 +41,20 @@ struct MapConfig {
   double pointcloud_min_z = -std::numeric_limits<double>::infinity();  ///< m, map frame
   double pointcloud_max_z = std::numeric_limits<double>::infinity();   ///< m, map frame
   bool compress_map = true;      ///< prune identical siblings while inserting
+  double max_sphere_radius_m = 10.0;  ///< sphere queries refuse larger radii, m (<= 1000 cells)
+
+  /// Throws std::invalid_argument naming the first bad parameter.
+  void validate() const;
+};
+
+/// Bounds on the change log that every client's get_changes reads from. A client that falls
+/// further behind, stays silent too long or is one too many is forgotten: its next collection
+/// is a full answer, which is always correct, so memory stays bounded for any caller pattern.
+struct ChangeLogConfig {
+  /// Changes kept for lagging clients (8 bytes each); one cloud's changes may go beyond it.
+  size_t max_entries = size_t(1) << 22;
+  size_t max_clients = 32;               ///< clients remembered; the longest silent goes first
+  double client_timeout_s = 10.0;        ///< a client silent this long is forgotten, s
 
   /// Throws std::invalid_argument naming the first bad parameter.
   void validate() const;
@@ -72,9 +87,10 @@ struct KeyBox {
 
 /// Answer of collectChanges().
 struct ChangeSet {
-  bool full = false;                  ///< the whole known map, not a difference
-  std::vector<octomap::OcTreeKey> keys;
-  std::vector<CellState> states;      ///< the current state of each key
+  bool full = false;                  ///< the whole known map as leaves, not a difference
+  std::vector<octomap::OcTreeKey> keys;  ///< cells; in a full answer, each leaf's lowest key
+  std::vector<uint32_t> sizes;        ///< full answers: each leaf's edge in cells (a power of 2)
+  std::vector<CellState> states;      ///< the current state of each key (leaf)
 };
 
 /**
@@ -86,7 +102,7 @@ struct ChangeSet {
 class ExplorationMap {
  public:
   /// Throws std::invalid_argument for an invalid config.
-  explicit ExplorationMap(const MapConfig& config);
+  explicit ExplorationMap(const MapConfig& config, const ChangeLogConfig& log_config = ChangeLogConfig());
   ~ExplorationMap();
 
   const MapConfig& config() const { return config_; }
@@ -97,22 +113,31 @@ class ExplorationMap {
   /// Inserts a cloud given in the map frame, seen from `origin` (map frame, m).
   InsertStats insertCloud(const octomap::Pointcloud& points, const octomap::point3d& origin);
 
-  /// State changes since `client`'s previous call. The first call of a client, a call with
-  /// `all_known`, and the first call after reset() or load() answer with every known cell.
-  ChangeSet collectChanges(const std::string& client, bool all_known);
+  /// State changes since `client`'s previous call, `now_s` being a steady clock in seconds. The
+  /// first call of a client (or of one forgotten, see ChangeLogConfig), a call with `all_known`,
+  /// and the first call after reset() or load() answer with every known leaf (full).
+  ChangeSet collectChanges(const std::string& client, bool all_known, double now_s);
+
+  /// Forgets the clients silent for longer than client_timeout_s at `now_s` (steady, s).
+  void expireClients(double now_s);
+  size_t numClients() const { return clients_.size(); }
+  size_t changeLogSize() const { return journal_.size(); }
+  /// Increases on reset() and load(): a client's view of an older map is void.
+  uint32_t epoch() const { return epoch_; }
 
   /// The state of the 26 neighbours of each key, kNumNeighbors per key, appended to `states`.
   void neighborStates(const std::vector<octomap::OcTreeKey>& keys,
                       std::vector<CellState>* states) const;
 
-  /// Exact counts of the cells of `clip` whose centre lies within `radius` (m, > 0) of
-  /// `center`'s centre. Cost grows with the known leaves in the sphere, not with its volume.
+  /// Exact counts of the cells of `clip` whose centre lies within `radius` (m, > 0 and at most
+  /// max_sphere_radius_m) of `center`'s centre. Cost grows with the known leaves near the
+  /// sphere's surface and with radius^2 / resolution^2 columns, not with its volume.
   SphereCounts sphereCounts(const octomap::OcTreeKey& center, double radius, const KeyBox& clip = KeyBox()) const;
 
   CellState state(const octomap::OcTreeKey& key) const;
 
-  /// Calls f(key, state) for every known cell at full resolution (pruned leaves expanded).
-  void forEachKnownCell(const std::function<void(const octomap::OcTreeKey&, CellState)>& f) const;
+  /// Calls f(lowest key, edge in cells, state) for every leaf (a pruned leaf as one).
+  void forEachKnownLeaf(const std::function<void(const octomap::OcTreeKey&, uint32_t, CellState)>& f) const;
 
   /// Calls f(center, size, occupied) for every leaf (pruned leaves as one), m.
   void forEachLeaf(const std::function<void(const octomap::point3d&, double, bool)>& f) const;
@@ -133,11 +158,8 @@ class ExplorationMap {
   class Tree;
   struct Client {
     bool needs_full = true;
-    /// (key code, state before the change) of every change since the last collection.
-    std::vector<std::pair<uint64_t, CellState>> pending;
-    size_t compact_at = size_t(1) << 20;
-    void record(const std::vector<std::pair<uint64_t, CellState>>& changes);
-    void compact();
+    uint64_t cursor = 0;    ///< sequence number of the first journal entry it has not seen
+    double last_seen_s = 0.0;
   };
 
   struct SubtreeCounts {
@@ -150,12 +172,19 @@ class ExplorationMap {
   SubtreeCounts subtreeCounts(const octomap::OcTreeNode* node, int depth, const int64_t* base) const;
   void invalidateCountsAlong(const std::vector<std::pair<uint64_t, CellState>>& changes);
   void forgetClientViews();
+  void appendToJournal();
+  void trimJournal();
   uint32_t ballSize(int64_t radius_sq) const;
 
   MapConfig config_;
+  ChangeLogConfig log_config_;
   std::unique_ptr<Tree> tree_;
   uint32_t revision_ = 0;
-  std::map<std::string, Client> clients_;
+  uint32_t epoch_ = 0;
+  std::unordered_map<std::string, Client> clients_;
+  /// Every change since the oldest client's cursor: key code << 2 | state before the change.
+  std::deque<uint64_t> journal_;
+  uint64_t journal_start_ = 0;  ///< sequence number of journal_.front()
   std::vector<uint8_t> grid_;  ///< scratch for insertCloud: marks of the cloud's bounding box
   std::vector<std::pair<uint64_t, CellState>> changes_;  ///< scratch: this insertion's changes
   mutable std::map<int64_t, uint32_t> ball_sizes_;       ///< lattice points of a ball, by r^2

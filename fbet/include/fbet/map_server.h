@@ -1,6 +1,11 @@
 /**
  * @file map_server.h
  * @brief fbet_server: the ROS adapter around ExplorationMap (clouds in, services and markers out).
+ *
+ * Three threads: one receives clouds and keeps only the newest waiting (the ones it replaces are
+ * counted as overtaken), one inserts them, and the main thread answers services and builds
+ * markers. Services work in chunks and let a waiting insertion in between, so that no query
+ * stalls mapping for long.
  */
 #ifndef FBET_MAP_SERVER_H
 #define FBET_MAP_SERVER_H
@@ -9,32 +14,40 @@
 #include <fbet/GetNeighbors.h>
 #include <fbet/GetSphereStats.h>
 #include <fbet/SaveMap.h>
-#include <message_filters/subscriber.h>
+#include <ros/callback_queue.h>
 #include <ros/ros.h>
 #include <sensor_msgs/PointCloud2.h>
 #include <std_srvs/Empty.h>
 #include <tf2_ros/buffer.h>
-#include <tf2_ros/message_filter.h>
 #include <tf2_ros/transform_listener.h>
 
+#include <Eigen/Geometry>
+
+#include <atomic>
+#include <condition_variable>
 #include <limits>
 #include <memory>
+#include <mutex>
 #include <string>
+#include <thread>
 
 #include "fbet/exploration_map.h"
 
 namespace fbet {
 
-/// Node parameters beyond the map's own (MapConfig).
+/// Node parameters beyond the map's own (MapConfig, ChangeLogConfig).
 struct ServerConfig {
   std::string frame_id = "map";      ///< fixed frame the map is built in
   std::string map_file;              ///< .bt file loaded at start; empty: start with an empty map
+  std::string map_dir;               ///< relative save_map paths are taken from here
   bool latch = true;                 ///< latch the marker topics
   bool filter_speckles = false;      ///< hide occupied cells without occupied neighbours (markers)
   double marker_rate_hz = 1.0;       ///< upper bound on marker rebuilds, Hz
   double occupancy_min_z = -std::numeric_limits<double>::infinity();  ///< markers only, m
   double occupancy_max_z = std::numeric_limits<double>::infinity();   ///< markers only, m
-  int cloud_queue_size = 5;          ///< clouds waiting for their transform
+  double transform_timeout_s = 0.5;  ///< wall time a cloud waits for its tf, s
+  int max_query_cells = 1000000;     ///< cells per get_neighbors request
+  int max_sphere_centers = 10000;    ///< centres per get_sphere_stats request
 
   /// Throws std::invalid_argument naming the first bad parameter.
   void validate() const;
@@ -42,43 +55,74 @@ struct ServerConfig {
 
 /// Reads and validates every parameter from the private node handle, in one place.
 /// Throws std::invalid_argument naming the parameter.
-void loadConfig(const ros::NodeHandle& pnh, MapConfig* map_config, ServerConfig* server_config);
+void loadConfig(const ros::NodeHandle& pnh, MapConfig* map_config, ChangeLogConfig* log_config,
+                ServerConfig* server_config);
+
+/// A frame id as tf2 wants it: without a leading slash.
+std::string stripSlash(const std::string& frame);
+
+/// Cloud counters, as published in fbet/MapUpdate.
+struct CloudCounts {
+  uint64_t received = 0, inserted = 0, bad_layout = 0, no_transform = 0, overtaken = 0, failed = 0;
+};
 
 class MapServer {
  public:
   MapServer(ros::NodeHandle nh, ros::NodeHandle pnh, const MapConfig& map_config,
-            const ServerConfig& server_config);
+            const ChangeLogConfig& log_config, const ServerConfig& server_config);
+  ~MapServer();
 
  private:
   using ChangesEvent = ros::ServiceEvent<GetChanges::Request, GetChanges::Response>;
 
-  void insertCloud(const sensor_msgs::PointCloud2ConstPtr& cloud);
-  void cloudDropped(const sensor_msgs::PointCloud2ConstPtr& cloud);
+  void receiveCloud(const sensor_msgs::PointCloud2ConstPtr& cloud);
+  void insertLoop();
+  void insertCloud(const sensor_msgs::PointCloud2& cloud);
+  /// Waits up to transform_timeout_s (wall time: a simulated clock may stand still) for the
+  /// cloud's tf; false with `error` set if it does not come.
+  bool waitForTransform(const std::string& frame, const ros::Time& stamp, Eigen::Isometry3f* sensor_to_map,
+                        std::string* error);
   bool getChanges(ChangesEvent& event);
   bool getNeighbors(GetNeighbors::Request& req, GetNeighbors::Response& res);
   bool getSphereStats(GetSphereStats::Request& req, GetSphereStats::Response& res);
   bool reset(std_srvs::Empty::Request& req, std_srvs::Empty::Response& res);
   bool saveMap(SaveMap::Request& req, SaveMap::Response& res);
   void publishMarkers(const ros::WallTimerEvent&);
+  /// Call with map_mutex_ held.
   void publishUpdate(const ros::Time& stamp, const InsertStats& stats, double insert_ms);
   /// Keys of the xyz triples in `points`; false with `error` set if any is invalid.
   bool toKeys(const std::vector<float>& points, std::vector<octomap::OcTreeKey>* keys,
               std::string* error) const;
   bool isSpeckle(const octomap::point3d& center) const;
+  /// Call with map_mutex_ held, after the change log may have shrunk.
+  void releaseFreedMemory();
+  /// The map lock for a chunk of a service answer: a waiting insertion goes first.
+  std::unique_lock<std::mutex> lockForQuery();
 
   ros::NodeHandle nh_, pnh_;
   ServerConfig config_;
   ExplorationMap map_;
+  std::mutex map_mutex_;               ///< map_, map_stamp_, counts_ and the update publisher
+  std::atomic<int> inserts_waiting_{0};
   tf2_ros::Buffer tf_buffer_;
   tf2_ros::TransformListener tf_listener_;
-  message_filters::Subscriber<sensor_msgs::PointCloud2> cloud_sub_;
-  std::unique_ptr<tf2_ros::MessageFilter<sensor_msgs::PointCloud2>> cloud_filter_;
+  ros::CallbackQueue cloud_queue_;     ///< clouds arrive here, on their own thread
+  std::unique_ptr<ros::AsyncSpinner> cloud_spinner_;
+  ros::Subscriber cloud_sub_;
+  std::mutex slot_mutex_;              ///< slot_, stopping_ and the received/overtaken counts
+  std::condition_variable slot_cv_;
+  sensor_msgs::PointCloud2ConstPtr slot_;  ///< the newest cloud not taken yet
+  bool stopping_ = false;
+  std::thread inserter_;
+  CloudCounts counts_;
+  std::atomic<bool> warned_slash_{false};
   ros::Publisher update_pub_, occupied_pub_, free_pub_;
   ros::ServiceServer changes_srv_, neighbors_srv_, sphere_srv_, reset_srv_, save_srv_;
   ros::WallTimer marker_timer_;
   uint32_t marker_revision_ = std::numeric_limits<uint32_t>::max();
   uint32_t marker_subscribers_ = 0;
   ros::Time map_stamp_;  ///< stamp of the newest cloud in the map
+  size_t log_peak_ = 0;  ///< the change log's largest size since memory was last handed back
 };
 
 }  // namespace fbet

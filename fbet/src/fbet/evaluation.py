@@ -30,17 +30,28 @@ def strategy_scores(strategy, unknown, total, distances, w1, w2):
 
 
 class Blacklist:
-    """Regions (centre, radius in m) where no goal may be chosen, e.g. unreachable frontiers."""
+    """Regions (centre, radius in m) where no goal may be chosen, e.g. unreachable frontiers. A
+    region must be finite with a radius in (0, max_radius]: one that covers the whole map would end
+    the exploration for good. At most max_regions regions."""
 
-    def __init__(self):
+    def __init__(self, max_radius=5.0, max_regions=100000):
+        self.max_radius, self.max_regions = float(max_radius), int(max_regions)
+        self.clear()
+
+    def clear(self):
         self.centers = np.zeros((0, 3))
         self.radii = np.zeros(0)
         self.trees = None  # per radius, a k-d tree of the centres: regions accumulate over a run
 
     def add(self, center, radius):
-        if not radius > 0.0:
-            raise ValueError("radius must be > 0")
-        self.centers = np.vstack([self.centers, np.asarray(center, dtype=float).reshape(1, 3)])
+        center = np.asarray(center, dtype=float).reshape(1, 3)
+        if not np.all(np.isfinite(center)):
+            raise ValueError("the centre must be finite")
+        if not 0.0 < radius <= self.max_radius:
+            raise ValueError("the radius must be in (0, %g] m, not %r" % (self.max_radius, radius))
+        if len(self.radii) >= self.max_regions:
+            raise ValueError("%d regions are blacklisted already, the most there may be" % self.max_regions)
+        self.centers = np.vstack([self.centers, center])
         self.radii = np.append(self.radii, float(radius))
         self.trees = None
 

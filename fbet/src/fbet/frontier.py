@@ -8,6 +8,7 @@ wall's or floor's edge outside it cannot be seen from anywhere.
 Cells are int64 codes of octomap keys (see grid.codes_of). States: 0 unknown, 1 free, 2 occupied.
 """
 import numpy as np
+from scipy import ndimage
 
 from fbet import grid
 
@@ -25,28 +26,27 @@ def neighbor_codes(codes):
     return np.asarray(codes, dtype=np.int64)[:, None] + CODE_OFFSETS[None, :]
 
 
-def unknown_masks(neighbor_states, require_free_neighbor=False, inside=None):
+def neighbor_masks(neighbor_states, inside=None):
     """Per cell, the 26-bit mask of its unknown neighbours (0: not a frontier by its neighbours),
-    counting only the neighbours where `inside` (M x 26 bool, None: all) is true. With
-    require_free_neighbor, a cell also needs a free neighbour (the original tool's rule)."""
+    counting only the neighbours where `inside` (M x 26 bool, None: all) is true; and whether it
+    has a free neighbour (the original tool's extra rule, require_free_neighbor)."""
     states = np.asarray(neighbor_states, dtype=np.uint8).reshape(-1, 26)
     unknown = states == UNKNOWN
     if inside is not None:
         unknown &= inside
     masks = (unknown.astype(np.int64) << np.arange(26, dtype=np.int64)).sum(axis=1)
-    if require_free_neighbor:
-        masks[~np.any(states == FREE, axis=1)] = 0
-    return masks
+    return masks, np.any(states == FREE, axis=1)
 
 
 def in_box(codes, resolution, bounds):
-    """Which cells have their centre inside bounds [xmin, ymin, zmin, xmax, ymax, zmax] (None: all)."""
+    """Which cells have their centre inside bounds [xmin, ymin, zmin, xmax, ymax, zmax] (None: all),
+    by key, as fbet_server clips its sphere counts."""
     codes = np.asarray(codes, dtype=np.int64)
     if bounds is None:
         return np.ones(len(codes), dtype=bool)
-    c = grid.centers_of(keys_from_codes(codes), resolution)
-    b = np.asarray(bounds, dtype=float)
-    return np.all((c >= b[:3]) & (c <= b[3:]), axis=1)
+    lo, hi = box_keys(bounds, resolution)
+    keys = keys_from_codes(codes)
+    return np.all((keys >= lo) & (keys <= hi), axis=1)
 
 
 def neighbors_in_box(codes, resolution, bounds):
@@ -70,23 +70,73 @@ def keys_from_codes(codes):
     return np.stack([(codes >> 32) & 0xFFFF, (codes >> 16) & 0xFFFF, codes & 0xFFFF], axis=1)
 
 
-def full_frontiers(codes, states, resolution, bounds=None, require_free_neighbor=False):
-    """The frontier cells of a whole known map (every known cell's code and state), recomputed
-    from scratch: the reference the incremental update must always equal. Returns
-    {code: unknown-neighbour mask}."""
+OUTSIDE = 3  # an unknown cell beyond the bounds: not to be explored, so it makes no frontier
+MAX_MAP_CELLS = 50000000
+
+
+def box_keys(bounds, resolution):
+    """Lowest and highest key (inclusive) of the cells whose centre lies inside bounds."""
+    b = np.asarray(bounds, dtype=float)
+    return (np.ceil(b[:3] / resolution - 0.5).astype(np.int64) + grid.KEY_OFFSET,
+            np.floor(b[3:] / resolution - 0.5).astype(np.int64) + grid.KEY_OFFSET)
+
+
+def _border_cells(codes, states, resolution, bounds, sizes, max_cells):
+    """The free cells (inside bounds) with an unknown neighbour of a whole known map given as
+    leaves, on a dense grid over the free space: one byte per cell, whatever the leaves' sizes.
+    Returns (codes, unknown-neighbour masks, has a free neighbour)."""
     codes = np.asarray(codes, dtype=np.int64)
     states = np.asarray(states, dtype=np.uint8)
-    order = np.argsort(codes)
-    codes, states = codes[order], states[order]
-    free = codes[(states == FREE) & in_box(codes, resolution, bounds)]
-    if len(free) == 0 or len(codes) == 0:
-        return {}
-    nb = neighbor_codes(free)
-    idx = np.clip(np.searchsorted(codes, nb), 0, len(codes) - 1)
-    nb_states = np.where(codes[idx] == nb, states[idx], UNKNOWN)
-    masks = unknown_masks(nb_states, require_free_neighbor, neighbors_in_box(free, resolution, bounds))
-    keep = masks != 0
-    return dict(zip(free[keep].tolist(), masks[keep].tolist()))
+    sizes = np.ones(len(codes), dtype=np.int64) if sizes is None else np.asarray(sizes, dtype=np.int64)
+    none = np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0, dtype=bool)
+    free = states == FREE
+    if not free.any():
+        return none
+    keys = keys_from_codes(codes)
+    # Frontiers lie in free leaves; their neighbours one cell around them.
+    lo = keys[free].min(axis=0) - 1
+    hi = (keys[free] + sizes[free, None]).max(axis=0) + 1  # exclusive
+    inner_lo, inner_hi = lo + 1, hi - 1
+    if bounds is not None:
+        b_lo, b_hi = box_keys(bounds, resolution)
+        inner_lo, inner_hi = np.maximum(inner_lo, b_lo), np.minimum(inner_hi, b_hi + 1)
+        if np.any(inner_hi <= inner_lo):
+            return none
+        lo, hi = np.maximum(lo, inner_lo - 1), np.minimum(hi, inner_hi + 1)
+    shape = hi - lo
+    if np.prod(shape.astype(float)) > max_cells:
+        raise ValueError("the free space spans %d x %d x %d cells, more than %d: set the exploration bounds" % (
+            shape[0], shape[1], shape[2], max_cells))
+    cells = np.zeros(tuple(shape), dtype=np.uint8)
+    grid.paint_leaves(cells, lo, keys, sizes, states)
+    a, b = inner_lo - lo, inner_hi - lo  # the cells that may be frontiers: cells[a:b]
+    if bounds is not None:
+        for axis in range(3):  # the margin layers that lie beyond the bounds
+            for layer in ({0} if lo[axis] < b_lo[axis] else set()) | \
+                    ({shape[axis] - 1} if hi[axis] - 1 > b_hi[axis] else set()):
+                view = cells.take(layer, axis=axis)
+                view[view == UNKNOWN] = OUTSIDE
+                index = [slice(None)] * 3
+                index[axis] = layer
+                cells[tuple(index)] = view
+    near_unknown = ndimage.maximum_filter(cells == UNKNOWN, size=3, mode="constant", cval=False)
+    inner = tuple(slice(a[i], b[i]) for i in range(3))
+    idx = np.argwhere((cells[inner] == FREE) & near_unknown[inner]) + a
+    del near_unknown
+    nb = idx[:, None, :] + OFFSETS[None, :, :]
+    masks, has_free = neighbor_masks(cells[nb[..., 0], nb[..., 1], nb[..., 2]])
+    return grid.codes_of(idx + lo), masks, has_free
+
+
+def full_frontiers(codes, states, resolution, bounds=None, require_free_neighbor=False, sizes=None,
+                   max_cells=MAX_MAP_CELLS):
+    """The frontier cells of a whole known map (every known cell, or leaf with its edge in cells
+    in `sizes`, as code and state), recomputed from scratch: the reference the incremental update
+    must always equal. Returns {code: unknown-neighbour mask}. ValueError if the free space spans
+    more than max_cells cells (a hostile or unbounded map)."""
+    border, masks, has_free = _border_cells(codes, states, resolution, bounds, sizes, max_cells)
+    keep = has_free if require_free_neighbor else np.ones(len(border), dtype=bool)
+    return dict(zip(border[keep].tolist(), masks[keep].tolist()))
 
 
 class FrontierTracker:
@@ -94,20 +144,33 @@ class FrontierTracker:
 
     A cell's frontier status depends on its own state and its neighbours' only, so after a batch
     of changes only two kinds of cell need a look: changed cells that are now free (they may have
-    become frontiers), and frontier cells next to a changed cell (the history cells whose unknown
-    neighbours may have become known). Everything else keeps its status, which makes the cost
-    follow the change, not the size of the map or of the frontier set.
+    become frontiers), and tracked cells next to a changed cell (whose unknown neighbours may
+    have become known). Everything else keeps its status, which makes the cost follow the change,
+    not the size of the map or of the frontier set.
+
+    The tracked cells are the borders: free cells with an unknown neighbour. Without
+    require_free_neighbor they are the frontiers; with it, the frontiers are the borders that
+    also have a free neighbour, and a border without one becomes a frontier when a neighbour
+    turns free, so borders are tracked even while they are not frontiers.
     """
 
-    def __init__(self, resolution, bounds=None, require_free_neighbor=False):
+    def __init__(self, resolution, bounds=None, require_free_neighbor=False, max_cells=MAX_MAP_CELLS):
         self.resolution = resolution
         self.bounds = bounds
         self.require_free_neighbor = require_free_neighbor
+        self.max_cells = max_cells
         self.frontiers = {}  # code -> mask of unknown neighbours (bit n: OFFSETS[n])
+        self.borders = {} if require_free_neighbor else self.frontiers
 
-    def rebuild(self, codes, states):
-        """Replace the set from a whole known map; returns the codes that are frontiers now."""
-        self.frontiers = full_frontiers(codes, states, self.resolution, self.bounds, self.require_free_neighbor)
+    def rebuild(self, codes, states, sizes=None):
+        """Replace the set from a whole known map (cells, or leaves with their edges in cells);
+        returns the codes that are frontiers now. ValueError if the map is too large."""
+        border, masks, has_free = _border_cells(codes, states, self.resolution, self.bounds, sizes, self.max_cells)
+        self.borders.clear()
+        self.frontiers.clear()
+        self.borders.update(zip(border.tolist(), masks.tolist()))
+        if self.require_free_neighbor:
+            self.frontiers.update(zip(border[has_free].tolist(), masks[has_free].tolist()))
         return np.fromiter(self.frontiers.keys(), dtype=np.int64, count=len(self.frontiers))
 
     def cells_to_check(self, codes, states):
@@ -119,10 +182,10 @@ class FrontierTracker:
         if np.any(states == UNKNOWN):
             raise ValueError("a cell became unknown: rebuild from the whole map")
         check = [codes[states == FREE]]
-        if len(self.frontiers) and len(codes):
+        if len(self.borders) and len(codes):
             changed = set(codes.tolist())
             around = np.unique(neighbor_codes(codes)).tolist()
-            check.append(np.array([c for c in around if c in self.frontiers and c not in changed], dtype=np.int64))
+            check.append(np.array([c for c in around if c in self.borders and c not in changed], dtype=np.int64))
         cells = np.unique(np.concatenate(check))
         return cells[in_box(cells, self.resolution, self.bounds)]
 
@@ -133,17 +196,21 @@ class FrontierTracker:
         states = np.asarray(states, dtype=np.uint8)
         checked = np.asarray(checked, dtype=np.int64)
         for c in codes[states != FREE].tolist():
+            self.borders.pop(c, None)
             self.frontiers.pop(c, None)
-        masks = unknown_masks(neighbor_states, self.require_free_neighbor,
-                              neighbors_in_box(checked, self.resolution, self.bounds))
+        masks, has_free = neighbor_masks(neighbor_states, neighbors_in_box(checked, self.resolution, self.bounds))
         new = []
-        for c, m in zip(checked.tolist(), masks.tolist()):
-            if m:
+        for c, m, f in zip(checked.tolist(), masks.tolist(), has_free.tolist()):
+            if m and self.require_free_neighbor:
+                self.borders[c] = m
+            if m and (f or not self.require_free_neighbor):
                 if c not in self.frontiers:
                     new.append(c)
                 self.frontiers[c] = m
             else:
                 self.frontiers.pop(c, None)
+                if not m:
+                    self.borders.pop(c, None)
         return np.array(new, dtype=np.int64)
 
     def codes(self):

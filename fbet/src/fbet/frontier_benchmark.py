@@ -95,9 +95,10 @@ class Run:
         """Seconds to fetch the whole map and recompute its frontiers; and the known cells."""
         start = time.perf_counter()
         answer = self.get_changes(all_known=True)
-        codes = grid.codes_of(grid.keys_of(answer.points.reshape(-1, 3), answer.resolution))
-        frontier.full_frontiers(codes, np.frombuffer(answer.states, np.uint8), answer.resolution, self.bounds)
-        return time.perf_counter() - start, len(codes)
+        keys, sizes = grid.leaves_of(answer.points, answer.sizes, answer.resolution)
+        frontier.full_frontiers(grid.codes_of(keys), np.frombuffer(answer.states, np.uint8), answer.resolution,
+                                self.bounds, sizes=sizes)
+        return time.perf_counter() - start, int(np.sum(sizes ** 3))
 
     def close(self):
         for s in self.subs:

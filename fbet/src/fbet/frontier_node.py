@@ -14,6 +14,7 @@ from fbet.msg import FrontierStats, MapUpdate
 from fbet.srv import BlacklistRegion, BlacklistRegionResponse, GetChanges, GetNeighbors, GetSphereStats
 from geometry_msgs.msg import Point, PoseStamped
 from std_msgs.msg import Bool, ColorRGBA, Header
+from std_srvs.srv import Empty, EmptyResponse
 from visualization_msgs.msg import Marker, MarkerArray
 
 from fbet import clustering, conversions, evaluation, frontier, grid
@@ -22,6 +23,9 @@ RED = ColorRGBA(1.0, 0.0, 0.0, 1.0)
 YELLOW = ColorRGBA(1.0, 1.0, 0.0, 1.0)
 ORANGE = ColorRGBA(1.0, 0.5, 0.0, 0.8)
 WHITE = ColorRGBA(1.0, 1.0, 1.0, 1.0)
+# Request sizes, within fbet_server's default ~max_query_cells and ~max_sphere_centers.
+NEIGHBOR_CHUNK = 200000
+SPHERE_CHUNK = 1000
 
 
 def load_params(get=rospy.get_param):
@@ -42,8 +46,19 @@ def load_params(get=rospy.get_param):
         "min_goal_distance_m": float(get("~min_goal_distance_m", 0.5)),
         "marker_rate_hz": float(get("~marker_rate_hz", 2.0)),
         "idle_update_period_s": float(get("~idle_update_period_s", 1.0)),
+        "max_pose_age_s": float(get("~max_pose_age_s", 1.0)),
+        "goal_republish_period_s": float(get("~goal_republish_period_s", 5.0)),
+        "max_blacklist_radius_m": float(get("~max_blacklist_radius_m", 5.0)),
+        "max_map_cells": int(get("~max_map_cells", frontier.MAX_MAP_CELLS)),
         "server": get("~server", "fbet_server"),
     }
+    for name in ("frame_id", "robot_frame"):
+        if not p[name].lstrip("/"):
+            raise ValueError("~%s must not be empty" % name)
+        if p[name].startswith("/"):
+            rospy.logwarn("fbet_frontier: ~%s '%s' has a leading slash, which tf2 does not use: taking '%s'" % (
+                name, p[name], p[name].lstrip("/")))
+            p[name] = p[name].lstrip("/")
     check_weights(p)
     if p["strategy"] not in evaluation.STRATEGIES:
         raise ValueError("~strategy must be one of %s" % ", ".join(evaluation.STRATEGIES))
@@ -52,9 +67,14 @@ def load_params(get=rospy.get_param):
         if b.size != 6 or np.any(b[:3] >= b[3:]):
             raise ValueError("~bounds must be [xmin, ymin, zmin, xmax, ymax, zmax] with each min < max")
         p["bounds"] = b
-    for name in ("goal_timeout_s", "blacklist_radius_m", "marker_rate_hz", "idle_update_period_s"):
-        if not p[name] > 0.0:
-            raise ValueError("~%s must be > 0" % name)
+    for name in ("goal_timeout_s", "blacklist_radius_m", "marker_rate_hz", "idle_update_period_s",
+                 "max_pose_age_s", "goal_republish_period_s", "max_blacklist_radius_m"):
+        if not 0.0 < p[name] < float("inf"):
+            raise ValueError("~%s must be > 0 and finite" % name)
+    if p["blacklist_radius_m"] > p["max_blacklist_radius_m"]:
+        raise ValueError("~blacklist_radius_m must be <= ~max_blacklist_radius_m")
+    if p["max_map_cells"] < 1:
+        raise ValueError("~max_map_cells must be >= 1")
     if p["min_goal_distance_m"] < 0.0:
         raise ValueError("~min_goal_distance_m must be >= 0")
     return p
@@ -75,10 +95,14 @@ class FrontierNode:
         self.lock = threading.Lock()
         self.tracker = None
         self.pending = None  # changes fetched but not applied yet (a later call failed)
-        self.blacklist = evaluation.Blacklist()
+        self.blacklist = evaluation.Blacklist(self.p["max_blacklist_radius_m"])
         self.goal = None  # code of the goal cell
-        self.goal_pose = None  # the PoseStamped last published for it
+        self.goal_pose = None  # this update's goal pose (in FrontierStats)
+        self.published_goal, self.goal_published_at = None, -float("inf")  # on ~goal: cell, wall time
         self.progress = evaluation.GoalProgress(self.p["blacklist_radius_m"], self.p["goal_timeout_s"])
+        self.clock = 0.0  # goal timeouts' time: map stamps, and ROS time while clouds stop
+        self.latest_time = 0.0  # the newest ROS time seen, to notice time going back
+        self.epoch = None  # of the server's map: a new map (reset, load, restart) voids the blacklist
         self.complete = None
         self.map_seen = False  # whether the map has known cells
         self.last_update_time = 0.0  # ROS time of the last map update
@@ -103,6 +127,7 @@ class FrontierNode:
         self.stats_pub = rospy.Publisher("~stats", FrontierStats, queue_size=10)
         self.map_stamp = rospy.Time(0)  # stamp of the newest cloud in the map, on all this node publishes
         rospy.Service("~blacklist", BlacklistRegion, self.on_blacklist)
+        rospy.Service("~clear_blacklist", Empty, self.on_clear_blacklist)
         self.reconfigure = ReconfigureServer(FrontierConfig, self.on_reconfigure)
 
         for name in ("get_changes", "get_neighbors", "get_sphere_stats"):
@@ -119,7 +144,8 @@ class FrontierNode:
             if self.tracker is None:  # no map update came yet
                 self.update(all_known=True)
         # Between map updates too: the robot moves, and a goal it does not reach must time out.
-        rospy.Timer(rospy.Duration(self.p["idle_update_period_s"]), self.on_idle)
+        # reset: the timer goes on when time jumps back (a restarted simulation, a looping bag).
+        rospy.Timer(rospy.Duration(self.p["idle_update_period_s"]), self.on_idle, reset=True)
 
     def wait_for_robot_pose(self, timeout_s):
         """Waits (wall time: a simulated clock may not run yet) for the robot's tf, so that the
@@ -154,26 +180,48 @@ class FrontierNode:
                 if self.goal is not None and not self.blacklist.allowed(self.center(self.goal))[0]:
                     self.goal = None
         except ValueError as e:
+            rospy.logwarn("fbet_frontier: refused to blacklist %r m around (%r, %r, %r): %s" % (
+                req.radius, req.center.x, req.center.y, req.center.z, e))
             return BlacklistRegionResponse(success=False, message=str(e))
         rospy.loginfo("fbet_frontier: blacklisted %.2f m around (%.2f, %.2f, %.2f)", req.radius, req.center.x,
                       req.center.y, req.center.z)
         return BlacklistRegionResponse(success=True, message="%d regions blacklisted" % len(self.blacklist))
 
+    def on_clear_blacklist(self, _req):
+        with self.lock:
+            n = len(self.blacklist)
+            self.blacklist.clear()
+        rospy.loginfo("fbet_frontier: blacklist cleared (%d regions)" % n)
+        return EmptyResponse()
+
     def on_map_update(self, _msg):
         with self.lock:
+            self.check_time()
             self.last_update_time = rospy.get_time()
             self.update(all_known=False)
 
     def on_idle(self, _event):
         """Updates when no map update came for idle_update_period_s (clouds stopped)."""
         with self.lock:
+            self.check_time()
             if rospy.get_time() - self.last_update_time >= self.p["idle_update_period_s"]:
                 self.last_update_time = rospy.get_time()
-                self.update(all_known=False)
+                self.update(all_known=False, idle=True)
+
+    def check_time(self):
+        """Time going back (a restarted simulation, a looping bag) voids the goal timeouts' records;
+        tf2's listener clears its own buffer."""
+        now = rospy.get_time()
+        if now < self.latest_time:
+            rospy.logwarn("fbet_frontier: time went back %.2f s: goal timeouts start anew" % (self.latest_time - now))
+            self.progress = evaluation.GoalProgress(self.p["blacklist_radius_m"], self.p["goal_timeout_s"])
+            self.clock = 0.0
+            self.last_update_time = now
+        self.latest_time = now
 
     # -- one update: changes, frontiers, clusters, evaluation, publishing --------------------
 
-    def update(self, all_known):
+    def update(self, all_known, idle=False):
         all_known = all_known or self.tracker is None  # a (re)started node rebuilds from the whole map
         t = [time.perf_counter()]
         try:
@@ -181,19 +229,33 @@ class FrontierNode:
         except (rospy.ServiceException, rospy.ROSException) as e:
             rospy.logwarn_throttle(5.0, "fbet_frontier: get_changes failed, retrying at the next update: %s" % e)
             return
+        if self.epoch is not None and answer.epoch != self.epoch and len(self.blacklist):
+            rospy.loginfo("fbet_frontier: the server has a new map (reset, load or restart): blacklist cleared")
+            self.blacklist.clear()
+        self.epoch = answer.epoch
         self.map_stamp = answer.stamp
+        # Goal timeouts run on the map's stamps, which follow a simulated clock and arrive with the
+        # map (deterministic in lockstep), and on ROS time when clouds stop.
+        self.clock = max(self.clock, self.map_stamp.to_sec(), rospy.get_time() if idle else 0.0)
         states = np.frombuffer(answer.states, dtype=np.uint8)
-        codes = grid.codes_of(grid.keys_of(answer.points.reshape(-1, 3), answer.resolution))
+        keys, sizes = grid.leaves_of(answer.points, answer.sizes, answer.resolution)
+        codes = grid.codes_of(keys)
         self.map_seen = (self.map_seen and not answer.full) or len(codes) > 0
         t.append(time.perf_counter())
         if answer.full or self.tracker is None:
             if self.tracker is None or self.tracker.resolution != answer.resolution:
                 self.tracker = frontier.FrontierTracker(answer.resolution, self.p["bounds"],
-                                                        self.p["require_free_neighbor"])
+                                                        self.p["require_free_neighbor"], self.p["max_map_cells"])
             self.pending = None
             check = codes
-            new = self.tracker.rebuild(codes, states)
-            rospy.loginfo("fbet_frontier: rebuilt from %d known cells: %d frontier cells", len(codes), len(new))
+            try:
+                new = self.tracker.rebuild(codes, states, sizes)
+            except ValueError as e:
+                self.tracker = None  # the next update asks for the whole map again
+                rospy.logerr_throttle(10.0, "fbet_frontier: cannot rebuild the frontiers: %s (~max_map_cells = %d)" % (
+                    e, self.p["max_map_cells"]))
+                return
+            rospy.loginfo("fbet_frontier: rebuilt from %d known leaves: %d frontier cells", len(codes), len(new))
         else:
             if self.pending is not None:
                 codes, states = _merge(self.pending, (codes, states))
@@ -202,17 +264,15 @@ class FrontierNode:
                 return self.update(all_known=True)
             check = self.tracker.cells_to_check(codes, states)
             try:
-                reply = self.get_neighbors(points=self.center(check).astype(np.float32).ravel())
-                if not reply.success:
-                    raise rospy.ServiceException(reply.message)
+                neighbor_states = self.neighbor_states(check)
             except (rospy.ServiceException, rospy.ROSException) as e:
                 self.pending = (codes, states)
                 rospy.logwarn_throttle(5.0, "fbet_frontier: get_neighbors failed, retrying at the next update: %s" % e)
                 return
             self.pending = None
-            new = self.tracker.apply(codes, states, check, np.frombuffer(reply.states, dtype=np.uint8))
+            new = self.tracker.apply(codes, states, check, neighbor_states)
         t.append(time.perf_counter())
-        candidates = self.select_goal(new, t)
+        candidates = self.select_goal(new, t, at_map_stamp=not idle)
         self.publish(candidates)
         t.append(time.perf_counter())
         ms = [1e3 * (b - a) for a, b in zip(t[:-1], t[1:])]
@@ -232,23 +292,46 @@ class FrontierNode:
     def center(self, codes):
         return grid.centers_of(frontier.keys_from_codes(np.atleast_1d(codes)), self.tracker.resolution)
 
-    def robot_position(self):
+    def neighbor_states(self, check):
+        """The 26 neighbour states of each cell, in requests of at most NEIGHBOR_CHUNK cells."""
+        parts = [np.zeros(0, dtype=np.uint8)]
+        for first in range(0, len(check), NEIGHBOR_CHUNK):
+            reply = self.get_neighbors(points=self.center(check[first:first + NEIGHBOR_CHUNK]).astype(np.float32).ravel())
+            if not reply.success:
+                raise rospy.ServiceException(reply.message)
+            parts.append(np.frombuffer(reply.states, dtype=np.uint8))
+        return np.concatenate(parts)
+
+    def robot_position(self, at_map_stamp):
         """P_O: the robot's position when the newest cloud in the map was taken (its tf may still
-        be on its way: a short wall-time wait), else the latest known."""
+        be on its way: a short wall-time wait while tf flows), or the latest (at_map_stamp false:
+        clouds stopped). None, with a warning, if there is none or it is older than the map by
+        more than max_pose_age_s."""
         frame, robot = self.p["frame_id"], self.p["robot_frame"]
-        deadline = time.monotonic() + 0.2
-        while not self.tf_buffer.can_transform(frame, robot, self.map_stamp) and time.monotonic() < deadline:
-            time.sleep(0.002)
         try:
-            stamp = self.map_stamp if self.tf_buffer.can_transform(frame, robot, self.map_stamp) else rospy.Time(0)
-            tf = self.tf_buffer.lookup_transform(frame, robot, stamp)
-        except (tf2_ros.LookupException, tf2_ros.ConnectivityException, tf2_ros.ExtrapolationException) as e:
+            latest = self.tf_buffer.lookup_transform(frame, robot, rospy.Time(0))
+        except tf2_ros.TransformException as e:
             rospy.logwarn_throttle(5.0, "fbet_frontier: no transform from %s to %s: %s" % (robot, frame, e))
+            return None
+        age = (self.map_stamp - latest.header.stamp).to_sec()
+        tf = latest
+        if at_map_stamp and age > 0.0:
+            deadline = time.monotonic() + (0.2 if age <= self.p["max_pose_age_s"] else 0.0)
+            while not self.tf_buffer.can_transform(frame, robot, self.map_stamp) and time.monotonic() < deadline:
+                time.sleep(0.002)
+            try:
+                tf, age = self.tf_buffer.lookup_transform(frame, robot, self.map_stamp), 0.0
+            except tf2_ros.TransformException:
+                pass
+        if age > self.p["max_pose_age_s"]:
+            rospy.logwarn_throttle(5.0, "fbet_frontier: the newest transform from %s to %s is %.2f s older than the "
+                                   "map (~max_pose_age_s %.2f s): no decision until it comes" % (
+                                       robot, frame, age, self.p["max_pose_age_s"]))
             return None
         v = tf.transform.translation
         return np.array([v.x, v.y, v.z])
 
-    def select_goal(self, new, t):
+    def select_goal(self, new, t, at_map_stamp):
         """Chooses the goal by the strategy; appends the clustering and evaluation end times to t.
         Returns (candidate codes, their scores) for display.
 
@@ -256,7 +339,7 @@ class FrontierNode:
         selectable cell (not blacklisted, not next to the robot)."""
         res, min_size = self.tracker.resolution, self.p["min_cluster_size"]
         none = np.zeros(0, dtype=np.int64), np.zeros(0)
-        position = self.robot_position()
+        position = self.robot_position(at_map_stamp)
         if position is None:
             t += [time.perf_counter()] * 2
             return none
@@ -315,17 +398,21 @@ class FrontierNode:
         return codes[keep]
 
     def score(self, cands, position):
+        unknown, total = [], []
         try:
-            reply = self.get_sphere_stats(centers=self.center(cands).astype(np.float32).ravel(),
-                                          radius=self.p["sphere_radius_m"], bounds=self.sphere_bounds)
-            if not reply.success:
-                raise rospy.ServiceException(reply.message)
+            for first in range(0, len(cands), SPHERE_CHUNK):
+                reply = self.get_sphere_stats(centers=self.center(cands[first:first + SPHERE_CHUNK]).astype(
+                    np.float32).ravel(), radius=self.p["sphere_radius_m"], bounds=self.sphere_bounds)
+                if not reply.success:
+                    raise rospy.ServiceException(reply.message)
+                unknown.append(np.asarray(reply.unknown))
+                total.append(np.asarray(reply.total))
         except (rospy.ServiceException, rospy.ROSException) as e:
             rospy.logwarn_throttle(5.0, "fbet_frontier: get_sphere_stats failed: %s" % e)
             return None
         distances = np.linalg.norm(self.center(cands) - position, axis=1)
-        return evaluation.strategy_scores(self.p["strategy"], reply.unknown, reply.total, distances,
-                                          self.p["w1"], self.p["w2"])
+        return evaluation.strategy_scores(self.p["strategy"], np.concatenate(unknown), np.concatenate(total),
+                                          distances, self.p["w1"], self.p["w2"])
 
     def check_progress(self, position):
         """Blacklists a goal that the robot has not come 0.1 m closer to for goal_timeout_s, however
@@ -334,7 +421,7 @@ class FrontierNode:
         if self.goal is None:
             return
         c = self.center(self.goal)[0]
-        if self.progress.failed(self.goal, c, float(np.linalg.norm(c - position)), self.map_stamp.to_sec()):
+        if self.progress.failed(self.goal, c, float(np.linalg.norm(c - position)), self.clock):
             self.blacklist.add(c, self.p["blacklist_radius_m"])
             rospy.logwarn("fbet_frontier: no progress towards (%.2f, %.2f, %.2f) for %.0f s: blacklisted",
                           c[0], c[1], c[2], self.p["goal_timeout_s"])
@@ -354,23 +441,28 @@ class FrontierNode:
     def publish(self, candidates):
         header = Header(stamp=self.map_stamp, frame_id=self.p["frame_id"])
         res = self.tracker.resolution
-        # Whole-set outputs are built only for listeners: at 10^5 frontier cells they cost more than
-        # the update itself.
-        if self.cloud_pub.get_num_connections() or self.cells_pub.get_num_connections():
-            centers = self.center(self.tracker.codes()) if self.tracker.frontiers else np.zeros((0, 3))
-            if self.cloud_pub.get_num_connections():
-                self.cloud_pub.publish(conversions.xyz_to_cloud(centers, header))
         now = time.monotonic()
-        if now - self.last_marker_time >= 1.0 / self.p["marker_rate_hz"]:
+        # Whole-set outputs are built only for listeners, and markers at most at marker_rate_hz: at
+        # 10^5 frontier cells they cost more than the update itself.
+        send_cloud = self.cloud_pub.get_num_connections() > 0
+        send_markers = now - self.last_marker_time >= 1.0 / self.p["marker_rate_hz"]
+        if send_markers:
             self.last_marker_time = now
-            if self.cells_pub.get_num_connections():
+        send_cells = send_markers and self.cells_pub.get_num_connections() > 0
+        if send_cloud or send_cells:
+            centers = self.center(self.tracker.codes()) if self.tracker.frontiers else np.zeros((0, 3))
+            if send_cloud:
+                self.cloud_pub.publish(conversions.xyz_to_cloud(centers, header))
+            if send_cells:
                 self.cells_pub.publish(MarkerArray(markers=[_cube_list(header, "frontier_cells", centers, res, RED)]))
-            if self.candidates_pub.get_num_connections():
-                self.candidates_pub.publish(_candidate_markers(
-                    header, self.center(candidates[0]) if len(candidates[0]) else np.zeros((0, 3)), candidates[1], res))
+        if send_markers and self.candidates_pub.get_num_connections():
+            self.candidates_pub.publish(_candidate_markers(
+                header, self.center(candidates[0]) if len(candidates[0]) else np.zeros((0, 3)), candidates[1], res))
         self.goal_pose = None
         if self.goal is None:
-            self.goal_marker_pub.publish(Marker(header=header, ns="frontier_goal", id=0, action=Marker.DELETE))
+            if self.published_goal is not None:
+                self.goal_marker_pub.publish(Marker(header=header, ns="frontier_goal", id=0, action=Marker.DELETE))
+                self.published_goal = None
             return
         c = self.center(self.goal)[0]
         yaw = evaluation.facing_yaw(self.tracker.frontiers.get(self.goal, 0), frontier.OFFSETS)
@@ -378,8 +470,13 @@ class FrontierNode:
         pose.pose.position = Point(*c)
         q = conversions.yaw_quaternion(yaw)
         pose.pose.orientation.x, pose.pose.orientation.y, pose.pose.orientation.z, pose.pose.orientation.w = q
-        self.goal_pub.publish(pose)
         self.goal_pose = pose
+        # ~goal when the goal changes, and now and then for a consumer that missed it; not at
+        # every update, which would make a planner re-plan at the cloud rate.
+        if self.goal == self.published_goal and now - self.goal_published_at < self.p["goal_republish_period_s"]:
+            return
+        self.goal_pub.publish(pose)
+        self.published_goal, self.goal_published_at = self.goal, now
         marker = _cube_list(header, "frontier_goal", c[None, :], 2.0 * res, YELLOW)  # twice a cell: it stands out
         marker.type, marker.pose, marker.points = Marker.CUBE, pose.pose, []
         self.goal_marker_pub.publish(marker)

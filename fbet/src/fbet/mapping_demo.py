@@ -40,8 +40,9 @@ def main():
 
     rospy.wait_for_service("get_changes", 30.0)
     answer = rospy.ServiceProxy("get_changes", conversions.numpy_service(GetChanges))(all_known=True)
-    states = np.frombuffer(answer.states, dtype=np.uint8)
-    points = answer.points.reshape(-1, 3)
+    keys, states = grid.expand_leaves(*grid.leaves_of(answer.points, answer.sizes, answer.resolution),
+                                      np.frombuffer(answer.states, dtype=np.uint8))
+    points = grid.centers_of(keys, answer.resolution)
     os.makedirs(output_dir, exist_ok=True)
     map_path = os.path.join(output_dir, "map.bt")
     saved = rospy.ServiceProxy("save_map", SaveMap)(path=map_path)

@@ -44,11 +44,16 @@ class LocalMap:
         inside = np.all((idx >= 0) & (idx < np.array(self.shape)), axis=1)
         return idx, inside
 
-    def apply(self, points, states, full):
+    def apply(self, points, states, full, sizes=()):
+        """Applies a get_changes answer: cell centres and states, and in a full answer the edge in
+        cells of each leaf (a whole new map: earlier states and sightings go)."""
         if full:
             self.states[:] = frontier.UNKNOWN
-            self.ever_occupied[:] = False
-            self.tracked_known = 0
+            keys, sizes = grid.leaves_of(points, sizes, self.resolution)
+            grid.paint_leaves(self.states, self.lo, keys, sizes, np.asarray(states, dtype=np.uint8))
+            self.ever_occupied = self.states == frontier.OCCUPIED
+            self.tracked_known = int(np.count_nonzero(self.tracked & (self.states != frontier.UNKNOWN)))
+            return
         idx, inside = self.index(points)
         idx = idx[inside]
         states = np.asarray(states)[inside]

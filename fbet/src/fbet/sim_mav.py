@@ -72,8 +72,7 @@ class SimMav:
         for name in ("get_changes", "save_map"):
             rospy.wait_for_service(srv + name, 60.0)
         rospy.wait_for_service(front + "blacklist", 60.0)
-        self.get_changes = rospy.ServiceProxy(srv + "get_changes", conversions.numpy_service(GetChanges),
-                                              persistent=True)
+        self.changes_service, self.get_changes = srv + "get_changes", None
         self.save_map = rospy.ServiceProxy(srv + "save_map", SaveMap)
         self.blacklist = rospy.ServiceProxy(front + "blacklist", BlacklistRegion)
         self.frontier_alive = True
@@ -155,7 +154,10 @@ class SimMav:
                                        conversions.yaw_quaternion(self.pose[3]))
             self.out.publish(stamp, [tf], points, p["optical_frame"], self.camera.width, self.camera.height)
             self.wait_for_frontier(stamp)
-            answer = self.get_changes(all_known=False)
+            answer = self.fetch_changes()  # None while fbet_server is away: fly on with the map as it was
+            if answer is None and self.local is None:
+                time.sleep(0.1)
+                continue
             if self.local is None:
                 self.local = planner.LocalMap(world.bounds, answer.resolution)
                 # Plan with a margin: thin things seen edge-on may be missing from the map.
@@ -163,7 +165,9 @@ class SimMav:
                                                max(1, int(round(p["plan_resolution"] / answer.resolution))))
                 idx, inside = self.local.index(world.free_cell_centers(answer.resolution))
                 self.local.track(idx[inside])
-            self.local.apply(answer.points.reshape(-1, 3), np.frombuffer(answer.states, np.uint8), answer.full)
+            if answer is not None:
+                self.local.apply(answer.points.reshape(-1, 3), np.frombuffer(answer.states, np.uint8), answer.full,
+                                 answer.sizes)
             # The MAV starts in free space: a bubble around the start is free (the camera sees nothing
             # nearer than min_range and only a narrow cone just beyond it, so the MAV could not leave
             # a bubble smaller than min_range + its planning radius); afterwards the body sweeps
@@ -203,6 +207,21 @@ class SimMav:
         else:
             stop_reason = "time limit"
         self.finish(times, coverage, trajectory, path_length, goals, stop_reason, collisions, time.time() - wall_start)
+
+    def fetch_changes(self):
+        """This frame's map changes, or None while fbet_server is away (killed, restarting): its
+        next answer is then the whole new map, which replaces this node's copy."""
+        try:
+            if self.get_changes is None:
+                self.get_changes = rospy.ServiceProxy(self.changes_service, conversions.numpy_service(GetChanges),
+                                                      persistent=True)
+            return self.get_changes(all_known=False)
+        except (rospy.ServiceException, rospy.ROSException) as e:
+            rospy.logwarn_throttle(5.0, "sim_mav: get_changes failed (fbet_server restarting?): %s" % e)
+            if self.get_changes is not None:
+                self.get_changes.close()
+            self.get_changes = None
+            return None
 
     def step(self, goal, t, dt):
         """Flies one time step towards a view of goal; returns (distance moved, 1 if a collision was

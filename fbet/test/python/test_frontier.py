@@ -68,13 +68,15 @@ def test_the_original_rule_also_needs_a_free_neighbour():
     assert frontier.full_frontiers(codes, states, RES, require_free_neighbor=True) == {}
 
 
+@pytest.mark.parametrize("require_free_neighbor", [False, True])
 @pytest.mark.parametrize("seed", range(6))
-def test_incremental_update_equals_full_recomputation(seed):
+def test_incremental_update_equals_full_recomputation(seed, require_free_neighbor):
     """The invariant: after every batch of changes, the tracked set equals a recomputation over the
-    whole map, on random maps that grow and flip cells between free and occupied."""
+    whole map, on random maps that grow and flip cells between free and occupied, with either
+    frontier rule."""
     rng = np.random.default_rng(seed)
     bounds = None if seed % 2 else [-0.75, -0.75, -0.35, 0.75, 0.75, 0.35]
-    tracker = frontier.FrontierTracker(RES, bounds)
+    tracker = frontier.FrontierTracker(RES, bounds, require_free_neighbor)
     cells = {}
     for _ in range(25):
         changes = {}
@@ -86,8 +88,66 @@ def test_incremental_update_equals_full_recomputation(seed):
             if new != old:
                 changes[c] = new
         step(tracker, cells, changes)
-        expected = frontier.full_frontiers(np.array(list(cells)), np.array(list(cells.values())), RES, bounds)
+        expected = frontier.full_frontiers(np.array(list(cells)), np.array(list(cells.values())), RES, bounds,
+                                           require_free_neighbor)
         assert tracker.frontiers == expected
+
+
+def test_a_neighbour_turning_free_again_makes_a_frontier_under_the_original_rule():
+    """F free, then F occupied, then F free again: with require_free_neighbor its free neighbour
+    G (unknown neighbours, but no free one while F is occupied) must come back as a frontier."""
+    tracker = frontier.FrontierTracker(RES, require_free_neighbor=True)
+    cells = {}
+    f, g = code(0, 0, 0), code(1, 0, 0)
+    step(tracker, cells, {f: frontier.FREE, g: frontier.FREE})
+    assert set(tracker.frontiers) == {f, g}
+    step(tracker, cells, {f: frontier.OCCUPIED})
+    assert set(tracker.frontiers) == set()
+    new = step(tracker, cells, {f: frontier.FREE})
+    assert set(tracker.frontiers) == {f, g} and set(new.tolist()) == {f, g}
+
+
+@pytest.mark.parametrize("bounds", [None, [-0.35, -0.35, -0.35, 0.75, 0.35, 0.35]])
+def test_leaves_give_the_frontiers_of_their_cells(bounds):
+    """A full answer's pruned leaves give the same frontiers as the cells they hold."""
+    rng = np.random.default_rng(1)
+    base = grid.KEY_OFFSET
+    keys = np.array([[base - 4, base - 4, base - 4], [base, base - 4, base - 4], [base - 4, base, base],
+                     [base + 4, base, base]])
+    sizes = np.array([4, 4, 2, 1])
+    states = np.array([frontier.FREE, frontier.OCCUPIED, frontier.FREE, frontier.FREE], dtype=np.uint8)
+    extra = np.unique(rng.integers(-3, 3, size=(40, 3)), axis=0) + base + 8  # cells beside the leaves
+    keys = np.vstack([keys, extra])
+    sizes = np.append(sizes, np.ones(len(extra), dtype=np.int64))
+    states = np.append(states, rng.choice([frontier.FREE, frontier.OCCUPIED], size=len(extra)))
+    cell_keys, cell_states = grid.expand_leaves(keys, sizes, states)
+    for rule in (False, True):
+        by_cells = frontier.full_frontiers(grid.codes_of(cell_keys), cell_states, RES, bounds, rule)
+        tracker = frontier.FrontierTracker(RES, bounds, rule)
+        tracker.rebuild(grid.codes_of(keys), states, sizes)
+        assert tracker.frontiers == by_cells
+        assert len(by_cells) > 0
+
+
+def test_a_hostile_map_is_refused_not_expanded():
+    """Eight free leaves of 2^45 cells each (a 20-byte .bt): no dense grid of that size is made."""
+    keys = np.array([[x, y, z] for x in (0, 32768) for y in (0, 32768) for z in (0, 32768)])
+    with pytest.raises(ValueError, match="bounds"):
+        frontier.full_frontiers(grid.codes_of(keys), np.full(8, frontier.FREE), RES, sizes=np.full(8, 32768))
+    # Within bounds, only the box is painted: the frontiers are the box's free cells next to the
+    # unknown... of which there is none inside the box.
+    assert frontier.full_frontiers(grid.codes_of(keys), np.full(8, frontier.FREE), RES, [0, 0, 0, 1, 1, 1],
+                                   sizes=np.full(8, 32768)) == {}
+
+
+def test_paint_leaves_clips_to_the_array():
+    target = np.zeros((4, 4, 4), dtype=np.uint8)
+    grid.paint_leaves(target, np.array([10, 10, 10]), np.array([[8, 8, 8], [13, 10, 10], [10, 10, 13]]),
+                      np.array([4, 1, 16]), np.array([1, 2, 3]))
+    assert target[:2, :2, :2].tolist() == np.ones((2, 2, 2)).tolist()
+    assert target[3, 0, 0] == 2
+    assert np.all(target[:, :, 3] == 3)
+    assert np.count_nonzero(target) == 8 + 1 + 16
 
 
 def test_rebuild_and_new_frontiers():
@@ -170,8 +230,18 @@ def test_blacklist():
     assert b.allowed([[0, 0, 0]]).tolist() == [True]
     b.add([1, 1, 1], 0.5)
     assert b.allowed([[1.2, 1, 1], [2, 2, 2]]).tolist() == [False, True]
-    with pytest.raises(ValueError):
-        b.add([0, 0, 0], 0.0)
+    for center, radius in (([0, 0, 0], 0.0), ([0, 0, 0], float("inf")), ([0, 0, 0], float("nan")),
+                           ([0, 0, 0], 5.01), ([float("nan"), 0, 0], 0.5), ([0, float("inf"), 0], 0.5)):
+        with pytest.raises(ValueError):
+            b.add(center, radius)
+    assert len(b) == 1  # nothing refused was kept
+    b.clear()
+    assert len(b) == 0 and b.allowed([[1.2, 1, 1]]).tolist() == [True]
+    small = evaluation.Blacklist(max_radius=1.0, max_regions=2)
+    small.add([0, 0, 0], 1.0)
+    small.add([1, 0, 0], 1.0)
+    with pytest.raises(ValueError, match="2 regions"):
+        small.add([2, 0, 0], 1.0)
 
 
 def test_goal_faces_the_unknown():
