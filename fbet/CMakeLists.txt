@@ -40,13 +40,15 @@ add_dependencies(fbet_server ${PROJECT_NAME}_generate_messages_cpp ${catkin_EXPO
 # Benchmark of insertion, queries and memory on recorded frames (see benchmark/).
 add_executable(fbet_map_benchmark benchmark/map_benchmark.cpp)
 target_link_libraries(fbet_map_benchmark fbet_map)
+add_executable(fbet_grid_to_bt benchmark/grid_to_bt.cpp)
+target_link_libraries(fbet_grid_to_bt ${OCTOMAP_LIBRARIES})
 
 catkin_install_python(PROGRAMS
   scripts/sim_camera scripts/tum_player scripts/mapping_demo scripts/map_benchmark scripts/fbet_frontier
-  scripts/frontier_benchmark
+  scripts/frontier_benchmark scripts/realtime_benchmark scripts/rebuild_benchmark
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
-install(TARGETS fbet_map fbet_server fbet_map_benchmark
+install(TARGETS fbet_map fbet_server fbet_map_benchmark fbet_grid_to_bt
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
@@ -64,9 +66,12 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(test/sim_mapping.test)
   add_rostest(test/tum_mapping.test)
   add_rostest(test/sim_frontier.test)
+  add_rostest(test/sim_frontier_free_neighbor.test)
   add_rostest(test/explore_sim.test)
   add_rostest(test/rviz.test)
   add_rostest(test/hardening.test)
+  add_rostest(test/frontier_faults.test)
+  add_rostest(test/server_restart.test)
 
   # Each launch file here; launch/examples name driver and SLAM packages fbet does not depend on,
   # test/python/test_example_launch_files.py checks those.

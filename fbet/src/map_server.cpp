@@ -14,6 +14,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <random>
 #include <sstream>
 #include <stdexcept>
 
@@ -115,7 +116,12 @@ void loadConfig(const ros::NodeHandle& pnh, MapConfig* m, ChangeLogConfig* l, Se
 
 MapServer::MapServer(ros::NodeHandle nh, ros::NodeHandle pnh, const MapConfig& map_config,
                      const ChangeLogConfig& log_config, const ServerConfig& server_config)
-    : nh_(nh), pnh_(pnh), config_(server_config), map_(map_config, log_config), tf_listener_(tf_buffer_) {
+    : nh_(nh),
+      pnh_(pnh),
+      config_(server_config),
+      map_(map_config, log_config),
+      tf_listener_(tf_buffer_),
+      epoch_base_(std::random_device()()) {
   if (!config_.map_file.empty()) {
     std::string error;
     if (!map_.load(config_.map_file, &error)) throw std::runtime_error("map_file: " + error);
@@ -291,7 +297,7 @@ bool MapServer::getChanges(ChangesEvent& event) {
     changes = map_.collectChanges(event.getCallerName(), event.getRequest().all_known, steadyNow());
     releaseFreedMemory();
     res.revision = map_.revision();
-    res.epoch = map_.epoch();
+    res.epoch = epoch_base_ + map_.epoch();
     res.stamp = map_stamp_;
   }
   const double resolution = map_.config().resolution;

@@ -40,8 +40,10 @@ class Latest:
 
 
 def reference_frontiers(bounds):
+    """The frontiers of the whole map, recomputed with fbet_frontier's rule."""
     resolution, cells, keys, states = map_checks.full_map()
-    return resolution, frontier.full_frontiers(grid.codes_of(keys), states, resolution, bounds)
+    rule = rospy.get_param("/fbet_frontier/require_free_neighbor", False)
+    return resolution, frontier.full_frontiers(grid.codes_of(keys), states, resolution, bounds, rule)
 
 
 def node_frontiers(cloud_msg, resolution):

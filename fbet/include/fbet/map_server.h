@@ -122,7 +122,8 @@ class MapServer {
   uint32_t marker_revision_ = std::numeric_limits<uint32_t>::max();
   uint32_t marker_subscribers_ = 0;
   ros::Time map_stamp_;  ///< stamp of the newest cloud in the map
-  size_t log_peak_ = 0;  ///< the change log's largest size since memory was last handed back
+  size_t log_peak_ = 0;
+  uint32_t epoch_base_;  ///< random per process: a restarted server's maps have new epochs  ///< the change log's largest size since memory was last handed back
 };
 
 }  // namespace fbet

@@ -1,15 +1,16 @@
 """frontier_benchmark: prints fbet_frontier's figures on this machine, through the real nodes.
 
 Frames of the simulated 640 x 480 camera along a scripted flight go to fbet_server and
-fbet_frontier one at a time (each frame's goal arrives before the next frame is sent). Per frame:
+fbet_frontier one at a time (each frame's decision arrives before the next frame is sent). Per frame:
 the node's own stage times (its ~stats topic), the end-to-end time from publishing the cloud to
-receiving its goal, and, for comparison, a full recomputation of the frontiers over the whole map
-(every known cell fetched, every free cell checked), as a tool without change detection must do.
+receiving its decision (the ~stats of the update that chose the goal), and, for comparison, a full
+recomputation of the frontiers over the whole map (every known cell fetched, every free cell
+checked), as a tool without change detection must do.
 
 1. the paper's Table I: frontier cells extracted versus extraction time, beside the paper's;
 2. incremental versus full recomputation, first and last part of the flight (office at 0.1 m,
    the large floor at 0.05 m), with the map's growth;
-3. end to end, cloud to goal, at 0.1 m: median and 95th percentile.
+3. end to end, cloud to decision, at 0.1 m: median and 95th percentile.
 """
 import argparse
 import json
@@ -24,7 +25,6 @@ import rospy
 import tf2_ros
 from fbet.msg import FrontierStats
 from fbet.srv import GetChanges
-from geometry_msgs.msg import PoseStamped
 from std_msgs.msg import Header
 
 from fbet import camera, conversions, frontier, grid, trajectory, world as world_mod
@@ -52,9 +52,8 @@ class Run:
         self.pub = rospy.Publisher("/bench/points", conversions.PointCloud2, queue_size=1)
         self.tf = tf2_ros.TransformBroadcaster()
         self.cond = threading.Condition()
-        self.stats, self.goals = {}, {}
-        self.subs = [rospy.Subscriber("/fbet_frontier/stats", FrontierStats, self._on_stats, queue_size=50),
-                     rospy.Subscriber("/fbet_frontier/goal", PoseStamped, self._on_goal, queue_size=50)]
+        self.stats = {}  # stamp -> (FrontierStats, arrival time)
+        self.subs = [rospy.Subscriber("/fbet_frontier/stats", FrontierStats, self._on_stats, queue_size=50)]
         while self.pub.get_num_connections() == 0 or not _subscribed("/fbet_server/map_updates", "/fbet_frontier"):
             # fbet_frontier starts once it knows where the robot is.
             self.tf.sendTransform(conversions.transform("map", "bench_base", rospy.Time.now(), world.start[:3],
@@ -63,16 +62,11 @@ class Run:
 
     def _on_stats(self, msg):
         with self.cond:
-            self.stats.setdefault(msg.header.stamp, msg)  # not the idle update that may follow
-            self.cond.notify_all()
-
-    def _on_goal(self, msg):
-        with self.cond:
-            self.goals.setdefault(msg.header.stamp, time.perf_counter())
+            self.stats.setdefault(msg.header.stamp, (msg, time.perf_counter()))  # not a later idle update
             self.cond.notify_all()
 
     def frame(self, pose, points, width, height):
-        """Publishes one frame; returns (its FrontierStats, cloud-to-goal seconds or None)."""
+        """Publishes one frame; returns (its FrontierStats, cloud-to-decision seconds)."""
         stamp = rospy.Time.now()
         self.tf.sendTransform([
             conversions.transform("map", "bench_base", stamp, pose[:3], conversions.yaw_quaternion(pose[3])),
@@ -83,13 +77,10 @@ class Run:
         self.pub.publish(cloud)
         with self.cond:
             self.cond.wait_for(lambda: stamp in self.stats, timeout=30.0)
-            # A goal comes with every update that has frontiers and a robot pose.
-            self.cond.wait_for(lambda: stamp in self.goals, timeout=0.2)
-            msg = self.stats.pop(stamp, None)
-            goal_time = self.goals.pop(stamp, None)
+            msg, arrived = self.stats.pop(stamp, (None, None))
         if msg is None:
             raise RuntimeError("fbet_frontier did not report the frame at %.3f" % stamp.to_sec())
-        return msg, (goal_time - sent if goal_time is not None else None)
+        return msg, arrived - sent
 
     def full_recomputation(self):
         """Seconds to fetch the whole map and recompute its frontiers; and the known cells."""
@@ -126,7 +117,7 @@ def flight(world_name, resolution, frames, full_every, width=640, height=480):
             row = {"new": msg.new_frontier_cells, "frontier_cells": msg.frontier_cells, "changed": msg.changed_cells,
                    "fetch_ms": msg.fetch_ms, "frontier_ms": msg.frontier_ms, "clustering_ms": msg.clustering_ms,
                    "evaluation_ms": msg.evaluation_ms, "publish_ms": msg.publish_ms,
-                   "incremental_ms": msg.fetch_ms + msg.frontier_ms, "latency_ms": None if latency is None else 1e3 * latency}
+                   "incremental_ms": msg.fetch_ms + msg.frontier_ms, "latency_ms": 1e3 * latency}
             if i % full_every == 0 or i == len(poses) - 1:
                 full_s, known = run.full_recomputation()
                 row.update(full_ms=1e3 * full_s, known=known)
@@ -188,7 +179,7 @@ def main():
 
     results = {"table_i": table_i(office + office_fine + floor), "office_0.1": compare(office),
                "office_0.05": compare(office_fine), "floor_0.05": compare(floor),
-               "latency_0.1": stats([r["latency_ms"] for r in office if r["latency_ms"] is not None]),
+               "latency_0.1": stats([r["latency_ms"] for r in office]),
                "stages_0.1": {k: stats([r[k] for r in office]) for k in
                               ("fetch_ms", "frontier_ms", "clustering_ms", "evaluation_ms", "publish_ms")}}
     print("\nfbet_frontier benchmark (%s, %d cores)" % (os.uname().machine, os.cpu_count()))
@@ -208,7 +199,7 @@ def main():
         growth = r["last"]["known"]["median"] / max(r["first"]["known"]["median"], 1.0)
         cost = r["last"]["incremental"]["median"] / max(r["first"]["incremental"]["median"], 1e-9)
         print("   map growth %.1fx, incremental cost last/first %.2fx" % (growth, cost))
-    print("\n3. End to end at 0.1 m, from publishing a 640 x 480 cloud to receiving its goal")
+    print("\n3. End to end at 0.1 m, from publishing a 640 x 480 cloud to receiving its decision")
     print("   " + fmt(results["latency_0.1"]) + "   p95 is the 95th percentile")
     print("   stages of fbet_frontier: " + ", ".join("%s %.2f" % (k[:-3], v["median"])
                                                     for k, v in results["stages_0.1"].items()) + " (ms, medians)")

@@ -104,6 +104,7 @@ class FrontierNode:
         self.latest_time = 0.0  # the newest ROS time seen, to notice time going back
         self.epoch = None  # of the server's map: a new map (reset, load, restart) voids the blacklist
         self.complete = None
+        self.pose_age = float("nan")  # of the pose the last decision used, s
         self.map_seen = False  # whether the map has known cells
         self.last_update_time = 0.0  # ROS time of the last map update
         self.last_marker_time = 0.0
@@ -194,11 +195,14 @@ class FrontierNode:
         rospy.loginfo("fbet_frontier: blacklist cleared (%d regions)" % n)
         return EmptyResponse()
 
-    def on_map_update(self, _msg):
+    def on_map_update(self, msg):
         with self.lock:
             self.check_time()
             self.last_update_time = rospy.get_time()
-            self.update(all_known=False)
+            if not self.update(all_known=False):
+                # This cloud still gets its answer (the decision as it was), so that a lockstep
+                # partner does not wait for it.
+                self.stats_pub.publish(self.stats(msg.header.stamp))
 
     def on_idle(self, _event):
         """Updates when no map update came for idle_update_period_s (clouds stopped)."""
@@ -228,7 +232,7 @@ class FrontierNode:
             answer = self.get_changes(all_known=all_known)
         except (rospy.ServiceException, rospy.ROSException) as e:
             rospy.logwarn_throttle(5.0, "fbet_frontier: get_changes failed, retrying at the next update: %s" % e)
-            return
+            return False
         if self.epoch is not None and answer.epoch != self.epoch and len(self.blacklist):
             rospy.loginfo("fbet_frontier: the server has a new map (reset, load or restart): blacklist cleared")
             self.blacklist.clear()
@@ -254,21 +258,21 @@ class FrontierNode:
                 self.tracker = None  # the next update asks for the whole map again
                 rospy.logerr_throttle(10.0, "fbet_frontier: cannot rebuild the frontiers: %s (~max_map_cells = %d)" % (
                     e, self.p["max_map_cells"]))
-                return
+                return False
             rospy.loginfo("fbet_frontier: rebuilt from %d known leaves: %d frontier cells", len(codes), len(new))
         else:
             if self.pending is not None:
                 codes, states = _merge(self.pending, (codes, states))
             if np.any(states == frontier.UNKNOWN):
                 self.pending = None
-                return self.update(all_known=True)
+                return self.update(all_known=True, idle=idle)
             check = self.tracker.cells_to_check(codes, states)
             try:
                 neighbor_states = self.neighbor_states(check)
             except (rospy.ServiceException, rospy.ROSException) as e:
                 self.pending = (codes, states)
                 rospy.logwarn_throttle(5.0, "fbet_frontier: get_neighbors failed, retrying at the next update: %s" % e)
-                return
+                return False
             self.pending = None
             new = self.tracker.apply(codes, states, check, neighbor_states)
         t.append(time.perf_counter())
@@ -276,18 +280,25 @@ class FrontierNode:
         self.publish(candidates)
         t.append(time.perf_counter())
         ms = [1e3 * (b - a) for a, b in zip(t[:-1], t[1:])]
-        stats = FrontierStats(header=Header(stamp=self.map_stamp, frame_id=self.p["frame_id"]),
-                              has_goal=self.goal_pose is not None, complete=bool(self.complete),
-                              changed_cells=len(codes), checked_cells=len(check),
-                              frontier_cells=len(self.tracker.frontiers), new_frontier_cells=len(new),
-                              candidates=len(candidates[0]), fetch_ms=ms[0], frontier_ms=ms[1], clustering_ms=ms[2],
-                              evaluation_ms=ms[3], publish_ms=ms[4])
-        if self.goal_pose is not None:
-            stats.goal = self.goal_pose.pose
+        stats = self.stats(self.map_stamp)
+        stats.changed_cells, stats.checked_cells, stats.new_frontier_cells = len(codes), len(check), len(new)
+        stats.candidates = len(candidates[0])
+        stats.fetch_ms, stats.frontier_ms, stats.clustering_ms, stats.evaluation_ms, stats.publish_ms = ms
         self.stats_pub.publish(stats)
         rospy.logdebug("fbet_frontier: %d changes, %d frontier cells, %d new; fetch %.2f, frontier %.2f, "
                        "clustering %.2f, evaluation %.2f, publish %.2f ms", len(codes), len(self.tracker.frontiers),
                        len(new), *ms)
+        return True
+
+    def stats(self, stamp):
+        """FrontierStats with the decision as it stands (sizes and times are the caller's)."""
+        stats = FrontierStats(header=Header(stamp=stamp, frame_id=self.p["frame_id"]),
+                              has_goal=self.goal_pose is not None, complete=bool(self.complete),
+                              pose_age_s=self.pose_age,
+                              frontier_cells=len(self.tracker.frontiers) if self.tracker else 0)
+        if self.goal_pose is not None:
+            stats.goal = self.goal_pose.pose
+        return stats
 
     def center(self, codes):
         return grid.centers_of(frontier.keys_from_codes(np.atleast_1d(codes)), self.tracker.resolution)
@@ -308,6 +319,7 @@ class FrontierNode:
         clouds stopped). None, with a warning, if there is none or it is older than the map by
         more than max_pose_age_s."""
         frame, robot = self.p["frame_id"], self.p["robot_frame"]
+        self.pose_age = float("nan")
         try:
             latest = self.tf_buffer.lookup_transform(frame, robot, rospy.Time(0))
         except tf2_ros.TransformException as e:
@@ -323,6 +335,7 @@ class FrontierNode:
                 tf, age = self.tf_buffer.lookup_transform(frame, robot, self.map_stamp), 0.0
             except tf2_ros.TransformException:
                 pass
+        self.pose_age = max(0.0, age)
         if age > self.p["max_pose_age_s"]:
             rospy.logwarn_throttle(5.0, "fbet_frontier: the newest transform from %s to %s is %.2f s older than the "
                                    "map (~max_pose_age_s %.2f s): no decision until it comes" % (

@@ -67,6 +67,7 @@ class SimMav:
             rospy.Subscriber(front + "exploration_complete", Bool, self.complete, queue_size=1)
         self.stats_cond = threading.Condition()
         self.frontier_stats, self.server_ms = {}, []
+        self.stats_received, self.stats_seen = 0, 0
         self.stats_sub = rospy.Subscriber(front + "stats", FrontierStats, self.on_stats, queue_size=50)
         rospy.Subscriber(srv + "map_updates", MapUpdate, lambda m: self.server_ms.append(m.insert_ms), queue_size=50)
         for name in ("get_changes", "save_map"):
@@ -79,9 +80,7 @@ class SimMav:
         self.path_pub = rospy.Publisher("~path", Marker, queue_size=1, latch=True)
         self.local = None
         self.pose = np.array(self.world.start, dtype=float)  # x, y, z, yaw
-        self.start_bubble_m = min(p["min_range"] + p["radius"] + p["clearance_margin_m"],
-                                  self.world.distance(self.pose[:3]) - 1e-3)
-        if self.start_bubble_m < p["radius"]:
+        if self.bubble_m(self.pose[:3]) < p["radius"]:
             raise ValueError("the world's start is within ~radius of a box")
         self.path, self.planned_goal, self.arrived = None, None, None
         self.stage_ms = {"render": [], "plan": []}
@@ -90,6 +89,7 @@ class SimMav:
     def on_stats(self, msg):
         with self.stats_cond:
             self.frontier_stats.setdefault(msg.header.stamp, msg)
+            self.stats_received += 1
             self.stats_cond.notify_all()
 
     def wait_for_frontier_node(self, timeout_s=60.0):
@@ -112,16 +112,19 @@ class SimMav:
 
     def wait_for_frontier(self, stamp):
         """Lockstep with fbet_frontier too (its goal for this frame comes before its stats), while it
-        answers: once it has not, only a moment per frame, so that a dead node stalls nothing."""
+        answers: once it has answered nothing for a frame, only a moment per frame, so that a dead
+        node stalls nothing; any answer makes it alive again."""
         if not self.out.lockstep:
             return
         with self.stats_cond:
             self.stats_cond.wait_for(lambda: stamp in self.frontier_stats or rospy.is_shutdown(),
                                      timeout=self.out.lockstep_timeout_s if self.frontier_alive else 0.05)
             msg = self.frontier_stats.pop(stamp, None)
+            self.frontier_stats = {k: v for k, v in self.frontier_stats.items() if k > stamp}  # not asked again
+            answered, self.stats_seen = self.stats_received != self.stats_seen, self.stats_received
         if self.frontier_alive and msg is None:
             rospy.logwarn("sim_mav: no answer from fbet_frontier for the frame at t = %.2f" % stamp.to_sec())
-        self.frontier_alive = msg is not None
+        self.frontier_alive = msg is not None or answered
         if msg is not None:
             # This frame's decision, rather than whatever came last on the goal topics.
             self.goal.msg = PoseStamped(header=msg.header, pose=msg.goal) if msg.has_goal else self.goal.msg
@@ -171,8 +174,10 @@ class SimMav:
             # The MAV starts in free space: a bubble around the start is free (the camera sees nothing
             # nearer than min_range and only a narrow cone just beyond it, so the MAV could not leave
             # a bubble smaller than min_range + its planning radius); afterwards the body sweeps
-            # free space that the camera saw from further back.
-            self.local.sweep(self.pose[:3], self.start_bubble_m if i == 0 else p["radius"])
+            # free space that the camera saw from further back. A new map (a restarted fbet_server)
+            # starts like the first: the MAV is in free space, in a bubble it cannot see.
+            new_map = i == 0 or (answer is not None and answer.full)
+            self.local.sweep(self.pose[:3], self.bubble_m(self.pose[:3]) if new_map else p["radius"])
             times.append(t)
             coverage.append(self.local.coverage())
             trajectory.append(self.pose.copy())
@@ -207,6 +212,12 @@ class SimMav:
         else:
             stop_reason = "time limit"
         self.finish(times, coverage, trajectory, path_length, goals, stop_reason, collisions, time.time() - wall_start)
+
+    def bubble_m(self, position):
+        """Radius of the free bubble assumed around the MAV on a new map: min_range + radius +
+        clearance margin, or up to the nearest box if that is nearer."""
+        p = self.p
+        return min(p["min_range"] + p["radius"] + p["clearance_margin_m"], self.world.distance(position) - 1e-3)
 
     def fetch_changes(self):
         """This frame's map changes, or None while fbet_server is away (killed, restarting): its

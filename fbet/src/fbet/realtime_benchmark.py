@@ -1,0 +1,146 @@
+"""realtime_benchmark: fbet under a camera that does not wait, on this machine.
+
+640 x 480 clouds of the simulated camera flying the office path are published at 30 Hz on the
+wall clock (from this process, on the same machine as the nodes) into fbet_server, with
+fbet_frontier running (or not: --server-only), for --seconds. The frames are rendered before the
+run (--frames of them, replayed forwards and backwards), so that rendering costs the run nothing.
+
+Printed per run: clouds sent, received by fbet_server, inserted and skipped by reason (its own
+counters in ~map_updates), the latency from a cloud's stamp to its map update and to the
+fbet_frontier decision that includes it (median, 95th percentile, worst), and the decision rate.
+Several runs (--runs) give the spread.
+"""
+import argparse
+import os
+import subprocess
+import threading
+import time
+
+import numpy as np
+import rosgraph
+import rospy
+import tf2_ros
+from fbet.msg import FrontierStats, MapUpdate
+from std_msgs.msg import Header
+
+from fbet import camera, conversions, trajectory, world as world_mod
+from fbet.map_benchmark import fmt, stats
+
+
+def render_frames(world, count, width, height):
+    cam = camera.DepthCamera(width=width, height=height)
+    poses = trajectory.sample_path(trajectory.load_waypoints(world_mod.world_path("office_path")), 0.5, 0.75,
+                                   1 / 30.0)[:count]
+    clouds = [conversions.xyz_to_cloud(cam.render(world, p[:3], p[3]), Header(frame_id="bench_optical"), width, height)
+              for p in poses]
+    return poses, clouds
+
+
+def _subscribed(topic, node):
+    _, subscribers, _ = rosgraph.Master("/realtime_benchmark").getSystemState()
+    return any(t == topic and node in nodes for t, nodes in subscribers)
+
+
+def run(world, poses, clouds, resolution, seconds, rate_hz, frontier):
+    launch = subprocess.Popen(
+        ["roslaunch", "fbet", "fbet.launch", "cloud_in:=/bench/points", "resolution:=%s" % resolution,
+         "robot_frame:=bench_base", "frontier:=%s" % str(frontier).lower(),
+         "bounds:=[%s]" % ", ".join("%g" % v for v in world.bounds)],
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    pub = rospy.Publisher("/bench/points", conversions.PointCloud2, queue_size=1)
+    tf = tf2_ros.TransformBroadcaster()
+    map_lat, decision_lat, last = [], [], {}
+
+    def on_update(msg):
+        map_lat.append((rospy.Time.now() - msg.header.stamp).to_sec())
+        last["update"] = msg
+
+    def on_stats(msg):
+        if msg.header.stamp.to_sec() > last.get("decided", 0.0):  # idle updates repeat a stamp
+            last["decided"] = msg.header.stamp.to_sec()
+            decision_lat.append((rospy.Time.now() - msg.header.stamp).to_sec())
+
+    subs = [rospy.Subscriber("/fbet_server/map_updates", MapUpdate, on_update, queue_size=100),
+            rospy.Subscriber("/fbet_frontier/stats", FrontierStats, on_stats, queue_size=100)]
+    try:
+        while pub.get_num_connections() == 0 or (frontier and not _subscribed("/fbet_server/map_updates",
+                                                                                 "/fbet_frontier")):
+            tf.sendTransform(conversions.transform("map", "bench_base", rospy.Time.now(), poses[0][:3],
+                                                   conversions.yaw_quaternion(poses[0][3])))
+            time.sleep(0.1)
+        time.sleep(1.0)
+        # Forwards and backwards along the rendered frames, one every 1 / rate_hz s of wall time.
+        order = np.concatenate([np.arange(len(clouds)), np.arange(len(clouds) - 2, 0, -1)])
+        start, sent = time.perf_counter(), 0
+        while time.perf_counter() - start < seconds:
+            i = order[sent % len(order)]
+            stamp = rospy.Time.now()
+            tf.sendTransform([
+                conversions.transform("map", "bench_base", stamp, poses[i][:3], conversions.yaw_quaternion(poses[i][3])),
+                conversions.transform("bench_base", "bench_optical", stamp, (0, 0, 0), camera.Q_BODY_OPTICAL)])
+            cloud = clouds[i]
+            cloud.header.stamp = stamp
+            pub.publish(cloud)
+            sent += 1
+            time.sleep(max(0.0, start + sent / rate_hz - time.perf_counter()))
+        time.sleep(2.0)  # the last clouds' updates
+        u = last.get("update")
+    finally:
+        for s in subs:
+            s.unregister()
+        launch.terminate()
+        launch.wait()
+    return {"sent": sent, "received": u.clouds_received, "inserted": u.clouds_inserted,
+            "bad_layout": u.clouds_bad_layout, "no_transform": u.clouds_no_transform, "overtaken": u.clouds_overtaken,
+            "failed": u.clouds_failed, "map_ms": stats(1e3 * np.array(map_lat)),
+            "decision_ms": stats(1e3 * np.array(decision_lat)) if decision_lat else None,
+            "decisions_hz": len(decision_lat) / seconds}
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--resolution", type=float, nargs="+", default=[0.05, 0.1])
+    parser.add_argument("--seconds", type=float, default=60.0)
+    parser.add_argument("--rate", type=float, default=30.0, help="clouds per second")
+    parser.add_argument("--frames", type=int, default=300, help="distinct frames rendered (10 s at 30 Hz)")
+    parser.add_argument("--runs", type=int, default=3)
+    parser.add_argument("--server-only", action="store_true", help="without fbet_frontier")
+    args = parser.parse_args(rospy.myargv()[1:])
+    world = world_mod.load_world("office")
+    print("Rendering %d frames of 640 x 480..." % args.frames, flush=True)
+    poses, clouds = render_frames(world, args.frames, 640, 480)
+    master = subprocess.Popen(["roscore"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    results = []
+    try:
+        time.sleep(2.0)
+        rospy.init_node("realtime_benchmark", disable_signals=True)
+        for resolution in args.resolution:
+            for k in range(args.runs):
+                r = run(world, poses, clouds, resolution, args.seconds, args.rate, not args.server_only)
+                r["resolution"] = resolution
+                results.append(r)
+                print("  %.2f m run %d: %d sent, %d received, %d inserted (%.1f %%), overtaken %d, no transform %d, "
+                      "bad %d, failed %d; cloud to map %s; cloud to decision %s" % (
+                          resolution, k + 1, r["sent"], r["received"], r["inserted"], 100.0 * r["inserted"] / r["sent"],
+                          r["overtaken"], r["no_transform"], r["bad_layout"], r["failed"], fmt(r["map_ms"]),
+                          fmt(r["decision_ms"]) if r["decision_ms"] else "-"), flush=True)
+    finally:
+        master.terminate()
+        master.wait()
+    print("\nfbet real-time benchmark (%s, %d cores): 640 x 480 at %.0f Hz for %.0f s, %s" % (
+        os.uname().machine, os.cpu_count(), args.rate, args.seconds,
+        "fbet_server only" if args.server_only else "fbet_server and fbet_frontier"))
+    print("   res     inserted (median, worst run)   cloud to map p50 / p95 (median of runs)   "
+          "cloud to decision p50 / p95")
+    for resolution in args.resolution:
+        rs = [r for r in results if r["resolution"] == resolution]
+        share = [100.0 * r["inserted"] / r["sent"] for r in rs]
+        line = "   %.2f m  %5.1f %%, %5.1f %%   uncounted %d" % (
+            resolution, np.median(share), np.min(share), sum(r["sent"] - r["received"] for r in rs))
+        line += "   %6.1f / %6.1f ms" % (np.median([r["map_ms"]["median"] for r in rs]),
+                                         np.median([r["map_ms"]["p95"] for r in rs]))
+        if all(r["decision_ms"] for r in rs):
+            line += "   %6.1f / %6.1f ms" % (np.median([r["decision_ms"]["median"] for r in rs]),
+                                             np.median([r["decision_ms"]["p95"] for r in rs]))
+        print(line)
+    print("   'uncounted': clouds sent that fbet_server never saw (dropped in transport, before its counters)")
