@@ -122,9 +122,12 @@ class PathWriter {
   }
   ~PathWriter() { finishBelow(-1); }
 
-  // The leaf of k, created or expanded as needed; *created tells whether it was unknown.
-  OcTreeNode* leaf(const OcTreeKey& k, bool* created) {
-    int d = started_ ? commonDepth(last_, k) : 0;
+  // The leaf of k, created or expanded as needed; *created tells whether it was unknown. Null if
+  // k lies in a pruned leaf that an update of this sign cannot change (at its clamping bound):
+  // that leaf stays as it is, as OctoMap's own update aborts early, instead of being expanded
+  // to one cell and pruned back, which made most of an insertion's cost at fine resolutions.
+  OcTreeNode* leaf(const OcTreeKey& k, bool hit, bool* created) {
+    int d = started_ ? std::max(0, std::min(commonDepth(last_, k), depth_)) : 0;
     started_ = true;
     finishBelow(d);
     last_ = k;
@@ -132,6 +135,12 @@ class PathWriter {
     root_is_new_ = false;
     for (; d < kDepth; ++d) {
       OcTreeNode* node = path_[d];
+      if (!*created && !tree_.nodeHasChildren(node) &&
+          (hit ? node->getLogOdds() >= tree_.getClampingThresMaxLog()
+               : node->getLogOdds() <= tree_.getClampingThresMinLog())) {
+        depth_ = d - 1;  // the path ends at its parent: a leaf is not finished (it has no children)
+        return nullptr;
+      }
       const unsigned idx = childIndex(k, d);
       if (!tree_.nodeChildExists(node, idx)) {
         if (!tree_.nodeHasChildren(node) && !*created) {
@@ -161,7 +170,7 @@ class PathWriter {
   bool root_is_new_;
   OcTreeNode* path_[kDepth + 1] = {};
   OcTreeKey last_;
-  int depth_ = 0;  // path_[0..depth_] is the current path
+  int depth_ = 0;  // path_[0..depth_] is the current path (-1: none, the root is a pruned leaf)
   bool started_ = false;
 };
 
@@ -258,8 +267,8 @@ InsertStats ExplorationMap::insertCloud(const octomap::Pointcloud& points,
   }
 
   // End cells, each with whether the ray ended on an obstacle; the bounding box with the origin.
-  std::vector<std::pair<OcTreeKey, bool>> ends;
-  ends.reserve(points.size());
+  std::vector<std::pair<OcTreeKey, bool>>& ends = ends_;
+  ends.clear();
   OcTreeKey lo = origin_key, hi = origin_key;
   for (const octomap::point3d& p : points) {
     if (!std::isfinite(p.x()) || !std::isfinite(p.y()) || !std::isfinite(p.z())) {
@@ -329,11 +338,12 @@ InsertStats ExplorationMap::insertCloud(const octomap::Pointcloud& points,
           k[1] = lo[1] + y;
           k[2] = lo[2] + z;
           bool created;
-          OcTreeNode* leaf = writer.leaf(k, &created);
+          OcTreeNode* leaf = writer.leaf(k, (mark & 2) != 0, &created);
+          ++stats.updated_cells;
+          if (leaf == nullptr) continue;  // at its bound already: no change
           const CellState before = created ? CellState::kUnknown : stateOfNode(leaf);
           tree_->updateNodeLogOdds(leaf, (mark & 2) ? hit_log : miss_log);
           const CellState after = stateOfNode(leaf);
-          ++stats.updated_cells;
           if (after != before) changes_.emplace_back(keyCode(k), before);
         }
       }

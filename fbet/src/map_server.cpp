@@ -50,10 +50,10 @@ std::string defaultMapDir() {
   return std::string(home != nullptr ? home : ".") + "/.ros";
 }
 
-// Chunks of a service answer: each takes a few milliseconds at most, and a waiting insertion
-// goes between two of them.
-constexpr size_t kNeighborChunk = 20000;
-constexpr size_t kSphereChunk = 16;
+// Chunks of a service answer, of about a millisecond each: a waiting insertion goes between two of
+// them (26 lookups of 20-50 ns per cell; a sphere of 1.5 m at 0.05 m takes some 0.3 ms).
+constexpr size_t kNeighborChunk = 1000;
+constexpr size_t kSphereChunk = 4;
 
 }  // namespace
 
@@ -143,7 +143,7 @@ MapServer::MapServer(ros::NodeHandle nh, ros::NodeHandle pnh, const MapConfig& m
   cloud_nh.setCallbackQueue(&cloud_queue_);
   // A short transport queue: the receiving thread only swaps a pointer, so it keeps up, and the
   // newest-cloud slot does the dropping, where it is counted.
-  cloud_sub_ = cloud_nh.subscribe("cloud_in", 3, &MapServer::receiveCloud, this);
+  cloud_sub_ = cloud_nh.subscribe("cloud_in", 5, &MapServer::receiveCloud, this);
   cloud_spinner_.reset(new ros::AsyncSpinner(1, &cloud_queue_));
   cloud_spinner_->start();
   ROS_INFO("fbet_server: resolution %.3f m, frame %s, listening on %s", map_config.resolution,
@@ -228,13 +228,13 @@ void MapServer::insertCloud(const sensor_msgs::PointCloud2& cloud) {
     return;
   }
   try {
-    octomap::Pointcloud points;
-    readCloud(cloud, layout, sensor_to_map, &points);
+    points_.clear();  // keeps its capacity: a VGA cloud is 3.7 MB, not to be allocated anew each time
+    readCloud(cloud, layout, sensor_to_map, &points_);
     const Eigen::Vector3f o = sensor_to_map.translation();
     ++inserts_waiting_;
     std::lock_guard<std::mutex> lock(map_mutex_);
     --inserts_waiting_;
-    const InsertStats stats = map_.insertCloud(points, octomap::point3d(o.x(), o.y(), o.z()));
+    const InsertStats stats = map_.insertCloud(points_, octomap::point3d(o.x(), o.y(), o.z()));
     map_.expireClients(steadyNow());
     releaseFreedMemory();
     map_stamp_ = cloud.header.stamp;

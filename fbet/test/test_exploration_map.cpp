@@ -152,7 +152,7 @@ TEST(Insertion, MatchesOctomapDiscretizedInsertion) {
     reference.setClampingThresMin(config.clamp_min);
     reference.setClampingThresMax(config.clamp_max);
     std::mt19937 rng(7);
-    for (int frame = 0; frame < 12; ++frame) {
+    for (int frame = 0; frame < 30; ++frame) {
       const point3d origin(0.3f * (frame % 4), 0.2f * (frame % 3), 1.0f);
       const octomap::Pointcloud cloud = randomScan(&rng, origin, 3000);
       map.insertCloud(cloud, origin);

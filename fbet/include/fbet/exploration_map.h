@@ -186,6 +186,7 @@ class ExplorationMap {
   std::deque<uint64_t> journal_;
   uint64_t journal_start_ = 0;  ///< sequence number of journal_.front()
   std::vector<uint8_t> grid_;  ///< scratch for insertCloud: marks of the cloud's bounding box
+  std::vector<std::pair<octomap::OcTreeKey, bool>> ends_;  ///< scratch: end cells, whether a hit
   std::vector<std::pair<uint64_t, CellState>> changes_;  ///< scratch: this insertion's changes
   mutable std::map<int64_t, uint32_t> ball_sizes_;       ///< lattice points of a ball, by r^2
   /// Free and occupied cells below coarse inner nodes (by depth and base key), filled by sphere

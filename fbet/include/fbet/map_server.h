@@ -115,6 +115,7 @@ class MapServer {
   bool stopping_ = false;
   std::thread inserter_;
   CloudCounts counts_;
+  octomap::Pointcloud points_;         ///< the insertion thread's scratch: a cloud in the map frame
   std::atomic<bool> warned_slash_{false};
   ros::Publisher update_pub_, occupied_pub_, free_pub_;
   ros::ServiceServer changes_srv_, neighbors_srv_, sphere_srv_, reset_srv_, save_srv_;

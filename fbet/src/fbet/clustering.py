@@ -53,3 +53,47 @@ def candidates(codes, resolution, min_size=1):
     chosen = first[sizes[labels[first]] >= min_size]
     by_size = np.argsort(-sizes[labels[chosen]], kind="stable")
     return codes[chosen][by_size], sizes[labels[chosen]][by_size]
+
+
+_OFFSETS = frontier.CODE_OFFSETS.tolist()
+
+
+class BigClusters:
+    """Which cells belong to clusters of at least min_size cells, answered cell by cell: a
+    breadth-first search from a cell stops once it has met min_size cells, so asking about the
+    goal, or for the nearest such cell, costs a few small searches instead of clustering every
+    cell (at tens of thousands of frontier cells, that cost more than the rest of an update).
+
+    The cells are the codes in `members` (anything with `in`: the frontier set) for which
+    `allowed` (codes array -> bool array, None: all) holds; clusters are their 26-connected
+    components."""
+
+    def __init__(self, members, min_size, allowed=None):
+        self.members, self.min_size = members, min_size
+        self.allowed = allowed if allowed is not None else (lambda codes: np.ones(len(codes), dtype=bool))
+        self.small = set()  # cells of clusters found to be smaller
+
+    def holds(self, code):
+        """Whether the cell is one of the cells, in a cluster of at least min_size of them."""
+        code = int(code)
+        if code in self.small or code not in self.members or not self.allowed(np.array([code]))[0]:
+            return False
+        seen, tried, layer = {code}, {code}, [code]
+        while layer and len(seen) < self.min_size:
+            around = {n for c in layer for n in (c + o for o in _OFFSETS) if n not in tried and n in self.members}
+            tried |= around
+            candidates = np.fromiter(around, dtype=np.int64, count=len(around))
+            layer = candidates[self.allowed(candidates)].tolist() if len(around) else []
+            seen.update(layer)
+        if len(seen) >= self.min_size:
+            return True
+        self.small |= seen  # the whole cluster: the search ran out of cells
+        return False
+
+    def nearest(self, codes, distances):
+        """The cell of codes with the smallest distance that belongs to a big cluster (the first in
+        codes' order among equals), or None."""
+        for i in np.argsort(np.asarray(distances), kind="stable").tolist():
+            if self.holds(codes[i]):
+                return int(codes[i])
+        return None

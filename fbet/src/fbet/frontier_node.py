@@ -360,18 +360,26 @@ class FrontierNode:
         cands = np.zeros(0, dtype=np.int64)
         if self.p["strategy"] == "fbet":  # depth-first: the frontiers new in this update first
             cands, _ = clustering.candidates(self.selectable(new, position), res, min_size)
+        nearest = None
         if len(cands) == 0:
-            # Nothing new (or another strategy): the whole history, specks dropped.
-            allowed = self.selectable(self.tracker.codes(), position)
-            history = _members_of_big_clusters(allowed, min_size)
-            if self.p["strategy"] != "fbet" and (self.goal is None or not np.isin(self.goal, history)):
-                # The other strategies choose among the centres of all clusters, anew only once the
-                # goal is explored (as Yamauchi's robot does): choosing at every update made the
-                # goal alternate between two clusters and the MAV turn back and forth for ever.
-                cands, _ = clustering.candidates(allowed, res, min_size)
+            # Nothing new (or another strategy): the history, specks dropped. The whole history is
+            # looked at only when the goal has gone.
+            history = clustering.BigClusters(self.tracker.frontiers, min_size,
+                                             lambda codes: self.selectable_mask(codes, position))
+            goal_kept = self.goal is not None and history.holds(self.goal)
+            if not goal_kept:
+                allowed = self.selectable(self.tracker.codes(), position)
+                if self.p["strategy"] != "fbet":
+                    # The other strategies choose among the centres of all clusters, anew only once
+                    # the goal is explored (as Yamauchi's robot does): choosing at every update made
+                    # the goal alternate between two clusters and the MAV turn back and forth.
+                    cands, _ = clustering.candidates(allowed, res, min_size)
+                if len(cands) == 0 and len(allowed):
+                    nearest = history.nearest(allowed, np.linalg.norm(self.center(allowed) - position, axis=1))
+            left = goal_kept or len(cands) > 0 or nearest is not None
             if self.map_seen:  # an empty map is not explored yet
-                self.set_complete(len(history) == 0, len(self.tracker.frontiers))
-            if len(history) == 0:
+                self.set_complete(not left, len(self.tracker.frontiers))
+            if not left:
                 self.goal = None
                 t += [time.perf_counter()] * 2
                 return none
@@ -391,8 +399,8 @@ class FrontierNode:
                 scores = np.zeros(0)
             else:
                 self.goal = int(cands[int(np.argmax(scores))])
-        elif self.goal is None or not np.isin(self.goal, history):
-            self.goal = int(history[int(np.argmin(np.linalg.norm(self.center(history) - position, axis=1)))])
+        elif nearest is not None:
+            self.goal = nearest
         t.append(time.perf_counter())
         return cands, scores
 
@@ -400,15 +408,16 @@ class FrontierNode:
         """The frontier cells that may become goals: not blacklisted, and not within
         min_goal_distance_m of the robot (there the camera sees nothing, so frontiers bordering
         the unseen space around the robot stay until it looks back from elsewhere)."""
-        if len(codes) == 0:
-            return codes
+        return codes[self.selectable_mask(codes, position)] if len(codes) else codes
+
+    def selectable_mask(self, codes, position):
         keep = np.ones(len(codes), dtype=bool)
-        if len(self.blacklist) or position is not None:
+        if len(codes) and (len(self.blacklist) or position is not None):
             centers = self.center(codes)
             keep = self.blacklist.allowed(centers)
             if position is not None:
                 keep &= np.sum((centers - position) ** 2, axis=1) >= self.p["min_goal_distance_m"] ** 2
-        return codes[keep]
+        return keep
 
     def score(self, cands, position):
         unknown, total = [], []
@@ -520,13 +529,6 @@ def _merge(older, newer):
     states = np.concatenate([newer[1], older[1]])
     codes, first = np.unique(codes, return_index=True)
     return codes, states[first]
-
-
-def _members_of_big_clusters(codes, min_size):
-    labels = clustering.clusters(codes)
-    if len(labels) == 0:
-        return codes
-    return codes[np.bincount(labels)[labels] >= min_size]
 
 
 def _cube_list(header, ns, centers, size, color):

@@ -47,12 +47,13 @@ def run(world, poses, clouds, resolution, seconds, rate_hz, frontier):
          "robot_frame:=bench_base", "frontier:=%s" % str(frontier).lower(),
          "bounds:=[%s]" % ", ".join("%g" % v for v in world.bounds)],
         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    pub = rospy.Publisher("/bench/points", conversions.PointCloud2, queue_size=1)
+    pub = rospy.Publisher("/bench/points", conversions.PointCloud2, queue_size=10)
     tf = tf2_ros.TransformBroadcaster()
-    map_lat, decision_lat, last = [], [], {}
+    map_lat, decision_lat, insert_ms, last = [], [], [], {}
 
     def on_update(msg):
         map_lat.append((rospy.Time.now() - msg.header.stamp).to_sec())
+        insert_ms.append(msg.insert_ms)
         last["update"] = msg
 
     def on_stats(msg):
@@ -92,7 +93,7 @@ def run(world, poses, clouds, resolution, seconds, rate_hz, frontier):
         launch.wait()
     return {"sent": sent, "received": u.clouds_received, "inserted": u.clouds_inserted,
             "bad_layout": u.clouds_bad_layout, "no_transform": u.clouds_no_transform, "overtaken": u.clouds_overtaken,
-            "failed": u.clouds_failed, "map_ms": stats(1e3 * np.array(map_lat)),
+            "failed": u.clouds_failed, "map_ms": stats(1e3 * np.array(map_lat)), "insert_ms": stats(insert_ms),
             "decision_ms": stats(1e3 * np.array(decision_lat)) if decision_lat else None,
             "decisions_hz": len(decision_lat) / seconds}
 
@@ -120,9 +121,10 @@ def main():
                 r["resolution"] = resolution
                 results.append(r)
                 print("  %.2f m run %d: %d sent, %d received, %d inserted (%.1f %%), overtaken %d, no transform %d, "
-                      "bad %d, failed %d; cloud to map %s; cloud to decision %s" % (
+                      "bad %d, failed %d; insertion %s; cloud to map %s; cloud to decision %s" % (
                           resolution, k + 1, r["sent"], r["received"], r["inserted"], 100.0 * r["inserted"] / r["sent"],
-                          r["overtaken"], r["no_transform"], r["bad_layout"], r["failed"], fmt(r["map_ms"]),
+                          r["overtaken"], r["no_transform"], r["bad_layout"], r["failed"], fmt(r["insert_ms"]),
+                          fmt(r["map_ms"]),
                           fmt(r["decision_ms"]) if r["decision_ms"] else "-"), flush=True)
     finally:
         master.terminate()

@@ -305,3 +305,28 @@ def test_a_retreating_frontier_is_progress_and_an_old_region_starts_anew():
     assert not any(g.failed(code, [0.1 * (code % 3), 0, 0], 2.0, 3.0 * code) for code in range(10))
     assert not g.failed(99, [5, 0, 0], 2.0, 40.0)
     assert not g.failed(0, [0, 0, 0], 2.0, 41.0)  # not chosen since t = 27: a fresh record
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_big_clusters_answer_as_a_full_clustering_would(seed):
+    rng = np.random.default_rng(seed)
+    cells = np.unique(rng.integers(-8, 8, size=(300, 3)) * rng.integers(1, 3, size=(300, 1)), axis=0)
+    codes = np.array([code(*c) for c in cells.tolist()])
+    labels = clustering.clusters(codes)
+    for min_size in (1, 3, 6):
+        big = np.bincount(labels)[labels] >= min_size
+        history = clustering.BigClusters(set(codes.tolist()), min_size)
+        assert [history.holds(c) for c in codes] == big.tolist()
+        assert not history.holds(code(100, 100, 100))  # not a member
+        distances = rng.uniform(0, 5, len(codes))
+        expected = codes[big][np.argmin(distances[big])] if big.any() else None
+        assert history.nearest(codes, distances) == expected
+        # Clusters of the allowed cells only, as of a set filtered before clustering.
+        keep = rng.random(len(codes)) < 0.7
+        allowed = dict(zip(codes.tolist(), keep.tolist()))
+        kept_labels = clustering.clusters(codes[keep])
+        big_kept = np.bincount(kept_labels)[kept_labels] >= min_size
+        history = clustering.BigClusters(set(codes.tolist()), min_size,
+                                         lambda cs: np.array([allowed[int(c)] for c in cs], dtype=bool))
+        assert [history.holds(c) for c in codes[keep]] == big_kept.tolist()
+        assert not any(history.holds(c) for c in codes[~keep])
