@@ -73,6 +73,20 @@ std::string checkCloudLayout(const sensor_msgs::PointCloud2& cloud, CloudLayout*
 void readCloud(const sensor_msgs::PointCloud2& cloud, const CloudLayout& layout,
                const Eigen::Isometry3f& sensor_to_map, octomap::Pointcloud* points) {
   points->reserve(points->size() + layout.width * layout.height);
+  // The common case (float32 x, y, z side by side in this machine's byte order): 12 bytes at once.
+  if (!layout.float64 && !layout.swap_bytes && layout.offset[1] == layout.offset[0] + 4 &&
+      layout.offset[2] == layout.offset[0] + 8) {
+    for (uint64_t row = 0; row < layout.height; ++row) {
+      const uint8_t* p = cloud.data.data() + row * cloud.row_step + layout.offset[0];
+      for (uint64_t col = 0; col < layout.width; ++col, p += cloud.point_step) {
+        Eigen::Vector3f v;
+        std::memcpy(v.data(), p, 12);
+        const Eigen::Vector3f q = sensor_to_map * v;
+        points->push_back(q.x(), q.y(), q.z());
+      }
+    }
+    return;
+  }
   for (uint64_t row = 0; row < layout.height; ++row) {
     const uint8_t* p = cloud.data.data() + row * cloud.row_step;
     for (uint64_t col = 0; col < layout.width; ++col, p += cloud.point_step) {

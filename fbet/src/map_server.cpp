@@ -69,6 +69,7 @@ void ServerConfig::validate() const {
   require(occupancy_min_z < occupancy_max_z, "occupancy_min_z", "must be < occupancy_max_z");
   require(std::isfinite(transform_timeout_s) && transform_timeout_s >= 0.0, "transform_timeout_s", "must be >= 0");
   require(max_query_cells > 0, "max_query_cells", "must be > 0");
+  require(cloud_queue_size > 0, "cloud_queue_size", "must be > 0");
   require(max_sphere_centers > 0, "max_sphere_centers", "must be > 0");
 }
 
@@ -107,6 +108,7 @@ void loadConfig(const ros::NodeHandle& pnh, MapConfig* m, ChangeLogConfig* l, Se
   pnh.param("occupancy_min_z", s->occupancy_min_z, s->occupancy_min_z);
   pnh.param("occupancy_max_z", s->occupancy_max_z, s->occupancy_max_z);
   pnh.param("transform_timeout_s", s->transform_timeout_s, s->transform_timeout_s);
+  pnh.param("cloud_queue_size", s->cloud_queue_size, s->cloud_queue_size);
   pnh.param("max_query_cells", s->max_query_cells, s->max_query_cells);
   pnh.param("max_sphere_centers", s->max_sphere_centers, s->max_sphere_centers);
   m->validate();
@@ -141,8 +143,8 @@ MapServer::MapServer(ros::NodeHandle nh, ros::NodeHandle pnh, const MapConfig& m
   inserter_ = std::thread(&MapServer::insertLoop, this);
   ros::NodeHandle cloud_nh(nh_);
   cloud_nh.setCallbackQueue(&cloud_queue_);
-  // A short transport queue: the receiving thread only swaps a pointer, so it keeps up, and the
-  // newest-cloud slot does the dropping, where it is counted.
+  // A short transport queue: the receiving thread only queues a pointer, so it keeps up, and the
+  // queue of waiting clouds does the dropping, where it is counted.
   cloud_sub_ = cloud_nh.subscribe("cloud_in", 5, &MapServer::receiveCloud, this);
   cloud_spinner_.reset(new ros::AsyncSpinner(1, &cloud_queue_));
   cloud_spinner_->start();
@@ -164,8 +166,11 @@ void MapServer::receiveCloud(const sensor_msgs::PointCloud2ConstPtr& cloud) {
   {
     std::lock_guard<std::mutex> lock(slot_mutex_);
     ++counts_.received;
-    if (slot_) ++counts_.overtaken;
-    slot_ = cloud;
+    waiting_.push_back(cloud);
+    if (waiting_.size() > static_cast<size_t>(config_.cloud_queue_size)) {
+      waiting_.pop_front();  // latency stays bounded: the oldest waiting cloud gives way
+      ++counts_.overtaken;
+    }
   }
   slot_cv_.notify_one();
 }
@@ -175,9 +180,10 @@ void MapServer::insertLoop() {
     sensor_msgs::PointCloud2ConstPtr cloud;
     {
       std::unique_lock<std::mutex> lock(slot_mutex_);
-      slot_cv_.wait(lock, [this] { return stopping_ || slot_; });
+      slot_cv_.wait(lock, [this] { return stopping_ || !waiting_.empty(); });
       if (stopping_) return;
-      cloud.swap(slot_);
+      cloud = waiting_.front();
+      waiting_.pop_front();
     }
     insertCloud(*cloud);
   }
@@ -188,7 +194,7 @@ bool MapServer::waitForTransform(const std::string& frame, const ros::Time& stam
   const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(config_.transform_timeout_s);
   while (!tf_buffer_.canTransform(config_.frame_id, frame, stamp, error)) {
     if (ros::WallTime::now() >= deadline || !ros::ok()) return false;
-    ros::WallDuration(0.002).sleep();
+    ros::WallDuration(0.0005).sleep();
     error->clear();
   }
   try {

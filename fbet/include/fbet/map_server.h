@@ -2,8 +2,8 @@
  * @file map_server.h
  * @brief fbet_server: the ROS adapter around ExplorationMap (clouds in, services and markers out).
  *
- * Three threads: one receives clouds and keeps only the newest waiting (the ones it replaces are
- * counted as overtaken), one inserts them, and the main thread answers services and builds
+ * Three threads: one receives clouds and keeps the newest cloud_queue_size waiting (older ones are
+ * skipped and counted as overtaken), one inserts them, and the main thread answers services and builds
  * markers. Services work in chunks and let a waiting insertion in between, so that no query
  * stalls mapping for long.
  */
@@ -25,6 +25,7 @@
 
 #include <atomic>
 #include <condition_variable>
+#include <deque>
 #include <limits>
 #include <memory>
 #include <mutex>
@@ -46,6 +47,7 @@ struct ServerConfig {
   double occupancy_min_z = -std::numeric_limits<double>::infinity();  ///< markers only, m
   double occupancy_max_z = std::numeric_limits<double>::infinity();   ///< markers only, m
   double transform_timeout_s = 0.5;  ///< wall time a cloud waits for its tf, s
+  int cloud_queue_size = 2;          ///< clouds waiting for insertion; an older one is skipped
   int max_query_cells = 1000000;     ///< cells per get_neighbors request
   int max_sphere_centers = 10000;    ///< centres per get_sphere_stats request
 
@@ -109,9 +111,9 @@ class MapServer {
   ros::CallbackQueue cloud_queue_;     ///< clouds arrive here, on their own thread
   std::unique_ptr<ros::AsyncSpinner> cloud_spinner_;
   ros::Subscriber cloud_sub_;
-  std::mutex slot_mutex_;              ///< slot_, stopping_ and the received/overtaken counts
+  std::mutex slot_mutex_;              ///< waiting_, stopping_ and counts_
   std::condition_variable slot_cv_;
-  sensor_msgs::PointCloud2ConstPtr slot_;  ///< the newest cloud not taken yet
+  std::deque<sensor_msgs::PointCloud2ConstPtr> waiting_;  ///< the newest clouds not taken yet
   bool stopping_ = false;
   std::thread inserter_;
   CloudCounts counts_;
