@@ -119,10 +119,14 @@ def _border_cells(codes, states, resolution, bounds, sizes, max_cells):
                 index = [slice(None)] * 3
                 index[axis] = layer
                 cells[tuple(index)] = view
+    # Free cells with an unknown cell in their 3 x 3 x 3 block; one whole-box temporary at a time.
     near_unknown = ndimage.maximum_filter(cells == UNKNOWN, size=3, mode="constant", cval=False)
     inner = tuple(slice(a[i], b[i]) for i in range(3))
-    idx = np.argwhere((cells[inner] == FREE) & near_unknown[inner]) + a
+    border = cells[inner] == FREE
+    border &= near_unknown[inner]
     del near_unknown
+    idx = np.argwhere(border) + a
+    del border
     nb = idx[:, None, :] + OFFSETS[None, :, :]
     masks, has_free = neighbor_masks(cells[nb[..., 0], nb[..., 1], nb[..., 2]])
     return grid.codes_of(idx + lo), masks, has_free

@@ -55,7 +55,8 @@ def paint_leaves(target, lo, keys, sizes, values):
         if size <= 8:  # many small leaves: all their cells at once
             span = np.arange(size)
             offsets = np.stack(np.meshgrid(span, span, span, indexing="ij"), axis=-1).reshape(-1, 3)
-            for chunk in np.array_split(group, max(1, len(group) * size ** 3 // 2000000)):
+            # In parts of about 250,000 cells: their indices are 24 bytes each.
+            for chunk in np.array_split(group, max(1, len(group) * size ** 3 // 250000)):
                 cells = (keys[chunk][:, None, :] + offsets[None, :, :]).reshape(-1, 3)
                 vals = np.repeat(values[chunk], size ** 3)
                 ok = np.all((cells >= 0) & (cells < shape), axis=1)
