@@ -140,4 +140,6 @@ class SimFrontier(unittest.TestCase):
 
 
 if __name__ == "__main__":
-    rostest.rosrun("fbet", "sim_frontier", SimFrontier)
+    # Results under the test's own name (rostest passes it as the node name): two variants run.
+    rostest.rosrun("fbet", next((a.split(":=", 1)[1] for a in sys.argv if a.startswith("__name:=")), "sim_frontier"),
+                   SimFrontier)
