@@ -1,7 +1,6 @@
 """fbet_frontier: extracts frontiers from fbet_server's state changes, clusters and scores them,
 and publishes the goal and what rviz shows. The ROS side only: the algorithms are in frontier,
 clustering and evaluation."""
-import math
 import threading
 import time
 

@@ -13,7 +13,6 @@ Several runs (--runs) give the spread.
 import argparse
 import os
 import subprocess
-import threading
 import time
 
 import numpy as np
