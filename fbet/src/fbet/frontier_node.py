@@ -1,6 +1,6 @@
 """fbet_frontier: extracts frontiers from fbet_server's state changes, clusters and scores them,
 and publishes the goal and what rviz shows. The ROS side only: the algorithms are in frontier,
-clustering and evaluation."""
+clustering and evaluation, the goal selection in decision."""
 import threading
 import time
 
@@ -16,7 +16,7 @@ from std_msgs.msg import Bool, ColorRGBA, Header
 from std_srvs.srv import Empty, EmptyResponse
 from visualization_msgs.msg import Marker, MarkerArray
 
-from fbet import clustering, conversions, evaluation, frontier, grid
+from fbet import conversions, decision, evaluation, frontier, grid
 
 RED = ColorRGBA(1.0, 0.0, 0.0, 1.0)
 YELLOW = ColorRGBA(1.0, 1.0, 0.0, 1.0)
@@ -94,11 +94,9 @@ class FrontierNode:
         self.lock = threading.Lock()
         self.tracker = None
         self.pending = None  # changes fetched but not applied yet (a later call failed)
-        self.blacklist = evaluation.Blacklist(self.p["max_blacklist_radius_m"])
-        self.goal = None  # code of the goal cell
+        self.selector = decision.GoalSelector(self.p)  # the goal, the blacklist, the goal timeouts
         self.goal_pose = None  # this update's goal pose (in FrontierStats)
         self.published_goal, self.goal_published_at = None, -float("inf")  # on ~goal: cell, wall time
-        self.progress = evaluation.GoalProgress(self.p["blacklist_radius_m"], self.p["goal_timeout_s"])
         self.clock = 0.0  # goal timeouts' time: map stamps, and ROS time while clouds stop
         self.latest_time = 0.0  # the newest ROS time seen, to notice time going back
         self.epoch = None  # of the server's map: a new map (reset, load, restart) voids the blacklist
@@ -170,27 +168,28 @@ class FrontierNode:
             config.w1, config.w2 = self.p["w1"], self.p["w2"]
             config.sphere_radius_m, config.min_cluster_size = self.p["sphere_radius_m"], self.p["min_cluster_size"]
             return config
-        self.p = proposed
+        self.p = self.selector.p = proposed
         return config
 
     def on_blacklist(self, req):
         try:
             with self.lock:
-                self.blacklist.add([req.center.x, req.center.y, req.center.z], req.radius)
-                if self.goal is not None and not self.blacklist.allowed(self.center(self.goal))[0]:
-                    self.goal = None
+                s = self.selector
+                s.blacklist.add([req.center.x, req.center.y, req.center.z], req.radius)
+                if s.goal is not None and self.tracker is not None and not s.blacklist.allowed(self.center(s.goal))[0]:
+                    s.goal = None
         except ValueError as e:
             rospy.logwarn("fbet_frontier: refused to blacklist %r m around (%r, %r, %r): %s" % (
                 req.radius, req.center.x, req.center.y, req.center.z, e))
             return BlacklistRegionResponse(success=False, message=str(e))
         rospy.loginfo("fbet_frontier: blacklisted %.2f m around (%.2f, %.2f, %.2f)", req.radius, req.center.x,
                       req.center.y, req.center.z)
-        return BlacklistRegionResponse(success=True, message="%d regions blacklisted" % len(self.blacklist))
+        return BlacklistRegionResponse(success=True, message="%d regions blacklisted" % len(self.selector.blacklist))
 
     def on_clear_blacklist(self, _req):
         with self.lock:
-            n = len(self.blacklist)
-            self.blacklist.clear()
+            n = len(self.selector.blacklist)
+            self.selector.blacklist.clear()
         rospy.loginfo("fbet_frontier: blacklist cleared (%d regions)" % n)
         return EmptyResponse()
 
@@ -217,7 +216,7 @@ class FrontierNode:
         now = rospy.get_time()
         if now < self.latest_time:
             rospy.logwarn("fbet_frontier: time went back %.2f s: goal timeouts start anew" % (self.latest_time - now))
-            self.progress = evaluation.GoalProgress(self.p["blacklist_radius_m"], self.p["goal_timeout_s"])
+            self.selector.restart_timeouts()
             self.clock = 0.0
             self.last_update_time = now
         self.latest_time = now
@@ -232,9 +231,9 @@ class FrontierNode:
         except (rospy.ServiceException, rospy.ROSException) as e:
             rospy.logwarn_throttle(5.0, "fbet_frontier: get_changes failed, retrying at the next update: %s" % e)
             return False
-        if self.epoch is not None and answer.epoch != self.epoch and len(self.blacklist):
+        if self.epoch is not None and answer.epoch != self.epoch and len(self.selector.blacklist):
             rospy.loginfo("fbet_frontier: the server has a new map (reset, load or restart): blacklist cleared")
-            self.blacklist.clear()
+            self.selector.blacklist.clear()
         self.epoch = answer.epoch
         self.map_stamp = answer.stamp
         # Goal timeouts run on the map's stamps, which follow a simulated clock and arrive with the
@@ -344,81 +343,25 @@ class FrontierNode:
         return np.array([v.x, v.y, v.z])
 
     def select_goal(self, new, t, at_map_stamp):
-        """Chooses the goal by the strategy; appends the clustering and evaluation end times to t.
-        Returns (candidate codes, their scores) for display.
-
-        Exploration is complete when no frontier cluster of at least min_cluster_size cells has a
-        selectable cell (not blacklisted, not next to the robot)."""
-        res, min_size = self.tracker.resolution, self.p["min_cluster_size"]
-        none = np.zeros(0, dtype=np.int64), np.zeros(0)
+        """This update's decision (the decision module's); appends the clustering and evaluation
+        end times to t. Returns (candidate codes, their scores) for display."""
         position = self.robot_position(at_map_stamp)
         if position is None:
             t += [time.perf_counter()] * 2
-            return none
-        self.check_progress(position)  # may blacklist the goal, which is then chosen anew
-        cands = np.zeros(0, dtype=np.int64)
-        if self.p["strategy"] == "fbet":  # depth-first: the frontiers new in this update first
-            cands, _ = clustering.candidates(self.selectable(new, position), res, min_size)
-        nearest = None
-        if len(cands) == 0:
-            # Nothing new (or another strategy): the history, specks dropped. The whole history is
-            # looked at only when the goal has gone.
-            history = clustering.BigClusters(self.tracker.frontiers, min_size,
-                                             lambda codes: self.selectable_mask(codes, position))
-            goal_kept = self.goal is not None and history.holds(self.goal)
-            if not goal_kept:
-                allowed = self.selectable(self.tracker.codes(), position)
-                if self.p["strategy"] != "fbet":
-                    # The other strategies choose among the centres of all clusters, anew only once
-                    # the goal is explored (as Yamauchi's robot does): choosing at every update made
-                    # the goal alternate between two clusters and the MAV turn back and forth.
-                    cands, _ = clustering.candidates(allowed, res, min_size)
-                if len(cands) == 0 and len(allowed):
-                    nearest = history.nearest(allowed, np.linalg.norm(self.center(allowed) - position, axis=1))
-            left = goal_kept or len(cands) > 0 or nearest is not None
-            if self.map_seen:  # an empty map is not explored yet
-                self.set_complete(not left, len(self.tracker.frontiers))
-            if not left:
-                self.goal = None
-                t += [time.perf_counter()] * 2
-                return none
-        else:
-            self.set_complete(False, len(self.tracker.frontiers))
-        t.append(time.perf_counter())
-        scores = np.zeros(0)
-        if self.p["strategy"] == "fbet" and len(cands) and self.goal is not None and \
-                self.goal in self.tracker.frontiers and self.goal not in cands and \
-                len(self.selectable(np.array([self.goal]), position)):
-            # The goal competes with the new candidates: it moves for a better score, or when it
-            # stops being a frontier, not with every update.
-            cands = np.append(cands, self.goal)
-        if len(cands):
-            scores = self.score(cands, position)
-            if scores is None:
-                scores = np.zeros(0)
-            else:
-                self.goal = int(cands[int(np.argmax(scores))])
-        elif nearest is not None:
-            self.goal = nearest
-        t.append(time.perf_counter())
-        return cands, scores
+            return np.zeros(0, dtype=np.int64), np.zeros(0)
+        d = self.selector.decide(self.tracker.frontiers, new, self.tracker.resolution, position, self.clock,
+                                 self.sphere_gain, self.map_seen)
+        if d.blacklisted is not None:
+            rospy.logwarn("fbet_frontier: no progress towards (%.2f, %.2f, %.2f) for %.0f s: blacklisted" % (
+                tuple(d.blacklisted) + (self.p["goal_timeout_s"],)))
+        if d.complete is not None:
+            self.set_complete(d.complete, len(self.tracker.frontiers))
+        t += [t[-1] + d.clustering_s, t[-1] + d.clustering_s + d.evaluation_s]
+        return d.candidates, d.scores
 
-    def selectable(self, codes, position):
-        """The frontier cells that may become goals: not blacklisted, and not within
-        min_goal_distance_m of the robot (there the camera sees nothing, so frontiers bordering
-        the unseen space around the robot stay until it looks back from elsewhere)."""
-        return codes[self.selectable_mask(codes, position)] if len(codes) else codes
-
-    def selectable_mask(self, codes, position):
-        keep = np.ones(len(codes), dtype=bool)
-        if len(codes) and (len(self.blacklist) or position is not None):
-            centers = self.center(codes)
-            keep = self.blacklist.allowed(centers)
-            if position is not None:
-                keep &= np.sum((centers - position) ** 2, axis=1) >= self.p["min_goal_distance_m"] ** 2
-        return keep
-
-    def score(self, cands, position):
+    def sphere_gain(self, cands):
+        """(unknown, total) cell counts of the spheres of Eq. (1) around the candidates, from
+        fbet_server, in requests of at most SPHERE_CHUNK centres; None if a call fails."""
         unknown, total = [], []
         try:
             for first in range(0, len(cands), SPHERE_CHUNK):
@@ -431,22 +374,7 @@ class FrontierNode:
         except (rospy.ServiceException, rospy.ROSException) as e:
             rospy.logwarn_throttle(5.0, "fbet_frontier: get_sphere_stats failed: %s" % e)
             return None
-        distances = np.linalg.norm(self.center(cands) - position, axis=1)
-        return evaluation.strategy_scores(self.p["strategy"], np.concatenate(unknown), np.concatenate(total),
-                                          distances, self.p["w1"], self.p["w2"])
-
-    def check_progress(self, position):
-        """Blacklists a goal that the robot has not come 0.1 m closer to for goal_timeout_s, however
-        often it changed to other goals and back, timed by the map's stamps: they follow a
-        simulated clock, and unlike /clock they arrive with the map."""
-        if self.goal is None:
-            return
-        c = self.center(self.goal)[0]
-        if self.progress.failed(self.goal, c, float(np.linalg.norm(c - position)), self.clock):
-            self.blacklist.add(c, self.p["blacklist_radius_m"])
-            rospy.logwarn("fbet_frontier: no progress towards (%.2f, %.2f, %.2f) for %.0f s: blacklisted",
-                          c[0], c[1], c[2], self.p["goal_timeout_s"])
-            self.goal = None
+        return np.concatenate(unknown), np.concatenate(total)
 
     def set_complete(self, complete, remaining):
         if complete != self.complete:
@@ -480,13 +408,14 @@ class FrontierNode:
             self.candidates_pub.publish(_candidate_markers(
                 header, self.center(candidates[0]) if len(candidates[0]) else np.zeros((0, 3)), candidates[1], res))
         self.goal_pose = None
-        if self.goal is None:
+        goal = self.selector.goal
+        if goal is None:
             if self.published_goal is not None:
                 self.goal_marker_pub.publish(Marker(header=header, ns="frontier_goal", id=0, action=Marker.DELETE))
                 self.published_goal = None
             return
-        c = self.center(self.goal)[0]
-        yaw = evaluation.facing_yaw(self.tracker.frontiers.get(self.goal, 0), frontier.OFFSETS)
+        c = self.center(goal)[0]
+        yaw = evaluation.facing_yaw(self.tracker.frontiers.get(goal, 0), frontier.OFFSETS)
         pose = PoseStamped(header=header)
         pose.pose.position = Point(*c)
         q = conversions.yaw_quaternion(yaw)
@@ -494,10 +423,10 @@ class FrontierNode:
         self.goal_pose = pose
         # ~goal when the goal changes, and now and then for a consumer that missed it; not at
         # every update, which would make a planner re-plan at the cloud rate.
-        if self.goal == self.published_goal and now - self.goal_published_at < self.p["goal_republish_period_s"]:
+        if goal == self.published_goal and now - self.goal_published_at < self.p["goal_republish_period_s"]:
             return
         self.goal_pub.publish(pose)
-        self.published_goal, self.goal_published_at = self.goal, now
+        self.published_goal, self.goal_published_at = goal, now
         marker = _cube_list(header, "frontier_goal", c[None, :], 2.0 * res, YELLOW)  # twice a cell: it stands out
         marker.type, marker.pose, marker.points = Marker.CUBE, pose.pose, []
         self.goal_marker_pub.publish(marker)

@@ -1,0 +1,135 @@
+"""Goal selection, the decision layer of fbet_frontier: the strategy, which frontier cells may be
+goals, goal progress and timeouts, the blacklist and completion. No ROS in here: frontier cells
+and a position in, a Decision out; the information gain of candidates comes from a callable (in
+the node, fbet_server's sphere statistics)."""
+import collections
+import time
+
+import numpy as np
+
+from fbet import clustering, evaluation, frontier, grid
+
+# goal: code of the goal cell or None; score: its Eq. (1) (or strategy) score, NaN if not scored;
+# reason: why this goal; complete: exploration complete (None: not decided, an empty map);
+# candidates, scores: what was evaluated; blacklisted: centre of a region blacklisted by a goal
+# timeout in this decision, or None; clustering_s, evaluation_s: time of those stages.
+Decision = collections.namedtuple("Decision", "goal score reason complete candidates scores blacklisted "
+                                              "clustering_s evaluation_s")
+
+NO_CODES = np.zeros(0, dtype=np.int64)
+
+
+class GoalSelector:
+    """Chooses goals update after update. Parameters (a dict, replaced on reconfiguration):
+    strategy, w1, w2, min_cluster_size, min_goal_distance_m, blacklist_radius_m, goal_timeout_s,
+    max_blacklist_radius_m.
+
+    Depth-first (strategy fbet, the paper's): the clusters of the frontier cells new in this
+    update are evaluated with Eq. (1), together with the current goal while it is still a
+    frontier (so the goal moves for a better score, not with every update); when an update brings
+    none, the goal stays while it lies in a cluster of min_cluster_size cells, else the nearest
+    such history cell becomes the goal. nearest and gain choose among the centres of all clusters,
+    anew only once their goal is gone. Exploration is complete when no cluster of at least
+    min_cluster_size cells has a selectable cell (not blacklisted, not next to the robot)."""
+
+    def __init__(self, params):
+        self.p = params
+        self.blacklist = evaluation.Blacklist(params["max_blacklist_radius_m"])
+        self.goal = None
+        self.restart_timeouts()
+
+    def restart_timeouts(self):
+        """Forgets the goal progress records (time went back)."""
+        self.progress = evaluation.GoalProgress(self.p["blacklist_radius_m"], self.p["goal_timeout_s"])
+
+    def selectable_mask(self, codes, resolution, position):
+        """Which frontier cells may become goals: not blacklisted, and not within
+        min_goal_distance_m of the robot (there the camera sees nothing, so frontiers bordering
+        the unseen space around the robot stay until it looks back from elsewhere)."""
+        keep = np.ones(len(codes), dtype=bool)
+        if len(codes):
+            centers = _centers(codes, resolution)
+            keep = self.blacklist.allowed(centers)
+            keep &= np.sum((centers - position) ** 2, axis=1) >= self.p["min_goal_distance_m"] ** 2
+        return keep
+
+    def decide(self, frontiers, new, resolution, position, now, gain, map_seen=True):
+        """One update's decision. frontiers: {code: unknown-neighbour mask} of every frontier
+        cell; new: codes that became frontiers in this update; position: the robot's (m); now:
+        the goal timeouts' time (s); gain(codes) -> (unknown, total) cell counts of the spheres
+        around them, or None if they cannot be had; map_seen: whether the map knows any cell (an
+        empty map is not explored yet)."""
+        p, min_size = self.p, self.p["min_cluster_size"]
+        start = time.perf_counter()
+        previous = self.goal
+        blacklisted = self._check_progress(resolution, position, now)
+        cands, reason, complete = NO_CODES, None, False
+        if p["strategy"] == "fbet":  # depth-first: the frontiers new in this update first
+            new = np.asarray(new, dtype=np.int64)
+            cands, _ = clustering.candidates(new[self.selectable_mask(new, resolution, position)], resolution,
+                                             min_size)
+            reason = "best new frontier (Eq. 1)"
+        nearest = None
+        if len(cands) == 0:
+            # The history, specks dropped; all of it is looked at only when the goal has gone.
+            history = clustering.BigClusters(frontiers, min_size,
+                                             lambda codes: self.selectable_mask(codes, resolution, position))
+            goal_kept = self.goal is not None and history.holds(self.goal)
+            reason = "goal kept"
+            if not goal_kept:
+                codes = np.fromiter(frontiers.keys(), dtype=np.int64, count=len(frontiers))
+                allowed = codes[self.selectable_mask(codes, resolution, position)]
+                if p["strategy"] != "fbet":
+                    # Anew only once the goal is explored (as Yamauchi's robot does): choosing at
+                    # every update made the goal alternate between two clusters for ever.
+                    cands, _ = clustering.candidates(allowed, resolution, min_size)
+                    reason = "best cluster centre (%s)" % p["strategy"]
+                if len(cands) == 0 and len(allowed):
+                    distances = np.linalg.norm(_centers(allowed, resolution) - position, axis=1)
+                    nearest = history.nearest(allowed, distances)
+                    reason = "nearest history frontier"
+            left = goal_kept or len(cands) > 0 or nearest is not None
+            complete = (not left) if map_seen else None
+            if not left:
+                self.goal = None
+                clustered = time.perf_counter()
+                return Decision(None, float("nan"), "no selectable frontier", complete, NO_CODES, np.zeros(0),
+                                blacklisted, clustered - start, 0.0)
+        clustered = time.perf_counter()
+        if p["strategy"] == "fbet" and len(cands) and self.goal is not None and self.goal in frontiers and \
+                self.goal not in cands and self.selectable_mask(np.array([self.goal]), resolution, position)[0]:
+            # The goal competes with the new candidates: it moves for a better score, or when it
+            # stops being a frontier, not with every update.
+            cands = np.append(cands, self.goal)
+        scores, score = np.zeros(0), float("nan")
+        if len(cands):
+            counts = gain(cands)
+            if counts is None:
+                reason = "goal kept: no information gain to be had"
+            else:
+                distances = np.linalg.norm(_centers(cands, resolution) - position, axis=1)
+                scores = evaluation.strategy_scores(p["strategy"], counts[0], counts[1], distances, p["w1"], p["w2"])
+                best = int(np.argmax(scores))
+                self.goal, score = int(cands[best]), float(scores[best])
+                if self.goal == previous:
+                    reason = "goal kept: it scores best"
+        elif nearest is not None:
+            self.goal = nearest
+        return Decision(self.goal, score, reason, complete, cands, scores, blacklisted, clustered - start,
+                        time.perf_counter() - clustered)
+
+    def _check_progress(self, resolution, position, now):
+        """Blacklists a goal that the robot has not come 0.1 m closer to for goal_timeout_s, however
+        often it changed to other goals and back; returns the region's centre if so."""
+        if self.goal is None:
+            return None
+        c = _centers(np.array([self.goal]), resolution)[0]
+        if not self.progress.failed(self.goal, c, float(np.linalg.norm(c - position)), now):
+            return None
+        self.blacklist.add(c, self.p["blacklist_radius_m"])
+        self.goal = None
+        return c
+
+
+def _centers(codes, resolution):
+    return grid.centers_of(frontier.keys_from_codes(np.atleast_1d(codes)), resolution)

@@ -1,0 +1,149 @@
+"""The decision layer on hand-built frontier sets: Eq. (1)'s argmax, depth-first order, the nearest
+history fallback, goal persistence, the blacklist, goal timeouts and completion."""
+import numpy as np
+import pytest
+
+from fbet import decision, grid
+
+RES = 0.1
+BASE = np.array([32768, 32768, 32768])
+FAR = np.array([100.0, 100.0, 100.0])  # a robot far from every cell: every cell selectable
+
+
+def params(**changes):
+    p = {"strategy": "fbet", "w1": 1.0, "w2": 0.1, "min_cluster_size": 3, "min_goal_distance_m": 0.5,
+         "blacklist_radius_m": 0.5, "goal_timeout_s": 10.0, "max_blacklist_radius_m": 5.0}
+    p.update(changes)
+    return p
+
+
+def cluster(x, n=3):
+    """n frontier cells in a row along y at cell x (a cluster of n), as codes."""
+    return [int(grid.codes_of(np.array([[x, y, 0]]) + BASE)[0]) for y in range(n)]
+
+
+def center(code):
+    return decision._centers(np.array([code]), RES)[0]
+
+
+def frontiers(*clusters):
+    return {c: 1 for cl in clusters for c in cl}
+
+
+def gain_of(table):
+    """A gain callable: the unknown share of each candidate from a {code: share} table."""
+    def gain(codes):
+        share = np.array([table.get(int(c), 0.0) for c in codes])
+        return share * 100, np.full(len(codes), 100)
+    return gain
+
+
+def test_the_candidate_with_the_best_eq1_score_wins():
+    a, b = cluster(0), cluster(20)
+    s = decision.GoalSelector(params())
+    position = center(a[1]) + [0.0, 0.0, 1.0]  # 1 m from a, about 2.2 m from b
+    # b has more unknown space around it, by more than w2 times the extra distance
+    d = s.decide(frontiers(a, b), a + b, RES, position, 0.0, gain_of({a[1]: 0.2, b[1]: 0.5}))
+    assert d.goal == b[1] and d.reason == "best new frontier (Eq. 1)"
+    assert d.score == pytest.approx(0.5 - 0.1 * np.linalg.norm(center(b[1]) - position))
+    assert set(d.candidates) == {a[1], b[1]}  # one candidate per cluster: its central cell
+    # With distance weighing more, the near one wins.
+    s = decision.GoalSelector(params(w2=1.0))
+    assert s.decide(frontiers(a, b), a + b, RES, position, 0.0, gain_of({a[1]: 0.2, b[1]: 0.5})).goal == a[1]
+
+
+def test_new_frontiers_come_before_the_history():
+    old, fresh = cluster(0), cluster(30)
+    s = decision.GoalSelector(params())
+    # The old cluster is nearer and has more unknown space, but only the new one is evaluated.
+    d = s.decide(frontiers(old, fresh), fresh, RES, center(old[1]) + [0, 0, 1.0], 0.0,
+                 gain_of({old[1]: 0.9, fresh[1]: 0.1}))
+    assert d.goal == fresh[1]
+
+
+def test_without_new_frontiers_the_goal_stays_then_the_nearest_history_cell():
+    a, b = cluster(0), cluster(30)
+    s = decision.GoalSelector(params())
+    s.decide(frontiers(a, b), b, RES, FAR, 0.0, gain_of({b[1]: 0.5}))
+    assert s.goal == b[1]
+    d = s.decide(frontiers(a, b), [], RES, center(a[1]) + [0, 0, 1.0], 1.0, gain_of({}))
+    assert d.goal == b[1] and d.reason == "goal kept"
+    # The goal's cluster is explored: the history cell nearest the robot becomes the goal.
+    position = center(a[2]) + [0, 0.5, 1.0]
+    d = s.decide(frontiers(a), [], RES, position, 2.0, gain_of({}))
+    distances = [np.linalg.norm(center(c) - position) for c in a]
+    assert d.goal == a[int(np.argmin(distances))] and d.reason == "nearest history frontier"
+    assert d.complete is False
+
+
+def test_the_goal_competes_with_new_candidates_and_keeps_its_place_when_it_scores_best():
+    a, b = cluster(0), cluster(30)
+    s = decision.GoalSelector(params(w2=0.0))  # the unknown share alone decides
+    s.decide(frontiers(a), a, RES, FAR, 0.0, gain_of({a[1]: 0.6}))
+    assert s.goal == a[1]
+    d = s.decide(frontiers(a, b), b, RES, FAR, 1.0, gain_of({a[1]: 0.6, b[1]: 0.5}))
+    assert a[1] in d.candidates and d.goal == a[1] and d.reason == "goal kept: it scores best"
+    d = s.decide(frontiers(a, b), b, RES, FAR, 2.0, gain_of({a[1]: 0.6, b[1]: 0.8}))
+    assert d.goal == b[1]
+
+
+def test_specks_are_no_goals_and_do_not_hold_off_completion():
+    speck = cluster(0, n=2)  # smaller than min_cluster_size
+    s = decision.GoalSelector(params())
+    d = s.decide(frontiers(speck), speck, RES, FAR, 0.0, gain_of({}))
+    assert d.goal is None and d.complete is True and d.reason == "no selectable frontier"
+    # An empty map is not explored: no verdict.
+    assert s.decide({}, [], RES, FAR, 0.0, gain_of({}), map_seen=False).complete is None
+
+
+def test_blacklisted_cells_and_cells_next_to_the_robot_are_no_goals():
+    a, b = cluster(0), cluster(30)
+    s = decision.GoalSelector(params())
+    s.blacklist.add(center(b[1]), 0.5)
+    d = s.decide(frontiers(a, b), a + b, RES, FAR, 0.0, gain_of({a[1]: 0.1, b[1]: 0.9}))
+    assert d.goal == a[1]
+    # The robot next to a: only b is left, and it is blacklisted: complete.
+    d = s.decide(frontiers(a, b), [], RES, center(a[1]), 1.0, gain_of({}))
+    assert d.goal is None and d.complete is True
+
+
+def test_a_goal_without_progress_is_blacklisted_after_the_timeout():
+    a, b = cluster(0), cluster(30)
+    s = decision.GoalSelector(params(goal_timeout_s=10.0))
+    position = center(a[1]) + [0, 0, 2.0]
+    s.decide(frontiers(a, b), a + b, RES, position, 0.0, gain_of({a[1]: 0.9, b[1]: 0.1}))
+    assert s.goal == a[1]
+    # The clock of a goal starts when it is first checked (t = 1), at the next decision.
+    for now in (1.0, 6.0, 11.0):
+        assert s.decide(frontiers(a, b), [], RES, position, now, gain_of({})).blacklisted is None
+    d = s.decide(frontiers(a, b), [], RES, position, 11.5, gain_of({}))
+    assert np.allclose(d.blacklisted, center(a[1]))
+    assert d.goal == b[1]  # chosen anew, away from the blacklisted region
+    # Coming 0.2 m closer a second is progress: no timeout for as long as it goes on.
+    s = decision.GoalSelector(params(goal_timeout_s=10.0))
+    s.decide(frontiers(a), a, RES, position, 0.0, gain_of({a[1]: 0.9}))
+    for now in range(1, 25):
+        step = center(a[1]) + [0, 0, 5.0 - 0.2 * now]
+        assert s.decide(frontiers(a), [], RES, step, float(now), gain_of({})).blacklisted is None, now
+
+
+def test_no_information_gain_keeps_the_goal():
+    a, b = cluster(0), cluster(30)
+    s = decision.GoalSelector(params())
+    s.decide(frontiers(a), a, RES, FAR, 0.0, gain_of({a[1]: 0.5}))
+    d = s.decide(frontiers(a, b), b, RES, FAR, 1.0, lambda codes: None)
+    assert d.goal == a[1] and "no information gain" in d.reason
+
+
+@pytest.mark.parametrize("strategy", ["nearest", "gain"])
+def test_the_baselines_keep_their_goal_until_it_is_explored(strategy):
+    a, b = cluster(0), cluster(30)
+    s = decision.GoalSelector(params(strategy=strategy))
+    position = center(a[1]) + [0, 0, 1.0]
+    d = s.decide(frontiers(a, b), a + b, RES, position, 0.0, gain_of({a[1]: 0.2, b[1]: 0.9}))
+    assert d.goal == (a[1] if strategy == "nearest" else b[1])
+    first = d.goal
+    # A new, better cluster does not take the goal over while the goal is a frontier.
+    c = cluster(60)
+    d = s.decide(frontiers(a, b, c), c, RES, center(c[1]) + [0, 0, 1.0], 1.0, gain_of({c[1]: 1.0}))
+    assert d.goal == first
