@@ -217,9 +217,10 @@ class Hardening(unittest.TestCase):
         centers = np.tile(one, 10000) + np.repeat(np.arange(10000, dtype=np.float32) * 0.001, 3)
         box = np.array([-50, -50, -50, 50, 50, 1.0], np.float32)
 
-        def query():
-            start = time.time()
-            result["answer"] = self.spheres(centers=centers, radius=10.0, bounds=box)
+        def query():  # for at least 1.5 s, whatever the machine's speed
+            start, result["ok"] = time.time(), True
+            while time.time() - start < 1.5:
+                result["ok"] &= self.spheres(centers=centers, radius=10.0, bounds=box).success
             result["s"] = time.time() - start
 
         worker = threading.Thread(target=query)
@@ -229,9 +230,8 @@ class Hardening(unittest.TestCase):
             self.send_good()
             inserted_during += worker.is_alive()
         worker.join()
-        self.assertTrue(result["answer"].success)
-        self.assertGreater(result["s"], 1.0, "the query was too short to show anything")
-        self.assertGreaterEqual(inserted_during, 3, "mapping stalled during a %.1f s query" % result["s"])
+        self.assertTrue(result["ok"])
+        self.assertGreaterEqual(inserted_during, 3, "mapping stalled during %.1f s of queries" % result["s"])
 
     def test_one_off_callers_leave_memory_as_it_was(self):
         """fbet_server and fbet_server_b map the same clouds, and this node calls both after each; only
@@ -249,6 +249,7 @@ class Hardening(unittest.TestCase):
                 call(all_known=False)
             time.sleep(0.05)
         a, b = rss_mib("/fbet_server"), rss_mib("/fbet_server_b")
+        print("resident memory: %.1f MiB with the one-off callers, %.1f MiB without" % (b, a))
         self.assertLess(b, 1.1 * a, "resident memory %.1f MiB with the one-off callers, %.1f MiB without" % (b, a))
 
     def test_save_map_refuses_links_and_existing_files(self):
