@@ -13,4 +13,16 @@ bash "$repo/tools/build.sh" > "$repo/ws/build.log" 2>&1 || { tail -n 40 "$repo/w
 set +u
 source "$repo/ws/devel/setup.bash"
 set -u
-exec roslaunch fbet explore_sim.launch world:=office time_limit_s:=300 output_dir:="$output" "$@"
+summary="$output/summary.txt"
+rm -f "$summary"
+# sim_mav writes the summary and ends; the rest of the launch is then shut down as Ctrl-C would,
+# so that the demo ends with the summary and exit code 0 (a required node's end is an alarm in red).
+roslaunch fbet explore_sim.launch world:=office time_limit_s:=300 output_dir:="$output" end_launch:=false "$@" &
+launch=$!
+trap 'kill -INT "$launch" 2>/dev/null || true' INT TERM
+while kill -0 "$launch" 2>/dev/null && [ ! -s "$summary" ]; do sleep 1; done
+sleep 3  # sim_mav prints the summary after writing it
+kill -INT "$launch" 2>/dev/null || true
+wait "$launch" || true
+[ -s "$summary" ] || { echo "the run ended without a summary: see the log above" >&2; exit 1; }
+echo "fbet demo done: $summary"

@@ -23,6 +23,7 @@
   <arg name="realtime" default="false" doc="run in wall-clock time instead of lockstep simulated time"/>
   <arg name="output_dir" default="$(optenv PWD /tmp)/fbet_output" doc="where the report goes"/>
   <arg name="marker_max_z" default="2.9" doc="cells above are left out of the map markers (the ceiling), m"/>
+  <arg name="end_launch" default="true" doc="the launch ends with the run (sim_mav is required); tools/demo.sh ends it itself"/>
   <arg name="rviz" default="false"/>
 
   <param name="/use_sim_time" value="$(eval not realtime)"/>
@@ -39,7 +40,7 @@
     <arg name="sphere_radius_m" value="$(arg sphere_radius_m)"/>
     <arg name="rviz" value="$(arg rviz)"/>
   </include>
-  <node pkg="fbet" type="sim_mav" name="sim_mav" output="screen" required="true">
+  <node pkg="fbet" type="sim_mav" name="sim_mav" output="screen" required="$(arg end_launch)">
     <param name="world" value="$(arg world_file)"/>
     <param name="strategy" value="$(arg strategy)"/>
     <param name="width" value="$(arg width)"/>

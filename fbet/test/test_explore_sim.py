@@ -54,7 +54,7 @@ class ExploreSim(unittest.TestCase):
         self.assertEqual(a["goals"], b["goals"])
 
     def test_the_mav_holds_its_position_when_goals_stop(self):
-        out = tempfile.mkdtemp(prefix="fbet_explore_")
+        out = self.dirs[0]  # the first run's folder again: its map is saved over the old one
         clock = {"t": 0.0}
         sub = rospy.Subscriber("/clock", Clock, lambda m: clock.update(t=m.clock.to_sec()))
         killed = {}
@@ -70,6 +70,7 @@ class ExploreSim(unittest.TestCase):
         report, rows = explore(out, "time_limit_s:=45")
         sub.unregister()
         self.assertIn("t", killed)
+        self.assertEqual(report["map_file"], os.path.join(out, "map.bt"))
         self.assertEqual(report["collisions"], 0)
         # Clock starts at 1 s; the MAV holds once no goal came for no_goal_timeout_s (10 s).
         after = rows[rows[:, 0] >= killed["t"] - 1.0 + 10.5]

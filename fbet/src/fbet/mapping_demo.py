@@ -45,7 +45,7 @@ def main():
     points = grid.centers_of(keys, answer.resolution)
     os.makedirs(output_dir, exist_ok=True)
     map_path = os.path.join(output_dir, "map.bt")
-    saved = rospy.ServiceProxy("save_map", SaveMap)(path=map_path)
+    saved = rospy.ServiceProxy("save_map", SaveMap)(path=map_path, overwrite=True)  # its own output folder
     wall = (updates[-1][1] - wall_start[0]) if updates else 0.0
     lines = [
         "fbet mapping run",

@@ -305,7 +305,7 @@ class SimMav:
         os.makedirs(output_dir, exist_ok=True)
         map_file = os.path.join(output_dir, "map.bt")
         try:
-            saved = self.save_map(path=map_file).success
+            saved = self.save_map(path=map_file, overwrite=True).success  # its own output folder
         except (rospy.ServiceException, rospy.ROSException):
             saved = False
         run = {"world": os.path.splitext(os.path.basename(world_mod.world_path(p["world"])))[0],
