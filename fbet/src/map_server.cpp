@@ -2,6 +2,8 @@
 
 #include <fbet/MapUpdate.h>
 #include <tf2_eigen/tf2_eigen.h>
+#include <nav_msgs/OccupancyGrid.h>
+#include <sensor_msgs/point_cloud2_iterator.h>
 #include <visualization_msgs/MarkerArray.h>
 
 #include <fcntl.h>
@@ -25,6 +27,9 @@ namespace fbet {
 namespace {
 
 constexpr int kLevels = 17;  // leaf depths 0..16, one cube list each
+// projected_map holds at most this many cells (16 MB): a map whose known leaves span more (a
+// hostile .bt of huge leaves) gets a warning instead.
+constexpr uint64_t kMaxProjectedCells = uint64_t(1) << 24;
 
 void require(bool ok, const std::string& name, const std::string& what) {
   if (!ok) throw std::invalid_argument(name + " " + what);
@@ -132,13 +137,15 @@ MapServer::MapServer(ros::NodeHandle nh, ros::NodeHandle pnh, const MapConfig& m
   update_pub_ = pnh_.advertise<MapUpdate>("map_updates", 10);
   occupied_pub_ = nh_.advertise<visualization_msgs::MarkerArray>("occupied_cells_vis_array", 1, config_.latch);
   free_pub_ = nh_.advertise<visualization_msgs::MarkerArray>("free_cells_vis_array", 1, config_.latch);
+  projected_pub_ = nh_.advertise<nav_msgs::OccupancyGrid>("projected_map", 1, config_.latch);
+  centers_pub_ = nh_.advertise<sensor_msgs::PointCloud2>("octomap_point_cloud_centers", 1, config_.latch);
   changes_srv_ = pnh_.advertiseService("get_changes", &MapServer::getChanges, this);
   neighbors_srv_ = pnh_.advertiseService("get_neighbors", &MapServer::getNeighbors, this);
   sphere_srv_ = pnh_.advertiseService("get_sphere_stats", &MapServer::getSphereStats, this);
   reset_srv_ = pnh_.advertiseService("reset", &MapServer::reset, this);
   save_srv_ = pnh_.advertiseService("save_map", &MapServer::saveMap, this);
   // Wall time: the bound is on compute, and simulated time may stand still.
-  marker_timer_ = nh_.createWallTimer(ros::WallDuration(1.0 / config_.marker_rate_hz), &MapServer::publishMarkers, this);
+  marker_timer_ = nh_.createWallTimer(ros::WallDuration(1.0 / config_.marker_rate_hz), &MapServer::publishOutputs, this);
 
   inserter_ = std::thread(&MapServer::insertLoop, this);
   ros::NodeHandle cloud_nh(nh_);
@@ -399,7 +406,7 @@ bool MapServer::getSphereStats(GetSphereStats::Request& req, GetSphereStats::Res
 bool MapServer::reset(std_srvs::Empty::Request&, std_srvs::Empty::Response&) {
   std::unique_lock<std::mutex> lock = lockForQuery();
   map_.reset();
-  marker_revision_ = std::numeric_limits<uint32_t>::max();
+  markers_ = projected_ = centers_ = OutputState();
   publishUpdate(ros::Time::now(), InsertStats(), 0.0);
   ROS_INFO("Map reset");
   return true;
@@ -463,14 +470,99 @@ bool MapServer::isSpeckle(const octomap::point3d& center) const {
   return true;
 }
 
-void MapServer::publishMarkers(const ros::WallTimerEvent&) {
-  const uint32_t subscribers = occupied_pub_.getNumSubscribers() + free_pub_.getNumSubscribers();
-  const bool new_subscriber = subscribers > marker_subscribers_;
-  marker_subscribers_ = subscribers;
-  std::unique_lock<std::mutex> lock = lockForQuery();
-  if (subscribers == 0 || (map_.revision() == marker_revision_ && !new_subscriber)) return;
-  marker_revision_ = map_.revision();
+bool MapServer::OutputState::due(uint32_t now_subscribers, uint32_t now_revision) {
+  const bool new_subscriber = now_subscribers > subscribers;
+  subscribers = now_subscribers;
+  if (now_subscribers == 0 || (now_revision == revision && !new_subscriber)) return false;
+  revision = now_revision;
+  return true;
+}
 
+void MapServer::publishOutputs(const ros::WallTimerEvent&) {
+  std::unique_lock<std::mutex> lock = lockForQuery();
+  const uint32_t revision = map_.revision();
+  if (markers_.due(occupied_pub_.getNumSubscribers() + free_pub_.getNumSubscribers(), revision)) publishMarkers();
+  if (projected_.due(projected_pub_.getNumSubscribers(), revision)) publishProjectedMap();
+  if (centers_.due(centers_pub_.getNumSubscribers(), revision)) publishOccupiedCenters();
+}
+
+void MapServer::publishProjectedMap() {
+  // Leaves whose centre lies in the height band, as octomap_server: occupied where any occupied
+  // leaf is above a 2D cell, free where only free ones are, unknown where none is.
+  struct Column {
+    double x0, y0, size;
+    bool occupied;
+  };
+  std::vector<Column> columns;
+  double lo[2] = {std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
+  double hi[2] = {-lo[0], -lo[1]};
+  map_.forEachLeaf([&](const octomap::point3d& c, double size, bool occupied) {
+    if (c.z() < config_.occupancy_min_z || c.z() > config_.occupancy_max_z) return;
+    columns.push_back({c.x() - size / 2, c.y() - size / 2, size, occupied});
+    lo[0] = std::min(lo[0], c.x() - size / 2);
+    lo[1] = std::min(lo[1], c.y() - size / 2);
+    hi[0] = std::max(hi[0], c.x() + size / 2);
+    hi[1] = std::max(hi[1], c.y() + size / 2);
+  });
+  const double res = map_.config().resolution;
+  nav_msgs::OccupancyGrid grid;
+  grid.header.frame_id = config_.frame_id;
+  grid.header.stamp = map_stamp_;
+  grid.info.resolution = res;
+  grid.info.map_load_time = ros::Time::now();
+  grid.info.origin.orientation.w = 1.0;
+  if (!columns.empty()) {
+    const uint64_t width = std::llround((hi[0] - lo[0]) / res), height = std::llround((hi[1] - lo[1]) / res);
+    if (width * height > kMaxProjectedCells) {
+      ROS_WARN_THROTTLE(10.0, "fbet_server: projected_map not published: the map spans %llu x %llu cells, more than %llu",
+                        static_cast<unsigned long long>(width), static_cast<unsigned long long>(height),
+                        static_cast<unsigned long long>(kMaxProjectedCells));
+      return;
+    }
+    grid.info.width = width;
+    grid.info.height = height;
+    grid.info.origin.position.x = lo[0];
+    grid.info.origin.position.y = lo[1];
+    grid.data.assign(width * height, -1);
+    for (bool occupied : {false, true}) {  // occupied last: it wins
+      for (const Column& col : columns) {
+        if (col.occupied != occupied) continue;
+        const int64_t x0 = std::llround((col.x0 - lo[0]) / res), y0 = std::llround((col.y0 - lo[1]) / res);
+        const int64_t n = std::llround(col.size / res);
+        for (int64_t y = y0; y < y0 + n; ++y) {
+          int8_t* row = grid.data.data() + y * width;
+          for (int64_t x = x0; x < x0 + n; ++x) {
+            if (occupied || row[x] == -1) row[x] = occupied ? 100 : 0;
+          }
+        }
+      }
+    }
+  }
+  projected_pub_.publish(grid);
+}
+
+void MapServer::publishOccupiedCenters() {
+  std::vector<octomap::point3d> centers;
+  map_.forEachLeaf([&](const octomap::point3d& c, double, bool occupied) {
+    if (occupied && c.z() >= config_.occupancy_min_z && c.z() <= config_.occupancy_max_z) centers.push_back(c);
+  });
+  sensor_msgs::PointCloud2 cloud;
+  cloud.header.frame_id = config_.frame_id;
+  cloud.header.stamp = map_stamp_;
+  sensor_msgs::PointCloud2Modifier modifier(cloud);
+  modifier.setPointCloud2FieldsByString(1, "xyz");
+  modifier.resize(centers.size());
+  sensor_msgs::PointCloud2Iterator<float> x(cloud, "x"), y(cloud, "y"), z(cloud, "z");
+  for (const octomap::point3d& c : centers) {
+    *x = c.x();
+    *y = c.y();
+    *z = c.z();
+    ++x, ++y, ++z;
+  }
+  centers_pub_.publish(cloud);
+}
+
+void MapServer::publishMarkers() {
   visualization_msgs::MarkerArray occupied, free;
   occupied.markers.resize(kLevels);
   free.markers.resize(kLevels);

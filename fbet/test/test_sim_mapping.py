@@ -12,6 +12,7 @@ import rospy
 import rostest
 from fbet.msg import MapUpdate
 from fbet.srv import GetChanges, GetNeighbors, GetSphereStats, SaveMap
+from nav_msgs.msg import OccupancyGrid
 from std_msgs.msg import Header
 from std_srvs.srv import Empty
 from visualization_msgs.msg import MarkerArray
@@ -103,6 +104,35 @@ class SimMapping(unittest.TestCase):
                 self.assertEqual(m.header.frame_id, "map")
                 cells += len(m.points) * int(round(m.scale.x / self.resolution)) ** 3
             self.assertEqual(cells, int(np.sum(self.states == state)), topic)
+
+    def test_projected_map_and_occupied_centres_follow_the_map(self):
+        """projected_map: a 2D cell is occupied where an occupied cell lies above it, free where
+        only free ones do, unknown elsewhere; octomap_point_cloud_centers: the occupied leaves."""
+        grid_msg = rospy.wait_for_message("/projected_map", OccupancyGrid, timeout=30.0)
+        res = self.resolution
+        self.assertEqual(grid_msg.header.frame_id, "map")
+        self.assertAlmostEqual(grid_msg.info.resolution, res, places=6)
+        columns = {}
+        for (kx, ky, _), state in zip(self.keys.tolist(), self.states.tolist()):
+            columns[(kx, ky)] = max(columns.get((kx, ky), 0), 100 if state == MapUpdate.OCCUPIED else 1)
+        lo = self.keys[:, :2].min(axis=0)
+        width, height = self.keys[:, 0].max() - lo[0] + 1, self.keys[:, 1].max() - lo[1] + 1
+        self.assertEqual((grid_msg.info.width, grid_msg.info.height), (width, height))
+        self.assertAlmostEqual(grid_msg.info.origin.position.x, (lo[0] - map_checks.grid.KEY_OFFSET) * res, places=4)
+        expected = np.full((height, width), -1, dtype=np.int8)
+        for (kx, ky), value in columns.items():
+            expected[ky - lo[1], kx - lo[0]] = 100 if value == 100 else 0
+        got = np.array(grid_msg.data, dtype=np.int8).reshape(height, width)
+        np.testing.assert_array_equal(got, expected)
+        self.assertGreater(np.sum(got == 100), 100)
+        self.assertGreater(np.sum(got == -1), 0)
+
+        cloud = rospy.wait_for_message("/octomap_point_cloud_centers", conversions.PointCloud2, timeout=30.0)
+        answer = map_checks.service("get_changes", GetChanges)(all_known=True)
+        occupied = np.frombuffer(answer.states, np.uint8) == MapUpdate.OCCUPIED
+        expected_centres = answer.points.reshape(-1, 3)[occupied]
+        self.assertEqual(sorted(map(tuple, np.round(conversions.cloud_to_xyz(cloud) / res * 2).tolist())),
+                         sorted(map(tuple, np.round(expected_centres / res * 2).tolist())))
 
     def test_save_map(self):
         path = os.path.join(tempfile.mkdtemp(), "office.bt")

@@ -89,7 +89,12 @@ class MapServer {
   bool getSphereStats(GetSphereStats::Request& req, GetSphereStats::Response& res);
   bool reset(std_srvs::Empty::Request& req, std_srvs::Empty::Response& res);
   bool saveMap(SaveMap::Request& req, SaveMap::Response& res);
-  void publishMarkers(const ros::WallTimerEvent&);
+  /// Markers, projected_map and octomap_point_cloud_centers, each only while subscribed and
+  /// when the map changed (or a new subscriber came), at most marker_rate_hz.
+  void publishOutputs(const ros::WallTimerEvent&);
+  void publishMarkers();
+  void publishProjectedMap();
+  void publishOccupiedCenters();
   /// Call with map_mutex_ held.
   void publishUpdate(const ros::Time& stamp, const InsertStats& stats, double insert_ms);
   /// Keys of the xyz triples in `points`; false with `error` set if any is invalid.
@@ -119,11 +124,17 @@ class MapServer {
   CloudCounts counts_;
   octomap::Pointcloud points_;         ///< the insertion thread's scratch: a cloud in the map frame
   std::atomic<bool> warned_slash_{false};
-  ros::Publisher update_pub_, occupied_pub_, free_pub_;
+  ros::Publisher update_pub_, occupied_pub_, free_pub_, projected_pub_, centers_pub_;
   ros::ServiceServer changes_srv_, neighbors_srv_, sphere_srv_, reset_srv_, save_srv_;
   ros::WallTimer marker_timer_;
-  uint32_t marker_revision_ = std::numeric_limits<uint32_t>::max();
-  uint32_t marker_subscribers_ = 0;
+  /// When an output was last built: the map's revision and its subscribers then.
+  struct OutputState {
+    uint32_t revision = std::numeric_limits<uint32_t>::max();
+    uint32_t subscribers = 0;
+    /// Whether to build it now, for `subscribers` and the map at `revision`.
+    bool due(uint32_t subscribers, uint32_t revision);
+  };
+  OutputState markers_, projected_, centers_;
   ros::Time map_stamp_;  ///< stamp of the newest cloud in the map
   size_t log_peak_ = 0;
   uint32_t epoch_base_;  ///< random per process: a restarted server's maps have new epochs  ///< the change log's largest size since memory was last handed back
