@@ -8,7 +8,7 @@ set(CMAKE_CXX_STANDARD 14)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 
 find_package(catkin REQUIRED COMPONENTS
-  roscpp rospy std_msgs std_srvs sensor_msgs geometry_msgs visualization_msgs nav_msgs
+  roscpp rospy std_msgs std_srvs sensor_msgs geometry_msgs visualization_msgs nav_msgs diagnostic_updater
   tf2 tf2_ros tf2_eigen message_filters message_generation dynamic_reconfigure)
 find_package(octomap REQUIRED)
 find_package(Eigen3 REQUIRED)

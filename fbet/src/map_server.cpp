@@ -128,7 +128,10 @@ MapServer::MapServer(ros::NodeHandle nh, ros::NodeHandle pnh, const MapConfig& m
       config_(server_config),
       map_(map_config, log_config),
       tf_listener_(tf_buffer_),
-      epoch_base_(std::random_device()()) {
+      epoch_base_(std::random_device()()),
+      diagnostics_(nh, pnh),
+      diagnosed_at_(ros::WallTime::now()),
+      last_cloud_at_(ros::WallTime::now()) {
   if (!config_.map_file.empty()) {
     std::string error;
     if (!map_.load(config_.map_file, &error)) throw std::runtime_error("map_file: " + error);
@@ -146,6 +149,13 @@ MapServer::MapServer(ros::NodeHandle nh, ros::NodeHandle pnh, const MapConfig& m
   save_srv_ = pnh_.advertiseService("save_map", &MapServer::saveMap, this);
   // Wall time: the bound is on compute, and simulated time may stand still.
   marker_timer_ = nh_.createWallTimer(ros::WallDuration(1.0 / config_.marker_rate_hz), &MapServer::publishOutputs, this);
+
+  diagnostics_.setHardwareID("fbet_server");
+  diagnostics_.add("Mapping", this, &MapServer::diagnose);
+  // Wall time: a simulated clock may stand still while the node is very much alive.
+  diagnostics_timer_ = nh_.createWallTimer(ros::WallDuration(1.0), [this](const ros::WallTimerEvent&) {
+    diagnostics_.force_update();
+  });
 
   inserter_ = std::thread(&MapServer::insertLoop, this);
   ros::NodeHandle cloud_nh(nh_);
@@ -173,6 +183,7 @@ void MapServer::receiveCloud(const sensor_msgs::PointCloud2ConstPtr& cloud) {
   {
     std::lock_guard<std::mutex> lock(slot_mutex_);
     ++counts_.received;
+    last_cloud_at_ = ros::WallTime::now();
     waiting_.push_back(cloud);
     if (waiting_.size() > static_cast<size_t>(config_.cloud_queue_size)) {
       waiting_.pop_front();  // latency stays bounded: the oldest waiting cloud gives way
@@ -258,7 +269,13 @@ void MapServer::insertCloud(const sensor_msgs::PointCloud2& cloud) {
     if (stats.dropped_out_of_map > 0) {
       ROS_WARN_THROTTLE(2.0, "fbet_server: dropped %zu points outside the octree's range", stats.dropped_out_of_map);
     }
-    publishUpdate(cloud.header.stamp, stats, (ros::WallTime::now() - start).toSec() * 1e3);
+    const double insert_ms = (ros::WallTime::now() - start).toSec() * 1e3;
+    {
+      std::lock_guard<std::mutex> counts_lock(slot_mutex_);
+      counts_.insert_ms_sum += insert_ms;
+      counts_.insert_ms_max = std::max(counts_.insert_ms_max, insert_ms);
+    }
+    publishUpdate(cloud.header.stamp, stats, insert_ms);
   } catch (const std::exception& e) {  // std::bad_alloc above all: the cloud goes, the node stays
     skip(&CloudCounts::failed);
     ROS_ERROR_THROTTLE(2.0, "fbet_server: skipped a cloud: insertion failed: %s", e.what());
@@ -295,6 +312,58 @@ void MapServer::releaseFreedMemory() {
     malloc_trim(0);
     log_peak_ = now;
   }
+}
+
+void MapServer::diagnose(diagnostic_updater::DiagnosticStatusWrapper& status) {
+  CloudCounts now;
+  ros::WallTime last_cloud;
+  {
+    std::lock_guard<std::mutex> lock(slot_mutex_);
+    now = counts_;
+    last_cloud = last_cloud_at_;
+    counts_.insert_ms_max = 0.0;
+  }
+  size_t nodes, bytes, log, clients;
+  {
+    std::unique_lock<std::mutex> lock = lockForQuery();
+    nodes = map_.tree().size();
+    bytes = map_.tree().memoryUsage();
+    log = map_.changeLogSize();
+    clients = map_.numClients();
+  }
+  const ros::WallTime t = ros::WallTime::now();
+  const double dt = std::max((t - diagnosed_at_).toSec(), 1e-3);
+  const uint64_t received = now.received - diagnosed_.received, inserted = now.inserted - diagnosed_.inserted;
+  const uint64_t skipped = now.skipped() - diagnosed_.skipped();
+  const double silent_s = (t - last_cloud).toSec();
+  if (received > 0 && inserted == 0) {
+    status.summary(diagnostic_msgs::DiagnosticStatus::ERROR, "clouds arrive but none is inserted");
+  } else if (skipped > 0) {
+    status.summaryf(diagnostic_msgs::DiagnosticStatus::WARN, "%llu of %llu clouds skipped in the last %.1f s",
+                    static_cast<unsigned long long>(skipped), static_cast<unsigned long long>(received), dt);
+  } else if (silent_s > 5.0) {
+    status.summaryf(diagnostic_msgs::DiagnosticStatus::WARN, "no cloud on %s for %.0f s", cloud_sub_.getTopic().c_str(),
+                    silent_s);
+  } else {
+    status.summary(diagnostic_msgs::DiagnosticStatus::OK, "mapping");
+  }
+  status.addf("cloud rate (Hz)", "%.1f", received / dt);
+  status.addf("insertion rate (Hz)", "%.1f", inserted / dt);
+  status.addf("insertion time, mean (ms)", "%.2f",
+              inserted ? (now.insert_ms_sum - diagnosed_.insert_ms_sum) / inserted : 0.0);
+  status.addf("insertion time, max (ms)", "%.2f", now.insert_ms_max);
+  status.add("clouds received", now.received);
+  status.add("clouds inserted", now.inserted);
+  status.add("skipped: bad layout", now.bad_layout);
+  status.add("skipped: no transform", now.no_transform);
+  status.add("skipped: overtaken", now.overtaken);
+  status.add("skipped: insertion failed", now.failed);
+  status.add("octree nodes", nodes);
+  status.addf("octree memory (MiB)", "%.1f", bytes / 1048576.0);
+  status.add("change log (changes)", log);
+  status.add("get_changes clients", clients);
+  diagnosed_ = now;
+  diagnosed_at_ = t;
 }
 
 std::unique_lock<std::mutex> MapServer::lockForQuery() {

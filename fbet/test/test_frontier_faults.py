@@ -9,6 +9,7 @@ import numpy as np
 import rospy
 import rostest
 import tf2_ros
+from diagnostic_msgs.msg import DiagnosticArray
 from fbet.msg import FrontierStats, MapUpdate
 from geometry_msgs.msg import PoseStamped
 from rosgraph_msgs.msg import Clock
@@ -111,6 +112,23 @@ class FrontierFaults(unittest.TestCase):
                 g = self.goals[-1].pose.position
             changed = np.linalg.norm([g.x - first.x, g.y - first.y, g.z - first.z]) > 0.3
         self.assertTrue(changed, "the goal did not time out while the clouds stopped")
+
+    def test_diagnostics_carry_both_nodes_status(self):
+        seen = {}
+        deadline = time.time() + 20.0
+        while time.time() < deadline and len(seen) < 2:
+            self.frame()  # the clock moves, clouds come
+            msg = rospy.wait_for_message("/diagnostics", DiagnosticArray, timeout=5.0)
+            for status in msg.status:
+                if status.hardware_id in ("fbet_server", "fbet_frontier"):
+                    seen[status.hardware_id] = {v.key: v.value for v in status.values}
+        self.assertEqual(set(seen), {"fbet_server", "fbet_frontier"})
+        self.assertGreater(int(seen["fbet_server"]["clouds inserted"]), 0)
+        for key in ("cloud rate (Hz)", "insertion time, mean (ms)", "skipped: no transform", "octree memory (MiB)"):
+            self.assertIn(key, seen["fbet_server"])
+        for key in ("state", "update rate (Hz)", "frontier cells", "goal age (s)", "blacklisted regions"):
+            self.assertIn(key, seen["fbet_frontier"])
+        self.assertGreater(int(seen["fbet_frontier"]["frontier cells"]), 0)
 
     def test_zz_time_jumping_back_is_survived(self):
         before = self.frame()[0]

@@ -14,6 +14,7 @@
 #include <fbet/GetNeighbors.h>
 #include <fbet/GetSphereStats.h>
 #include <fbet/SaveMap.h>
+#include <diagnostic_updater/diagnostic_updater.h>
 #include <ros/callback_queue.h>
 #include <ros/ros.h>
 #include <sensor_msgs/PointCloud2.h>
@@ -63,9 +64,11 @@ void loadConfig(const ros::NodeHandle& pnh, MapConfig* map_config, ChangeLogConf
 /// A frame id as tf2 wants it: without a leading slash.
 std::string stripSlash(const std::string& frame);
 
-/// Cloud counters, as published in fbet/MapUpdate.
+/// Cloud counters, as published in fbet/MapUpdate, and insertion times since the last diagnosis.
 struct CloudCounts {
   uint64_t received = 0, inserted = 0, bad_layout = 0, no_transform = 0, overtaken = 0, failed = 0;
+  double insert_ms_sum = 0.0, insert_ms_max = 0.0;
+  uint64_t skipped() const { return bad_layout + no_transform + overtaken + failed; }
 };
 
 class MapServer {
@@ -103,6 +106,8 @@ class MapServer {
   bool isSpeckle(const octomap::point3d& center) const;
   /// Call with map_mutex_ held, after the change log may have shrunk.
   void releaseFreedMemory();
+  /// /diagnostics: cloud rate, insertion time, skipped clouds by reason, map size and memory.
+  void diagnose(diagnostic_updater::DiagnosticStatusWrapper& status);
   /// The map lock for a chunk of a service answer: a waiting insertion goes first.
   std::unique_lock<std::mutex> lockForQuery();
 
@@ -137,7 +142,11 @@ class MapServer {
   OutputState markers_, projected_, centers_;
   ros::Time map_stamp_;  ///< stamp of the newest cloud in the map
   size_t log_peak_ = 0;
-  uint32_t epoch_base_;  ///< random per process: a restarted server's maps have new epochs  ///< the change log's largest size since memory was last handed back
+  uint32_t epoch_base_;  ///< random per process: a restarted server's maps have new epochs
+  diagnostic_updater::Updater diagnostics_;
+  ros::WallTimer diagnostics_timer_;
+  CloudCounts diagnosed_;              ///< the counts at the last diagnosis
+  ros::WallTime diagnosed_at_, last_cloud_at_;  ///< the change log's largest size since memory was last handed back
 };
 
 }  // namespace fbet

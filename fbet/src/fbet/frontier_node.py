@@ -4,9 +4,11 @@ clustering and evaluation, the goal selection in decision."""
 import threading
 import time
 
+import diagnostic_updater
 import numpy as np
 import rospy
 import tf2_ros
+from diagnostic_msgs.msg import DiagnosticStatus
 from dynamic_reconfigure.server import Server as ReconfigureServer
 from fbet.cfg import FrontierConfig
 from fbet.msg import FrontierStats, MapUpdate
@@ -105,6 +107,8 @@ class FrontierNode:
         self.map_seen = False  # whether the map has known cells
         self.last_update_time = 0.0  # ROS time of the last map update
         self.last_marker_time = 0.0
+        self.updates, self.failure, self.last_stats = 0, None, None  # for /diagnostics
+        self.goal_since = self.diagnosed_at = time.monotonic()
         self.tf_buffer = tf2_ros.Buffer()
         self.tf_listener = tf2_ros.TransformListener(self.tf_buffer)
 
@@ -127,6 +131,11 @@ class FrontierNode:
         rospy.Service("~blacklist", BlacklistRegion, self.on_blacklist)
         rospy.Service("~clear_blacklist", Empty, self.on_clear_blacklist)
         self.reconfigure = ReconfigureServer(FrontierConfig, self.on_reconfigure)
+        self.diagnostics = diagnostic_updater.Updater()
+        self.diagnostics.setHardwareID("fbet_frontier")
+        self.diagnostics.add("Frontiers", self.diagnose)
+        # Wall time: a simulated clock may stand still while the node is very much alive.
+        threading.Thread(target=self.diagnose_loop, daemon=True).start()
 
         for name in ("get_changes", "get_neighbors", "get_sphere_stats"):
             while not rospy.is_shutdown():
@@ -193,6 +202,41 @@ class FrontierNode:
         rospy.loginfo("fbet_frontier: blacklist cleared (%d regions)" % n)
         return EmptyResponse()
 
+    def diagnose_loop(self):
+        while not rospy.is_shutdown():
+            time.sleep(1.0)
+            with self.lock:
+                self.diagnostics.force_update()
+
+    def diagnose(self, status):
+        """/diagnostics: update rate, stage times, frontier cells, goal age, blacklist, state."""
+        now = time.monotonic()
+        rate = self.updates / max(now - self.diagnosed_at, 1e-3)
+        self.updates, self.diagnosed_at = 0, now
+        state = "waiting for the map" if self.tracker is None or not self.map_seen else \
+            "complete" if self.complete else "exploring"
+        if self.failure is not None:
+            status.summary(DiagnosticStatus.WARN, self.failure)
+        elif not self.pose_age <= self.p["max_pose_age_s"] and self.tracker is not None:
+            status.summary(DiagnosticStatus.WARN, "no fresh robot pose (%s in %s): no decisions" % (
+                self.p["robot_frame"], self.p["frame_id"]))
+        else:
+            status.summary(DiagnosticStatus.OK, state)
+        status.add("state", state)
+        status.add("update rate (Hz)", "%.1f" % rate)
+        s = self.last_stats
+        if s is not None:
+            for name in ("fetch", "frontier", "clustering", "evaluation", "publish"):
+                status.add("%s time (ms)" % name, "%.2f" % getattr(s, name + "_ms"))
+        status.add("frontier cells", len(self.tracker.frontiers) if self.tracker else 0)
+        status.add("goal", "none" if self.selector.goal is None else "(%.2f, %.2f, %.2f)" % tuple(
+            self.center(self.selector.goal)[0]))
+        status.add("goal age (s)", "%.1f" % (now - self.goal_since))
+        status.add("blacklisted regions", len(self.selector.blacklist))
+        status.add("robot pose age (s)", "%.2f" % self.pose_age)
+        self.failure = None
+        return status
+
     def on_map_update(self, msg):
         with self.lock:
             self.check_time()
@@ -230,6 +274,7 @@ class FrontierNode:
             answer = self.get_changes(all_known=all_known)
         except (rospy.ServiceException, rospy.ROSException) as e:
             rospy.logwarn_throttle(5.0, "fbet_frontier: get_changes failed, retrying at the next update: %s" % e)
+            self.failure = "get_changes failed: %s" % e
             return False
         if self.epoch is not None and answer.epoch != self.epoch and len(self.selector.blacklist):
             rospy.loginfo("fbet_frontier: the server has a new map (reset, load or restart): blacklist cleared")
@@ -256,6 +301,7 @@ class FrontierNode:
                 self.tracker = None  # the next update asks for the whole map again
                 rospy.logerr_throttle(10.0, "fbet_frontier: cannot rebuild the frontiers: %s (~max_map_cells = %d)" % (
                     e, self.p["max_map_cells"]))
+                self.failure = "cannot rebuild the frontiers: %s" % e
                 return False
             rospy.loginfo("fbet_frontier: rebuilt from %d known leaves: %d frontier cells", len(codes), len(new))
         else:
@@ -270,6 +316,7 @@ class FrontierNode:
             except (rospy.ServiceException, rospy.ROSException) as e:
                 self.pending = (codes, states)
                 rospy.logwarn_throttle(5.0, "fbet_frontier: get_neighbors failed, retrying at the next update: %s" % e)
+                self.failure = "get_neighbors failed: %s" % e
                 return False
             self.pending = None
             new = self.tracker.apply(codes, states, check, neighbor_states)
@@ -283,6 +330,7 @@ class FrontierNode:
         stats.candidates = len(candidates[0])
         stats.fetch_ms, stats.frontier_ms, stats.clustering_ms, stats.evaluation_ms, stats.publish_ms = ms
         self.stats_pub.publish(stats)
+        self.updates, self.last_stats = self.updates + 1, stats
         rospy.logdebug("fbet_frontier: %d changes, %d frontier cells, %d new; fetch %.2f, frontier %.2f, "
                        "clustering %.2f, evaluation %.2f, publish %.2f ms", len(codes), len(self.tracker.frontiers),
                        len(new), *ms)
@@ -426,6 +474,8 @@ class FrontierNode:
         if goal == self.published_goal and now - self.goal_published_at < self.p["goal_republish_period_s"]:
             return
         self.goal_pub.publish(pose)
+        if goal != self.published_goal:
+            self.goal_since = now
         self.published_goal, self.goal_published_at = goal, now
         marker = _cube_list(header, "frontier_goal", c[None, :], 2.0 * res, YELLOW)  # twice a cell: it stands out
         marker.type, marker.pose, marker.points = Marker.CUBE, pose.pose, []
