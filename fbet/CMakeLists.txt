@@ -9,6 +9,7 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 
 find_package(catkin REQUIRED COMPONENTS
   roscpp rospy std_msgs std_srvs sensor_msgs geometry_msgs visualization_msgs nav_msgs diagnostic_updater
+  nodelet pluginlib
   tf2 tf2_ros tf2_eigen message_filters message_generation dynamic_reconfigure)
 find_package(octomap REQUIRED)
 find_package(Eigen3 REQUIRED)
@@ -22,7 +23,7 @@ generate_dynamic_reconfigure_options(cfg/Frontier.cfg)
 
 catkin_package(
   INCLUDE_DIRS include
-  LIBRARIES fbet_map
+  LIBRARIES fbet_map fbet_server_ros fbet_server_nodelet
   CATKIN_DEPENDS roscpp std_msgs geometry_msgs sensor_msgs message_runtime dynamic_reconfigure
   DEPENDS OCTOMAP)
 
@@ -32,10 +33,14 @@ include_directories(include ${catkin_INCLUDE_DIRS} ${OCTOMAP_INCLUDE_DIRS} ${EIG
 add_library(fbet_map src/exploration_map.cpp)
 target_link_libraries(fbet_map ${OCTOMAP_LIBRARIES})
 
-# The node: a thin adapter over the library.
-add_executable(fbet_server src/fbet_server_node.cpp src/map_server.cpp src/cloud_reader.cpp)
-target_link_libraries(fbet_server fbet_map ${catkin_LIBRARIES})
-add_dependencies(fbet_server ${PROJECT_NAME}_generate_messages_cpp ${catkin_EXPORTED_TARGETS})
+# The node and the nodelet: thin adapters over the library, sharing the ROS side.
+add_library(fbet_server_ros src/map_server.cpp src/cloud_reader.cpp)
+target_link_libraries(fbet_server_ros fbet_map ${catkin_LIBRARIES})
+add_dependencies(fbet_server_ros ${PROJECT_NAME}_generate_messages_cpp ${catkin_EXPORTED_TARGETS})
+add_executable(fbet_server src/fbet_server_node.cpp)
+target_link_libraries(fbet_server fbet_server_ros)
+add_library(fbet_server_nodelet src/map_server_nodelet.cpp)
+target_link_libraries(fbet_server_nodelet fbet_server_ros)
 
 # Benchmark of insertion, queries and memory on recorded frames (see benchmark/).
 add_executable(fbet_map_benchmark benchmark/map_benchmark.cpp)
@@ -48,12 +53,13 @@ catkin_install_python(PROGRAMS
   scripts/frontier_benchmark scripts/realtime_benchmark scripts/rebuild_benchmark
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
-install(TARGETS fbet_map fbet_server fbet_map_benchmark fbet_grid_to_bt
+install(TARGETS fbet_map fbet_server_ros fbet_server fbet_server_nodelet fbet_map_benchmark fbet_grid_to_bt
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY include/fbet/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
 install(DIRECTORY launch rviz worlds DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)
@@ -64,6 +70,7 @@ if(CATKIN_ENABLE_TESTING)
   add_dependencies(test_cloud_reader ${catkin_EXPORTED_TARGETS})
 
   add_rostest(test/sim_mapping.test)
+  add_rostest(test/sim_mapping_nodelet.test)
   add_rostest(test/tum_mapping.test)
   add_rostest(test/sim_frontier.test)
   add_rostest(test/sim_frontier_free_neighbor.test)

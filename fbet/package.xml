@@ -22,6 +22,8 @@
   <depend>visualization_msgs</depend>
   <depend>nav_msgs</depend>
   <depend>diagnostic_updater</depend>
+  <depend>nodelet</depend>
+  <depend>pluginlib</depend>
   <depend>tf2</depend>
   <depend>tf2_ros</depend>
   <depend>tf2_eigen</depend>
@@ -41,4 +43,8 @@
   <test_depend>rosunit</test_depend>
   <test_depend>gtest</test_depend>
   <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <nodelet plugin="${prefix}/nodelet_plugins.xml"/>
+  </export>
 </package>

@@ -9,7 +9,7 @@ packages=(
   ros-message-generation ros-message-runtime ros-std-msgs ros-geometry-msgs ros-sensor-msgs ros-visualization-msgs ros-rosgraph-msgs ros-nav-msgs ros-diagnostic-msgs
   python3-genmsg python3-gencpp python3-genpy
   libstd-msgs-dev libstd-srvs-dev libsensor-msgs-dev libgeometry-msgs-dev libvisualization-msgs-dev libnav-msgs-dev
-  libdiagnostic-updater-dev libdiagnostic-msgs-dev
+  libdiagnostic-updater-dev libdiagnostic-msgs-dev libnodeletlib-dev libnodeletlib-tools libnodelet-dev pluginlib-dev
   python3-std-msgs python3-std-srvs python3-sensor-msgs python3-geometry-msgs python3-visualization-msgs python3-nav-msgs
   python3-diagnostic-updater python3-diagnostic-msgs
   libtf2-ros-dev libtf2-dev libtf2-sensor-msgs-dev libtf2-eigen-dev python3-tf2-ros libmessage-filters-dev

@@ -11,6 +11,7 @@
   <arg name="sphere_radius_m" default="1.5" doc="R of Eq. (1), m"/>
   <arg name="bounds" default="" doc="exploration box [xmin, ymin, zmin, xmax, ymax, zmax], m; empty: none"/>
   <arg name="frontier" default="true" doc="start fbet_frontier"/>
+  <arg name="manager" default="" doc="a nodelet manager to load fbet_server into; empty: a node of its own"/>
   <arg name="rviz" default="false"/>
 
   <include file="$(find fbet)/launch/fbet_server.launch">
@@ -19,6 +20,7 @@
     <arg name="frame_id" value="$(arg frame_id)"/>
     <arg name="max_range" value="$(arg max_range)"/>
     <arg name="map_file" value="$(arg map_file)"/>
+    <arg name="manager" value="$(arg manager)"/>
     <arg name="rviz" value="$(arg rviz)"/>
   </include>
   <node if="$(arg frontier)" pkg="fbet" type="fbet_frontier" name="fbet_frontier" output="screen">

@@ -6,9 +6,19 @@
   <arg name="frame_id" default="map" doc="fixed frame of the map"/>
   <arg name="max_range" default="5.0" doc="sensor_model/max_range, m"/>
   <arg name="map_file" default="" doc=".bt map loaded at start"/>
+  <arg name="manager" default="" doc="a nodelet manager to load fbet_server into (a camera driver's); empty: a node of its own"/>
   <arg name="rviz" default="false"/>
 
-  <node pkg="fbet" type="fbet_server" name="fbet_server" output="screen">
+  <!-- One node name either way: the same private parameters, topics and services. -->
+  <node pkg="fbet" type="fbet_server" name="fbet_server" output="screen" if="$(eval manager == '')">
+    <param name="resolution" value="$(arg resolution)"/>
+    <param name="frame_id" value="$(arg frame_id)"/>
+    <param name="sensor_model/max_range" value="$(arg max_range)"/>
+    <param name="map_file" value="$(arg map_file)"/>
+    <remap from="cloud_in" to="$(arg cloud_in)"/>
+  </node>
+  <node pkg="nodelet" type="nodelet" name="fbet_server" output="screen" unless="$(eval manager == '')"
+        args="load fbet/MapServerNodelet $(arg manager)">
     <param name="resolution" value="$(arg resolution)"/>
     <param name="frame_id" value="$(arg frame_id)"/>
     <param name="sensor_model/max_range" value="$(arg max_range)"/>

@@ -170,4 +170,6 @@ class SimMapping(unittest.TestCase):
 
 
 if __name__ == "__main__":
-    rostest.rosrun(PKG, "sim_mapping", SimMapping)
+    # Results under the test's own name (rostest passes it as the node name): two variants run.
+    rostest.rosrun(PKG, next((a.split(":=", 1)[1] for a in sys.argv if a.startswith("__name:=")), "sim_mapping"),
+                   SimMapping)

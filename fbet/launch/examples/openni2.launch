@@ -1,5 +1,6 @@
 <!-- fbet on a robot with an OpenNI2 RGB-D camera (Asus Xtion, as in the paper) whose pose comes
-     from tf (odometry, motion capture or SLAM): the driver's registered cloud goes to cloud_in.
+     from tf (odometry, motion capture or SLAM): the driver's registered cloud goes to cloud_in, and
+     fbet_server runs as a nodelet in the driver's manager, so that the clouds are not serialised.
      Needs the openni2_launch package (not in Debian: install it with your ROS distribution). -->
 <launch>
   <arg name="camera" default="camera"/>
@@ -16,6 +17,7 @@
     <arg name="resolution" value="$(arg resolution)"/>
     <arg name="robot_frame" value="$(arg robot_frame)"/>
     <arg name="max_range" value="4.0"/>
+    <arg name="manager" value="$(arg camera)/$(arg camera)_nodelet_manager"/>
     <arg name="rviz" value="$(arg rviz)"/>
   </include>
 </launch>

@@ -26,6 +26,7 @@ import sys
 import roslaunch.config
 config = roslaunch.config.load_config_default([sys.argv[1]], None)
 print(" ".join(sorted("%s/%s" % (n.package, n.type) for n in config.nodes)))
+print(" ".join(n.args for n in config.nodes if n.name == "fbet_server"))
 print(" ".join(sorted(r[0] + ">" + r[1] for n in config.nodes for r in n.remap_args)))
 """
 
@@ -38,8 +39,13 @@ def test_example_launch_file_loads_and_wires_fbet(tmp_path, path):
     env = dict(os.environ, ROS_PACKAGE_PATH=str(tmp_path) + os.pathsep + os.environ["ROS_PACKAGE_PATH"])
     result = subprocess.run(["/usr/bin/python3", "-c", LOAD, path], env=env, capture_output=True, text=True)
     assert result.returncode == 0, result.stderr
-    nodes, remaps = result.stdout.split("\n")[:2]
-    assert "fbet/fbet_server" in nodes and "fbet/fbet_frontier" in nodes
+    nodes, server_args, remaps = result.stdout.split("\n")[:3]
+    assert "fbet/fbet_frontier" in nodes
+    if os.path.basename(path) == "openni2.launch":  # a nodelet in the driver's manager
+        assert "nodelet/nodelet" in nodes
+        assert server_args == "load fbet/MapServerNodelet camera/camera_nodelet_manager"
+    else:
+        assert "fbet/fbet_server" in nodes
     assert "cloud_in>" in remaps  # the camera's or SLAM's cloud goes to fbet_server
 
 
