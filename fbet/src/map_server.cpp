@@ -35,6 +35,21 @@ void require(bool ok, const std::string& name, const std::string& what) {
   if (!ok) throw std::invalid_argument(name + " " + what);
 }
 
+// Occupied cells by height (as octomap_server's height map), in the cool half of the hues only,
+// from blue at the lowest to green at the highest: red and yellow stay the frontiers' and goal's.
+std_msgs::ColorRGBA heightColor(double fraction) {
+  const double hue = 240.0 - 120.0 * std::min(1.0, std::max(0.0, fraction));  // degrees
+  const double x = 1.0 - std::abs(std::fmod(hue / 60.0, 2.0) - 1.0);
+  std_msgs::ColorRGBA c;
+  c.a = 1.0f;
+  if (hue >= 180.0) {
+    c.g = static_cast<float>(x), c.b = 1.0f;  // blue to cyan
+  } else {
+    c.g = 1.0f, c.b = static_cast<float>(x);  // cyan to green
+  }
+  return c;
+}
+
 std_msgs::ColorRGBA color(float r, float g, float b, float a) {
   std_msgs::ColorRGBA c;
   c.r = r;
@@ -109,6 +124,14 @@ void loadConfig(const ros::NodeHandle& pnh, MapConfig* m, ChangeLogConfig* l, Se
   pnh.param("map_dir", s->map_dir, s->map_dir);
   pnh.param("latch", s->latch, s->latch);
   pnh.param("filter_speckles", s->filter_speckles, s->filter_speckles);
+  pnh.param("height_map", s->height_map, s->height_map);
+  const char* channels[4] = {"color/r", "color/g", "color/b", "color/a"};
+  for (int i = 0; i < 4; ++i) {
+    double v = s->color[i];
+    pnh.param(channels[i], v, v);
+    require(v >= 0.0 && v <= 1.0, channels[i], "must be in [0, 1]");
+    s->color[i] = static_cast<float>(v);
+  }
   pnh.param("marker_rate_hz", s->marker_rate_hz, s->marker_rate_hz);
   pnh.param("occupancy_min_z", s->occupancy_min_z, s->occupancy_min_z);
   pnh.param("occupancy_max_z", s->occupancy_max_z, s->occupancy_max_z);
@@ -646,6 +669,15 @@ void MapServer::publishMarkers() {
     p.z = c.z();
     (is_occupied ? occupied : free).markers[level].points.push_back(p);
   });
+  if (config_.height_map) {
+    double z_lo = std::numeric_limits<double>::infinity(), z_hi = -z_lo;
+    for (const auto& m : occupied.markers) {
+      for (const auto& p : m.points) z_lo = std::min(z_lo, p.z), z_hi = std::max(z_hi, p.z);
+    }
+    for (auto& m : occupied.markers) {
+      for (const auto& p : m.points) m.colors.push_back(heightColor((p.z - z_lo) / std::max(z_hi - z_lo, 1e-6)));
+    }
+  }
   const ros::Time now = ros::Time::now();
   for (auto* array : {&occupied, &free}) {
     const bool is_occupied = array == &occupied;
@@ -660,7 +692,8 @@ void MapServer::publishMarkers() {
       m.pose.orientation.w = 1.0;
       const double size = min_size * std::pow(2.0, kLevels - 1 - level);
       m.scale.x = m.scale.y = m.scale.z = size;
-      m.color = is_occupied ? color(0.0f, 0.0f, 1.0f, 1.0f) : color(0.0f, 1.0f, 0.0f, 0.25f);
+      m.color = is_occupied ? color(config_.color[0], config_.color[1], config_.color[2], config_.color[3])
+                            : color(0.0f, 1.0f, 0.0f, 0.25f);
     }
   }
   occupied_pub_.publish(occupied);

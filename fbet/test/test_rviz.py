@@ -26,13 +26,16 @@ def free_display():
 def colour_counts(path):
     rgb = np.asarray(Image.open(path).convert("RGB")).astype(int)
     r, g, b = rgb[..., 0], rgb[..., 1], rgb[..., 2]
+    # Occupied cells are coloured by height from blue (lowest) through cyan to green (highest).
     return {"blue": int(np.sum((b > 120) & (r < 60) & (g < 60))),
+            "green": int(np.sum((g > 120) & (r < 60) & (b < 60))),
             "red": int(np.sum((r > 120) & (g < 60) & (b < 60))),
-            "yellow": int(np.sum((r > 120) & (g > 120) & (b < 60)))}
+            "yellow": int(np.sum((r > 120) & (g > 120) & (b < 60))),
+            "magenta": int(np.sum((r > 120) & (b > 120) & (g < 60)))}
 
 
 class Rviz(unittest.TestCase):
-    def test_screenshot_shows_occupied_frontier_and_goal_cells(self):
+    def test_screenshot_shows_occupied_cells_by_height_frontiers_and_the_goal(self):
         rospy.init_node("test_rviz")
         out = os.environ.get("FBET_SCREENSHOT_DIR") or tempfile.mkdtemp(prefix="fbet_rviz_")
         shot = os.path.join(out, "rviz.png")
@@ -64,15 +67,18 @@ class Rviz(unittest.TestCase):
                 subprocess.run(["import", "-window", "root", "-display", display, shot], check=True)
                 counts = colour_counts(shot)
                 rospy.loginfo("screenshot %s: %s", shot, counts)
-                if counts["blue"] > 2000 and counts["red"] > 50 and counts["yellow"] > 4:
+                if counts["blue"] > 1000 and counts["green"] > 200 and counts["red"] > 50 and \
+                        counts["yellow"] > 4 and counts["magenta"] > 20:
                     break
         finally:
             for p in reversed(procs):
                 p.terminate()
                 p.wait()
-        self.assertGreater(counts["blue"], 2000, counts)
-        self.assertGreater(counts["red"], 50, counts)
-        self.assertGreater(counts["yellow"], 4, counts)
+        self.assertGreater(counts["blue"], 1000, counts)  # the floor, occupied
+        self.assertGreater(counts["green"], 200, counts)  # the tops of the walls
+        self.assertGreater(counts["red"], 50, counts)  # frontier cells
+        self.assertGreater(counts["yellow"], 4, counts)  # the goal cube
+        self.assertGreater(counts["magenta"], 20, counts)  # the goal's pose, an arrow
 
 
 if __name__ == "__main__":

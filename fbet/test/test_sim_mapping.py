@@ -33,6 +33,11 @@ def box_distance(points, boxes):
     return outside, np.max(depth, axis=1)
 
 
+def drawn_occupied(msg):
+    """The cube lists of an occupied-cell MarkerArray that hold cells, each with a colour per cell."""
+    return [m for m in msg.markers if m.points and len(m.colors) == len(m.points)]
+
+
 class SimMapping(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
@@ -104,6 +109,14 @@ class SimMapping(unittest.TestCase):
                 self.assertEqual(m.header.frame_id, "map")
                 cells += len(m.points) * int(round(m.scale.x / self.resolution)) ** 3
             self.assertEqual(cells, int(np.sum(self.states == state)), topic)
+        # Occupied cells by height (height_map): blue at the lowest, green at the highest, no red.
+        msg = rospy.wait_for_message("/occupied_cells_vis_array", MarkerArray, timeout=30.0)
+        points = [(p.z, c) for m in drawn_occupied(msg) for p, c in zip(m.points, m.colors)]
+        self.assertEqual(len(points), sum(len(m.points) for m in msg.markers))  # a colour for every cell
+        lowest, highest = min(points, key=lambda zc: zc[0])[1], max(points, key=lambda zc: zc[0])[1]
+        self.assertEqual((lowest.r, lowest.g, lowest.b), (0.0, 0.0, 1.0))
+        self.assertEqual((highest.r, highest.g, highest.b), (0.0, 1.0, 0.0))
+        self.assertTrue(all(c.r == 0.0 for _, c in points))
 
     def test_projected_map_and_occupied_centres_follow_the_map(self):
         """projected_map: a 2D cell is occupied where an occupied cell lies above it, free where

@@ -44,6 +44,8 @@ struct ServerConfig {
   std::string map_dir;               ///< relative save_map paths are taken from here
   bool latch = true;                 ///< latch the marker topics
   bool filter_speckles = false;      ///< hide occupied cells without occupied neighbours (markers)
+  bool height_map = true;            ///< occupied cells coloured by height, else in `color`
+  float color[4] = {0.0f, 0.0f, 1.0f, 1.0f};  ///< flat colour of occupied cells, r g b a in [0, 1]
   double marker_rate_hz = 1.0;       ///< upper bound on marker rebuilds, Hz
   double occupancy_min_z = -std::numeric_limits<double>::infinity();  ///< markers only, m
   double occupancy_max_z = std::numeric_limits<double>::infinity();   ///< markers only, m
