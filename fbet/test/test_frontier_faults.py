@@ -10,10 +10,11 @@ import rospy
 import rostest
 import tf2_ros
 from diagnostic_msgs.msg import DiagnosticArray
-from fbet.msg import FrontierStats, MapUpdate
+from fbet.msg import ExplorationState, FrontierStats, MapUpdate
 from geometry_msgs.msg import PoseStamped
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Header
+from std_srvs.srv import Trigger
 
 from fbet import conversions
 
@@ -129,6 +130,31 @@ class FrontierFaults(unittest.TestCase):
         for key in ("state", "update rate (Hz)", "frontier cells", "goal age (s)", "blacklisted regions"):
             self.assertIn(key, seen["fbet_frontier"])
         self.assertGreater(int(seen["fbet_frontier"]["frontier cells"]), 0)
+
+    def test_pause_and_resume(self):
+        rospy.wait_for_service("/fbet_frontier/pause", 10.0)
+        pause = rospy.ServiceProxy("/fbet_frontier/pause", Trigger)
+        resume = rospy.ServiceProxy("/fbet_frontier/resume", Trigger)
+        states = []
+        sub = rospy.Subscriber("/fbet_frontier/state", ExplorationState, states.append)
+        for _ in range(3):
+            self.frame()
+        self.assertTrue(self.frame()[0].has_goal)
+        self.assertTrue(pause().success)
+        self.assertFalse(pause().success)  # already paused
+        for _ in range(5):
+            msg, _ = self.frame()
+            self.assertFalse(msg.has_goal, "a goal while paused")
+            self.assertEqual(msg.candidates, 0)
+        self.assertTrue(resume().success)
+        self.assertFalse(resume().success)
+        resumed = [self.frame()[0].has_goal for _ in range(10)]
+        self.assertTrue(any(resumed), "no goal after ~resume")
+        time.sleep(0.5)
+        sub.unregister()
+        paused = [s for s in states if s.state == ExplorationState.PAUSED]
+        self.assertTrue(paused and paused[-1].reason == "~pause called", [(s.state, s.reason) for s in states])
+        self.assertEqual(states[-1].state, ExplorationState.EXPLORING)
 
     def test_zz_time_jumping_back_is_survived(self):
         before = self.frame()[0]

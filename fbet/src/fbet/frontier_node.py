@@ -11,11 +11,11 @@ import tf2_ros
 from diagnostic_msgs.msg import DiagnosticStatus
 from dynamic_reconfigure.server import Server as ReconfigureServer
 from fbet.cfg import FrontierConfig
-from fbet.msg import FrontierStats, MapUpdate
+from fbet.msg import ExplorationState, FrontierStats, MapUpdate
 from fbet.srv import BlacklistRegion, BlacklistRegionResponse, GetChanges, GetNeighbors, GetSphereStats
 from geometry_msgs.msg import Point, PoseStamped
 from std_msgs.msg import Bool, ColorRGBA, Header
-from std_srvs.srv import Empty, EmptyResponse
+from std_srvs.srv import Empty, EmptyResponse, Trigger, TriggerResponse
 from visualization_msgs.msg import Marker, MarkerArray
 
 from fbet import conversions, decision, evaluation, frontier, grid
@@ -51,6 +51,7 @@ def load_params(get=rospy.get_param):
         "goal_republish_period_s": float(get("~goal_republish_period_s", 5.0)),
         "max_blacklist_radius_m": float(get("~max_blacklist_radius_m", 5.0)),
         "max_map_cells": int(get("~max_map_cells", frontier.MAX_MAP_CELLS)),
+        "autostart": bool(get("~autostart", True)),
         "server": get("~server", "fbet_server"),
     }
     for name in ("frame_id", "robot_frame"):
@@ -127,9 +128,15 @@ class FrontierNode:
         self.cloud_pub = rospy.Publisher("~frontier_cells", conversions.PointCloud2, queue_size=1, latch=True)
         self.complete_pub = rospy.Publisher("~exploration_complete", Bool, queue_size=1, latch=True)
         self.stats_pub = rospy.Publisher("~stats", FrontierStats, queue_size=10)
+        self.state_pub = rospy.Publisher("~state", ExplorationState, queue_size=1, latch=True)
+        self.paused, self.state = not self.p["autostart"], None
+        self.set_state(ExplorationState.PAUSED if self.paused else ExplorationState.WAITING_FOR_MAP,
+                       "~autostart is false: waiting for ~resume" if self.paused else "started")
         self.map_stamp = rospy.Time(0)  # stamp of the newest cloud in the map, on all this node publishes
         rospy.Service("~blacklist", BlacklistRegion, self.on_blacklist)
         rospy.Service("~clear_blacklist", Empty, self.on_clear_blacklist)
+        rospy.Service("~pause", Trigger, self.on_pause)
+        rospy.Service("~resume", Trigger, self.on_resume)
         self.reconfigure = ReconfigureServer(FrontierConfig, self.on_reconfigure)
         self.diagnostics = diagnostic_updater.Updater()
         self.diagnostics.setHardwareID("fbet_frontier")
@@ -195,6 +202,31 @@ class FrontierNode:
                       req.center.y, req.center.z)
         return BlacklistRegionResponse(success=True, message="%d regions blacklisted" % len(self.selector.blacklist))
 
+    def on_pause(self, _req):
+        with self.lock:
+            if self.paused:
+                return TriggerResponse(success=False, message="already paused")
+            self.paused = True
+            self.selector.goal = None  # the current goal is dropped: no goal while paused
+            self.set_state(ExplorationState.PAUSED, "~pause called")
+        return TriggerResponse(success=True, message="paused")
+
+    def on_resume(self, _req):
+        with self.lock:
+            if not self.paused:
+                return TriggerResponse(success=False, message="not paused")
+            self.paused = False
+            self.set_state(ExplorationState.EXPLORING, "~resume called")
+        return TriggerResponse(success=True, message="resumed")
+
+    def set_state(self, state, reason):
+        """~state, when it changes."""
+        if state != self.state:
+            self.state = state
+            self.state_pub.publish(ExplorationState(header=Header(stamp=rospy.Time.now()), state=state,
+                                                    reason=reason))
+            rospy.loginfo("fbet_frontier: %s: %s" % (_STATE_NAMES[state], reason))
+
     def on_clear_blacklist(self, _req):
         with self.lock:
             n = len(self.selector.blacklist)
@@ -209,12 +241,11 @@ class FrontierNode:
                 self.diagnostics.force_update()
 
     def diagnose(self, status):
-        """/diagnostics: update rate, stage times, frontier cells, goal age, blacklist, state."""
+        """/diagnostics: state, update rate, stage times, frontier cells, goal age, blacklist."""
         now = time.monotonic()
         rate = self.updates / max(now - self.diagnosed_at, 1e-3)
         self.updates, self.diagnosed_at = 0, now
-        state = "waiting for the map" if self.tracker is None or not self.map_seen else \
-            "complete" if self.complete else "exploring"
+        state = _STATE_NAMES[self.state]
         if self.failure is not None:
             status.summary(DiagnosticStatus.WARN, self.failure)
         elif not self.pose_age <= self.p["max_pose_age_s"] and self.tracker is not None:
@@ -393,6 +424,9 @@ class FrontierNode:
     def select_goal(self, new, t, at_map_stamp):
         """This update's decision (the decision module's); appends the clustering and evaluation
         end times to t. Returns (candidate codes, their scores) for display."""
+        if self.paused:
+            t += [time.perf_counter()] * 2
+            return np.zeros(0, dtype=np.int64), np.zeros(0)
         position = self.robot_position(at_map_stamp)
         if position is None:
             t += [time.perf_counter()] * 2
@@ -404,6 +438,8 @@ class FrontierNode:
                 tuple(d.blacklisted) + (self.p["goal_timeout_s"],)))
         if d.complete is not None:
             self.set_complete(d.complete, len(self.tracker.frontiers))
+            self.set_state(ExplorationState.COMPLETE if d.complete else ExplorationState.EXPLORING,
+                           d.reason if d.complete else "frontiers to explore")
         t += [t[-1] + d.clustering_s, t[-1] + d.clustering_s + d.evaluation_s]
         return d.candidates, d.scores
 
@@ -480,6 +516,10 @@ class FrontierNode:
         marker = _cube_list(header, "frontier_goal", c[None, :], 2.0 * res, YELLOW)  # twice a cell: it stands out
         marker.type, marker.pose, marker.points = Marker.CUBE, pose.pose, []
         self.goal_marker_pub.publish(marker)
+
+
+_STATE_NAMES = {ExplorationState.WAITING_FOR_MAP: "waiting for the map", ExplorationState.EXPLORING: "exploring",
+                ExplorationState.PAUSED: "paused", ExplorationState.COMPLETE: "exploration complete"}
 
 
 class Persistent:
