@@ -79,6 +79,7 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(test/hardening.test)
   add_rostest(test/frontier_faults.test)
   add_rostest(test/server_restart.test)
+  add_rostest(test/navigation_action.test)
 
   # Each launch file here; launch/examples name driver and SLAM packages fbet does not depend on,
   # test/python/test_example_launch_files.py checks those.

@@ -11,7 +11,7 @@ packages=(
   libstd-msgs-dev libstd-srvs-dev libsensor-msgs-dev libgeometry-msgs-dev libvisualization-msgs-dev libnav-msgs-dev
   libdiagnostic-updater-dev libdiagnostic-msgs-dev libnodeletlib-dev libnodeletlib-tools libnodelet-dev pluginlib-dev
   python3-std-msgs python3-std-srvs python3-sensor-msgs python3-geometry-msgs python3-visualization-msgs python3-nav-msgs
-  python3-diagnostic-updater python3-diagnostic-msgs
+  python3-diagnostic-updater python3-diagnostic-msgs python3-actionlib python3-move-base-msgs ros-move-base-msgs
   libtf2-ros-dev libtf2-dev libtf2-sensor-msgs-dev libtf2-eigen-dev python3-tf2-ros libmessage-filters-dev
   libpcl-ros-dev libpcl-conversions-dev libpcl-dev liboctomap-dev libeigen3-dev
   python3-dynamic-reconfigure libdynamic-reconfigure-config-init-mutex-dev

@@ -28,10 +28,13 @@ def scan(n=40):
     return np.stack([u.ravel(), v.ravel() * 0.5, np.full(u.size, 3.0)], axis=1).astype(np.float32)
 
 
-class FrontierFaults(unittest.TestCase):
+class SensorClock(unittest.TestCase):
+    """A sensor and a robot on a clock the test owns: frame() publishes one cloud and returns the
+    FrontierStats of the update that used it."""
+
     @classmethod
     def setUpClass(cls):
-        rospy.init_node("test_frontier_faults")
+        rospy.init_node("test_" + cls.__name__.lower())
         cls.clock_pub = rospy.Publisher("/clock", Clock, queue_size=1, latch=True)
         cls.cloud_pub = rospy.Publisher("/cloud", conversions.PointCloud2, queue_size=5)
         cls.tf = tf2_ros.TransformBroadcaster()
@@ -79,6 +82,8 @@ class FrontierFaults(unittest.TestCase):
             found = [s for s in cls.stats if s.header.stamp == stamp]
         return (found[0] if found else None), time.time() - start
 
+
+class FrontierFaults(SensorClock):
     def test_a_robot_tf_gap_means_no_decision_without_slowing_updates(self):
         fresh, _ = self.frame()
         self.assertIsNotNone(fresh)

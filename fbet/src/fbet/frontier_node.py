@@ -1,19 +1,23 @@
 """fbet_frontier: extracts frontiers from fbet_server's state changes, clusters and scores them,
 and publishes the goal and what rviz shows. The ROS side only: the algorithms are in frontier,
 clustering and evaluation, the goal selection in decision."""
+import collections
 import threading
 import time
 
+import actionlib
 import diagnostic_updater
 import numpy as np
 import rospy
 import tf2_ros
+from actionlib_msgs.msg import GoalStatus, GoalStatusArray
 from diagnostic_msgs.msg import DiagnosticStatus
 from dynamic_reconfigure.server import Server as ReconfigureServer
 from fbet.cfg import FrontierConfig
 from fbet.msg import ExplorationState, FrontierStats, MapUpdate
 from fbet.srv import BlacklistRegion, BlacklistRegionResponse, GetChanges, GetNeighbors, GetSphereStats
 from geometry_msgs.msg import Point, PoseStamped
+from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
 from std_msgs.msg import Bool, ColorRGBA, Header
 from std_srvs.srv import Empty, EmptyResponse, Trigger, TriggerResponse
 from visualization_msgs.msg import Marker, MarkerArray
@@ -52,6 +56,7 @@ def load_params(get=rospy.get_param):
         "max_blacklist_radius_m": float(get("~max_blacklist_radius_m", 5.0)),
         "max_map_cells": int(get("~max_map_cells", frontier.MAX_MAP_CELLS)),
         "autostart": bool(get("~autostart", True)),
+        "move_base_action": get("~move_base_action", ""),
         "server": get("~server", "fbet_server"),
     }
     for name in ("frame_id", "robot_frame"):
@@ -129,6 +134,17 @@ class FrontierNode:
         self.complete_pub = rospy.Publisher("~exploration_complete", Bool, queue_size=1, latch=True)
         self.stats_pub = rospy.Publisher("~stats", FrontierStats, queue_size=10)
         self.state_pub = rospy.Publisher("~state", ExplorationState, queue_size=1, latch=True)
+        # Navigation through actionlib (move_base's interface), besides ~goal: each new goal is sent,
+        # the one before cancelled; a goal the server aborts or rejects is blacklisted.
+        self.navigator, self.sent_goal, self.nav_server_seen = None, None, False
+        self.nav_results = collections.deque()  # (goal code, centre, state, text), from actionlib's thread
+        self.nav_succeeded = 0
+        if self.p["move_base_action"]:
+            self.navigator = actionlib.SimpleActionClient(self.p["move_base_action"], MoveBaseAction)
+            # Whether a server is there, from its status messages: wait_for_server would wait on ROS
+            # time, which a lockstep simulation stops while it waits for this node.
+            rospy.Subscriber(self.p["move_base_action"].rstrip("/") + "/status", GoalStatusArray,
+                             lambda _msg: setattr(self, "nav_server_seen", True), queue_size=1)
         self.paused, self.state = not self.p["autostart"], None
         self.set_state(ExplorationState.PAUSED if self.paused else ExplorationState.WAITING_FOR_MAP,
                        "~autostart is false: waiting for ~resume" if self.paused else "started")
@@ -265,6 +281,10 @@ class FrontierNode:
         status.add("goal age (s)", "%.1f" % (now - self.goal_since))
         status.add("blacklisted regions", len(self.selector.blacklist))
         status.add("robot pose age (s)", "%.2f" % self.pose_age)
+        if self.navigator is not None:
+            status.add("action server", "%s (%s)" % (self.p["move_base_action"],
+                                                     "there" if self.nav_server_seen else "not seen yet"))
+            status.add("navigation goals succeeded", self.nav_succeeded)
         self.failure = None
         return status
 
@@ -427,6 +447,7 @@ class FrontierNode:
         if self.paused:
             t += [time.perf_counter()] * 2
             return np.zeros(0, dtype=np.int64), np.zeros(0)
+        self.take_navigation_results()
         position = self.robot_position(at_map_stamp)
         if position is None:
             t += [time.perf_counter()] * 2
@@ -442,6 +463,39 @@ class FrontierNode:
                            d.reason if d.complete else "frontiers to explore")
         t += [t[-1] + d.clustering_s, t[-1] + d.clustering_s + d.evaluation_s]
         return d.candidates, d.scores
+
+    def take_navigation_results(self):
+        """Goals the action server aborted or rejected are blacklisted (blacklist_radius_m), as
+        explore_lite does; successes are counted."""
+        while self.nav_results:
+            code, centre, state, text = self.nav_results.popleft()
+            if state == GoalStatus.SUCCEEDED:
+                self.nav_succeeded += 1
+            elif state in (GoalStatus.ABORTED, GoalStatus.REJECTED):
+                rospy.logwarn("fbet_frontier: %s %s the goal (%.2f, %.2f, %.2f): %s; blacklisting %.2f m around it" % (
+                    self.p["move_base_action"], "aborted" if state == GoalStatus.ABORTED else "rejected",
+                    centre[0], centre[1], centre[2], text or "no reason given", self.p["blacklist_radius_m"]))
+                self.selector.blacklist.add(centre, self.p["blacklist_radius_m"])
+                if self.selector.goal == code:
+                    self.selector.goal = None
+
+    def navigate(self, goal, pose):
+        """Sends a new goal to the action server (cancelling the one before), or cancels when there is
+        none; a goal not sent because no server is there yet goes out at a later update."""
+        if self.navigator is None or goal == self.sent_goal:
+            return
+        if self.sent_goal is not None:
+            self.navigator.cancel_goal()
+            self.sent_goal = None
+        if goal is None:
+            return
+        if not self.nav_server_seen:
+            rospy.logwarn_throttle(10.0, "fbet_frontier: no action server on %s yet" % self.p["move_base_action"])
+            return
+        centre = self.center(goal)[0]
+        self.navigator.send_goal(MoveBaseGoal(target_pose=pose), done_cb=lambda state, _result: self.nav_results.append(
+            (goal, centre, state, self.navigator.get_goal_status_text())))
+        self.sent_goal = goal
 
     def sphere_gain(self, cands):
         """(unknown, total) cell counts of the spheres of Eq. (1) around the candidates, from
@@ -494,6 +548,7 @@ class FrontierNode:
         self.goal_pose = None
         goal = self.selector.goal
         if goal is None:
+            self.navigate(None, None)
             if self.published_goal is not None:
                 self.goal_marker_pub.publish(Marker(header=header, ns="frontier_goal", id=0, action=Marker.DELETE))
                 self.published_goal = None
@@ -505,6 +560,7 @@ class FrontierNode:
         q = conversions.yaw_quaternion(yaw)
         pose.pose.orientation.x, pose.pose.orientation.y, pose.pose.orientation.z, pose.pose.orientation.w = q
         self.goal_pose = pose
+        self.navigate(goal, pose)
         # ~goal when the goal changes, and now and then for a consumer that missed it; not at
         # every update, which would make a planner re-plan at the cloud rate.
         if goal == self.published_goal and now - self.goal_published_at < self.p["goal_republish_period_s"]:

@@ -1,0 +1,90 @@
+#!/usr/bin/python3
+"""fbet_frontier with ~move_base_action: each new goal reaches the MoveBase action server as the
+pose published on ~goal, the goal before it is cancelled, and a goal the server aborts is
+blacklisted, so that the next goal lies elsewhere."""
+import os
+import sys
+import threading
+
+import actionlib
+import numpy as np
+import rostest
+from move_base_msgs.msg import MoveBaseAction
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from test_frontier_faults import SensorClock  # noqa: E402
+
+
+class MoveBase:
+    """A minimal MoveBase server: accepts every goal and keeps it active, records cancels, and
+    aborts the active goal when asked."""
+
+    def __init__(self):
+        self.lock = threading.Lock()
+        self.goals, self.cancelled, self.active = [], [], None
+        self.server = actionlib.ActionServer("/move_base", MoveBaseAction, self.on_goal, self.on_cancel,
+                                             auto_start=False)
+        self.server.start()
+
+    def on_goal(self, handle):
+        with self.lock:
+            handle.set_accepted()
+            self.goals.append(handle.get_goal().target_pose)
+            self.active = handle
+
+    def on_cancel(self, handle):
+        with self.lock:
+            self.cancelled.append(handle.get_goal().target_pose)
+            handle.set_canceled()
+
+    def abort(self):
+        with self.lock:
+            pose = self.active.get_goal().target_pose
+            self.active.set_aborted(text="no path (the test's)")
+            self.active = None
+            return pose
+
+
+def position(pose):
+    p = pose.pose.position
+    return np.array([p.x, p.y, p.z])
+
+
+class NavigationAction(SensorClock):
+    @classmethod
+    def setUpClass(cls):
+        super().setUpClass()
+        cls.move_base = MoveBase()  # after fbet_frontier has goals: it sends once the server is there
+
+    def wait_for_goals(self, count, frames=60):
+        for _ in range(frames):
+            self.frame()
+            with self.move_base.lock:
+                if len(self.move_base.goals) >= count:
+                    return True
+        return False
+
+    def test_goals_go_to_the_action_server_and_aborted_ones_are_blacklisted(self):
+        self.assertTrue(self.wait_for_goals(1), "no goal reached the action server")
+        with self.move_base.lock:
+            first = self.move_base.goals[0]
+        self.assertEqual(first.header.frame_id, "map")
+        with self.cond:
+            self.assertTrue(self.goals, "no ~goal")
+        # The goal changes as the sensor moves on: the one before is cancelled.
+        self.assertTrue(self.wait_for_goals(2), "the goal never changed")
+        with self.move_base.lock:
+            self.assertTrue(self.move_base.cancelled, "the goal before the new one was not cancelled")
+        aborted = self.move_base.abort()
+        with self.move_base.lock:
+            count = len(self.move_base.goals)
+        self.assertTrue(self.wait_for_goals(count + 1), "no goal after the abort")
+        with self.move_base.lock:
+            later = self.move_base.goals[count:]
+        for pose in later:
+            self.assertGreater(np.linalg.norm(position(pose) - position(aborted)), 0.5,
+                               "a goal inside the aborted goal's blacklisted region")
+
+
+if __name__ == "__main__":
+    rostest.rosrun("fbet", "navigation_action", NavigationAction)
