@@ -5,6 +5,7 @@ blacklisted, so that the next goal lies elsewhere."""
 import os
 import sys
 import threading
+import time
 
 import actionlib
 import numpy as np
@@ -71,8 +72,12 @@ class NavigationAction(SensorClock):
         self.assertEqual(first.header.frame_id, "map")
         with self.cond:
             self.assertTrue(self.goals, "no ~goal")
-        # The goal changes as the sensor moves on: the one before is cancelled.
+        # The goal changes as the sensor moves on: the one before is cancelled (the cancel travels on
+        # its own topic, so it may come after the new goal).
         self.assertTrue(self.wait_for_goals(2), "the goal never changed")
+        deadline = time.time() + 5.0
+        while time.time() < deadline and not self.move_base.cancelled:
+            time.sleep(0.05)
         with self.move_base.lock:
             self.assertTrue(self.move_base.cancelled, "the goal before the new one was not cancelled")
         aborted = self.move_base.abort()
