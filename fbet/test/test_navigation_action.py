@@ -18,7 +18,8 @@ from test_frontier_faults import SensorClock  # noqa: E402
 
 class MoveBase:
     """A minimal MoveBase server: accepts every goal and keeps it active, records cancels, and
-    aborts the active goal when asked."""
+    aborts the active goal when asked. actionlib calls back with its own lock held, so this
+    server's lock is never held while calling actionlib (that deadlocked)."""
 
     def __init__(self):
         self.lock = threading.Lock()
@@ -28,22 +29,28 @@ class MoveBase:
         self.server.start()
 
     def on_goal(self, handle):
+        handle.set_accepted()
         with self.lock:
-            handle.set_accepted()
             self.goals.append(handle.get_goal().target_pose)
             self.active = handle
 
     def on_cancel(self, handle):
+        handle.set_canceled()
         with self.lock:
             self.cancelled.append(handle.get_goal().target_pose)
-            handle.set_canceled()
+            if self.active is not None and self.active.get_goal_id().id == handle.get_goal_id().id:
+                self.active = None
 
-    def abort(self):
-        with self.lock:
-            pose = self.active.get_goal().target_pose
-            self.active.set_aborted(text="no path (the test's)")
-            self.active = None
-            return pose
+    def abort(self, step):
+        """Aborts the active goal (calling step() until there is one); returns its pose."""
+        for _ in range(50):
+            with self.lock:
+                handle, self.active = self.active, None
+            if handle is not None:
+                handle.set_aborted(text="no path (the test's)")
+                return handle.get_goal().target_pose
+            step()
+        raise AssertionError("no active goal to abort")
 
 
 def position(pose):
@@ -80,7 +87,7 @@ class NavigationAction(SensorClock):
             time.sleep(0.05)
         with self.move_base.lock:
             self.assertTrue(self.move_base.cancelled, "the goal before the new one was not cancelled")
-        aborted = self.move_base.abort()
+        aborted = self.move_base.abort(self.frame)
         with self.move_base.lock:
             count = len(self.move_base.goals)
         self.assertTrue(self.wait_for_goals(count + 1), "no goal after the abort")
