@@ -50,7 +50,8 @@ target_link_libraries(fbet_grid_to_bt ${OCTOMAP_LIBRARIES})
 
 catkin_install_python(PROGRAMS
   scripts/sim_camera scripts/tum_player scripts/mapping_demo scripts/map_benchmark scripts/fbet_frontier
-  scripts/frontier_benchmark scripts/realtime_benchmark scripts/rebuild_benchmark
+  scripts/frontier_benchmark scripts/realtime_benchmark scripts/rebuild_benchmark scripts/sim_mav scripts/generate_world
+  scripts/family_benchmark
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 install(TARGETS fbet_map fbet_server_ros fbet_server fbet_server_nodelet fbet_map_benchmark fbet_grid_to_bt
@@ -80,6 +81,7 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(test/frontier_faults.test)
   add_rostest(test/server_restart.test)
   add_rostest(test/navigation_action.test)
+  add_rostest(test/explore_control.test)
 
   # Each launch file here; launch/examples name driver and SLAM packages fbet does not depend on,
   # test/python/test_example_launch_files.py checks those.

@@ -5,6 +5,9 @@
   <arg name="world" default="office" doc="office, meeting_room, floor or small_room"/>
   <arg name="world_file" default="$(find fbet)/worlds/$(arg world).yaml" doc="or any world file"/>
   <arg name="strategy" default="fbet" doc="fbet (Eq. 1, depth-first), nearest or gain"/>
+  <arg name="interface" default="action" doc="action: fbet_frontier sends its goals as the move_base action that sim_mav serves; topic: sim_mav follows ~goal and calls ~blacklist"/>
+  <arg name="autostart" default="true" doc="false: fbet_frontier starts paused, until ~resume"/>
+  <arg name="return_home" default="false" doc="fly back to the start once exploration is complete"/>
   <arg name="resolution" default="0.1" doc="map resolution, m"/>
   <arg name="width" default="160" doc="camera image width, px"/>
   <arg name="height" default="120" doc="camera image height, px"/>
@@ -32,6 +35,9 @@
   <param name="fbet_frontier/goal_timeout_s" value="20.0"/>
   <param name="fbet_server/occupancy_max_z" value="$(arg marker_max_z)"/>
   <param name="fbet_frontier/min_cluster_size" value="$(arg min_cluster_size)"/>
+  <param name="fbet_frontier/autostart" value="$(arg autostart)"/>
+  <param name="fbet_frontier/return_home" value="$(arg return_home)"/>
+  <param if="$(eval interface == 'action')" name="fbet_frontier/move_base_action" value="move_base"/>
   <include file="$(find fbet)/launch/fbet.launch">
     <arg name="cloud_in" value="camera/depth/points"/>
     <arg name="resolution" value="$(arg resolution)"/>
@@ -43,6 +49,7 @@
   <node pkg="fbet" type="sim_mav" name="sim_mav" output="screen" required="$(arg end_launch)">
     <param name="world" value="$(arg world_file)"/>
     <param name="strategy" value="$(arg strategy)"/>
+    <param name="interface" value="$(arg interface)"/>
     <param name="width" value="$(arg width)"/>
     <param name="height" value="$(arg height)"/>
     <param name="rate_hz" value="$(arg rate_hz)"/>

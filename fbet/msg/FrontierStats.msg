@@ -15,3 +15,4 @@ geometry_msgs/Pose goal
 bool complete               # exploration complete (also on ~exploration_complete)
 float32 pose_age_s          # how much older the robot's pose (P_O) is than the map's newest cloud: above
                             # ~max_pose_age_s (and NaN without any pose) this update decided nothing
+uint8 state                 # ExplorationState's state after this update (also on ~state)

@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """Closed-loop exploration, through the real launch file and nodes: the small room is explored to
-95 % with no collision within a bounded simulated time, the same seed gives the same run, and the
-MAV holds its position when fbet_frontier's goals stop."""
+95 % with no collision within a bounded simulated time, the same seed gives the same run, the
+move_base action interface (the default) explores as the ~goal topic does, a generated world is
+explored to the end, and on the topic the MAV holds its position when fbet_frontier's goals stop."""
 import json
 import os
 import subprocess
@@ -14,7 +15,10 @@ import numpy as np
 import rosnode
 import rospy
 import rostest
+from fbet import worldgen
 from rosgraph_msgs.msg import Clock
+
+GENERATED_SEED = 214  # the smallest of the first 300 generated worlds: one 6 x 6 x 3.6 m room
 
 
 def explore(output_dir, *args):
@@ -31,8 +35,12 @@ class ExploreSim(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         rospy.init_node("test_explore_sim")
-        cls.dirs = [tempfile.mkdtemp(prefix="fbet_explore_") for _ in range(2)]
-        cls.runs = [explore(d, "time_limit_s:=150") for d in cls.dirs]
+        cls.dirs = [tempfile.mkdtemp(prefix="fbet_explore_") for _ in range(4)]
+        cls.runs = [explore(d, "time_limit_s:=150", *args) for d, args in zip(cls.dirs, ([], [], ["interface:=topic"]))]
+        cls.generated = worldgen.generate(GENERATED_SEED)
+        world_file = os.path.join(cls.dirs[3], "world.yaml")
+        worldgen.write(world_file, cls.generated)
+        cls.runs.append(explore(cls.dirs[3], "world_file:=" + world_file, "time_limit_s:=300"))
 
     def test_small_room_is_explored_to_95_percent_without_collisions(self):
         report, rows = self.runs[0]
@@ -49,9 +57,26 @@ class ExploreSim(unittest.TestCase):
         self.assertTrue(np.all((rows[:, 2:5] >= [0, 0, 0]) & (rows[:, 2:5] <= [4.0, 3.0, 2.4])))
 
     def test_the_same_seed_gives_the_same_run(self):
-        (a, rows_a), (b, rows_b) = self.runs
+        (a, rows_a), (b, rows_b) = self.runs[:2]
         np.testing.assert_array_equal(rows_a, rows_b)
         self.assertEqual(a["goals"], b["goals"])
+
+    def test_the_action_interface_explores_as_the_topic_does(self):
+        (action, _), _, (topic, _) = self.runs
+        self.assertEqual((action["interface"], topic["interface"]), ("action", "topic"))
+        self.assertEqual(topic["collisions"], 0)
+        self.assertGreaterEqual(topic["final_coverage"], 0.95)
+        self.assertLessEqual(abs(action["final_coverage"] - topic["final_coverage"]), 0.01)
+        self.assertLessEqual(abs(action["time_to"]["95%"] / topic["time_to"]["95%"] - 1.0), 0.1)
+
+    def test_a_generated_world_is_explored_to_the_end(self):
+        report, rows = self.runs[3]
+        self.assertEqual(report["world"], "world")
+        self.assertEqual(report["stop_reason"], "exploration complete")
+        self.assertGreaterEqual(report["final_coverage"], 0.99)
+        self.assertEqual(report["collisions"], 0)
+        b = np.asarray(self.generated["bounds"])
+        self.assertTrue(np.all((rows[:, 2:5] >= b[:3]) & (rows[:, 2:5] <= b[3:])))
 
     def test_the_mav_holds_its_position_when_goals_stop(self):
         out = self.dirs[0]  # the first run's folder again: its map is saved over the old one
@@ -67,7 +92,7 @@ class ExploreSim(unittest.TestCase):
 
         killer = threading.Thread(target=kill_frontier, daemon=True)
         killer.start()
-        report, rows = explore(out, "time_limit_s:=45")
+        report, rows = explore(out, "time_limit_s:=45", "interface:=topic")
         sub.unregister()
         self.assertIn("t", killed)
         self.assertEqual(report["map_file"], os.path.join(out, "map.bt"))

@@ -6,6 +6,7 @@ import threading
 import time
 
 import actionlib
+from actionlib.action_client import CommState
 import diagnostic_updater
 import numpy as np
 import rospy
@@ -56,6 +57,8 @@ def load_params(get=rospy.get_param):
         "max_blacklist_radius_m": float(get("~max_blacklist_radius_m", 5.0)),
         "max_map_cells": int(get("~max_map_cells", frontier.MAX_MAP_CELLS)),
         "autostart": bool(get("~autostart", True)),
+        "return_home": bool(get("~return_home", False)),
+        "home_tolerance_m": float(get("~home_tolerance_m", 0.3)),
         "move_base_action": get("~move_base_action", ""),
         "server": get("~server", "fbet_server"),
     }
@@ -75,7 +78,7 @@ def load_params(get=rospy.get_param):
             raise ValueError("~bounds must be [xmin, ymin, zmin, xmax, ymax, zmax] with each min < max")
         p["bounds"] = b
     for name in ("goal_timeout_s", "blacklist_radius_m", "marker_rate_hz", "idle_update_period_s",
-                 "max_pose_age_s", "goal_republish_period_s", "max_blacklist_radius_m"):
+                 "max_pose_age_s", "goal_republish_period_s", "max_blacklist_radius_m", "home_tolerance_m"):
         if not 0.0 < p[name] < float("inf"):
             raise ValueError("~%s must be > 0 and finite" % name)
     if p["blacklist_radius_m"] > p["max_blacklist_radius_m"]:
@@ -137,10 +140,15 @@ class FrontierNode:
         # Navigation through actionlib (move_base's interface), besides ~goal: each new goal is sent,
         # the one before cancelled; a goal the server aborts or rejects is blacklisted.
         self.navigator, self.sent_goal, self.nav_server_seen = None, None, False
+        # The goals sent (their handles; a dropped handle would stop its callbacks), the newest last.
+        self.nav_handles = collections.deque(maxlen=8)
         self.nav_results = collections.deque()  # (goal code, centre, state, text), from actionlib's thread
         self.nav_succeeded = 0
+        # ~return_home: the robot's first pose (position, quaternion), and how the way back ended
+        # through the action server (None: not ended).
+        self.home, self.home_outcome = None, None
         if self.p["move_base_action"]:
-            self.navigator = actionlib.SimpleActionClient(self.p["move_base_action"], MoveBaseAction)
+            self.navigator = actionlib.ActionClient(self.p["move_base_action"], MoveBaseAction)
             # Whether a server is there, from its status messages: wait_for_server would wait on ROS
             # time, which a lockstep simulation stops while it waits for this node.
             rospy.Subscriber(self.p["move_base_action"].rstrip("/") + "/status", GoalStatusArray,
@@ -179,10 +187,13 @@ class FrontierNode:
 
     def wait_for_robot_pose(self, timeout_s):
         """Waits (wall time: a simulated clock may not run yet) for the robot's tf, so that the
-        first goal comes with the first map."""
+        first goal comes with the first map; its pose is the start that ~return_home returns to."""
         deadline = time.monotonic() + timeout_s
         while not rospy.is_shutdown() and time.monotonic() < deadline:
             if self.tf_buffer.can_transform(self.p["frame_id"], self.p["robot_frame"], rospy.Time(0)):
+                tf = self.tf_buffer.lookup_transform(self.p["frame_id"], self.p["robot_frame"], rospy.Time(0))
+                v, q = tf.transform.translation, tf.transform.rotation
+                self.home = np.array([v.x, v.y, v.z]), (q.x, q.y, q.z, q.w)
                 return
             rospy.loginfo_throttle(5.0, "fbet_frontier: waiting for tf from %s to %s" % (
                 self.p["robot_frame"], self.p["frame_id"]))
@@ -391,7 +402,7 @@ class FrontierNode:
         """FrontierStats with the decision as it stands (sizes and times are the caller's)."""
         stats = FrontierStats(header=Header(stamp=stamp, frame_id=self.p["frame_id"]),
                               has_goal=self.goal_pose is not None, complete=bool(self.complete),
-                              pose_age_s=self.pose_age,
+                              pose_age_s=self.pose_age, state=self.state,
                               frontier_cells=len(self.tracker.frontiers) if self.tracker else 0)
         if self.goal_pose is not None:
             stats.goal = self.goal_pose.pose
@@ -438,8 +449,11 @@ class FrontierNode:
                                    "map (~max_pose_age_s %.2f s): no decision until it comes" % (
                                        robot, frame, age, self.p["max_pose_age_s"]))
             return None
-        v = tf.transform.translation
-        return np.array([v.x, v.y, v.z])
+        v, q = tf.transform.translation, tf.transform.rotation
+        position = np.array([v.x, v.y, v.z])
+        if self.home is None:
+            self.home = position, (q.x, q.y, q.z, q.w)
+        return position
 
     def select_goal(self, new, t, at_map_stamp):
         """This update's decision (the decision module's); appends the clustering and evaluation
@@ -459,17 +473,39 @@ class FrontierNode:
                 tuple(d.blacklisted) + (self.p["goal_timeout_s"],)))
         if d.complete is not None:
             self.set_complete(d.complete, len(self.tracker.frontiers))
-            self.set_state(ExplorationState.COMPLETE if d.complete else ExplorationState.EXPLORING,
-                           d.reason if d.complete else "frontiers to explore")
+            self.set_state(*self.exploration_state(d, position))
         t += [t[-1] + d.clustering_s, t[-1] + d.clustering_s + d.evaluation_s]
         return d.candidates, d.scores
 
+    def exploration_state(self, d, position):
+        """(state, reason) after a decision on a map with known cells. With return_home, a complete
+        exploration returns to the start until the robot is within home_tolerance_m of it or the
+        action server ends the way back; new frontiers make it explore again."""
+        if not d.complete:
+            self.home_outcome = None
+            return ExplorationState.EXPLORING, "frontiers to explore"
+        if not self.p["return_home"]:
+            return ExplorationState.COMPLETE, d.reason
+        if self.home_outcome is not None:
+            return ExplorationState.COMPLETE, self.home_outcome
+        distance = float(np.linalg.norm(position - self.home[0]))
+        if distance <= self.p["home_tolerance_m"]:
+            return ExplorationState.COMPLETE, "back at the start (%.2f m from it)" % distance
+        return ExplorationState.RETURNING, "exploration complete (%s)" % d.reason
+
     def take_navigation_results(self):
         """Goals the action server aborted or rejected are blacklisted (blacklist_radius_m), as
-        explore_lite does; successes are counted."""
+        explore_lite does; successes are counted. The way home ends with its result."""
         while self.nav_results:
             code, centre, state, text = self.nav_results.popleft()
-            if state == GoalStatus.SUCCEEDED:
+            if code == HOME:
+                if state == GoalStatus.SUCCEEDED:
+                    self.nav_succeeded += 1
+                    self.home_outcome = "back at the start (%s)" % self.p["move_base_action"]
+                elif state in (GoalStatus.ABORTED, GoalStatus.REJECTED):
+                    self.home_outcome = "could not return to the start: %s" % (text or "no reason given")
+                    rospy.logerr("fbet_frontier: %s %s" % (self.p["move_base_action"], self.home_outcome))
+            elif state == GoalStatus.SUCCEEDED:
                 self.nav_succeeded += 1
             elif state in (GoalStatus.ABORTED, GoalStatus.REJECTED):
                 rospy.logwarn("fbet_frontier: %s %s the goal (%.2f, %.2f, %.2f): %s; blacklisting %.2f m around it" % (
@@ -485,16 +521,20 @@ class FrontierNode:
         if self.navigator is None or goal == self.sent_goal:
             return
         if self.sent_goal is not None:
-            self.navigator.cancel_goal()
+            self.nav_handles[-1].cancel()
             self.sent_goal = None
         if goal is None:
             return
         if not self.nav_server_seen:
             rospy.logwarn_throttle(10.0, "fbet_frontier: no action server on %s yet" % self.p["move_base_action"])
             return
-        centre = self.center(goal)[0]
-        self.navigator.send_goal(MoveBaseGoal(target_pose=pose), done_cb=lambda state, _result: self.nav_results.append(
-            (goal, centre, state, self.navigator.get_goal_status_text())))
+        centre = self.home[0] if goal == HOME else self.center(goal)[0]
+
+        def on_transition(handle):  # actionlib's thread, its lock held: only queue
+            if handle.get_comm_state() == CommState.DONE:
+                self.nav_results.append((goal, centre, handle.get_goal_status(), handle.get_goal_status_text()))
+
+        self.nav_handles.append(self.navigator.send_goal(MoveBaseGoal(target_pose=pose), on_transition))
         self.sent_goal = goal
 
     def sphere_gain(self, cands):
@@ -546,18 +586,20 @@ class FrontierNode:
             self.candidates_pub.publish(_candidate_markers(
                 header, self.center(candidates[0]) if len(candidates[0]) else np.zeros((0, 3)), candidates[1], res))
         self.goal_pose = None
-        goal = self.selector.goal
+        goal = HOME if self.state == ExplorationState.RETURNING else self.selector.goal
         if goal is None:
             self.navigate(None, None)
             if self.published_goal is not None:
                 self.goal_marker_pub.publish(Marker(header=header, ns="frontier_goal", id=0, action=Marker.DELETE))
                 self.published_goal = None
             return
-        c = self.center(goal)[0]
-        yaw = evaluation.facing_yaw(self.tracker.frontiers.get(goal, 0), frontier.OFFSETS)
+        if goal == HOME:
+            c, q = self.home
+        else:
+            c = self.center(goal)[0]
+            q = conversions.yaw_quaternion(evaluation.facing_yaw(self.tracker.frontiers.get(goal, 0), frontier.OFFSETS))
         pose = PoseStamped(header=header)
         pose.pose.position = Point(*c)
-        q = conversions.yaw_quaternion(yaw)
         pose.pose.orientation.x, pose.pose.orientation.y, pose.pose.orientation.z, pose.pose.orientation.w = q
         self.goal_pose = pose
         self.navigate(goal, pose)
@@ -575,7 +617,9 @@ class FrontierNode:
 
 
 _STATE_NAMES = {ExplorationState.WAITING_FOR_MAP: "waiting for the map", ExplorationState.EXPLORING: "exploring",
-                ExplorationState.PAUSED: "paused", ExplorationState.COMPLETE: "exploration complete"}
+                ExplorationState.PAUSED: "paused", ExplorationState.RETURNING: "returning to the start",
+                ExplorationState.COMPLETE: "exploration complete"}
+HOME = "home"  # the goal while returning to the start, beside the frontier cells' codes
 
 
 class Persistent:

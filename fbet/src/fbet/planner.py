@@ -149,30 +149,59 @@ class Planner:
         which a level camera sees goal: horizontally view_min..view_max (m) away, within half_vfov
         (rad) of the horizon, and looking into the goal's unknown neighbours if any such view is
         reachable. Without such a cell, to the reachable cell nearest the goal if it is
-        within `tolerance` (m); else None (unreachable).
+        within `tolerance` (m); else None (unreachable)."""
+        goal = np.asarray(goal, dtype=float)
 
-        The search starts in a box around start and goal and doubles its margin while it finds
-        no view, up to the whole map: most paths are short, and the cost grows with the box."""
+        def views(centers, reachable):
+            offset = goal - centers
+            horizontal = np.hypot(offset[:, 0], offset[:, 1])
+            ok = reachable & (horizontal >= view_min) & (horizontal <= view_max) & \
+                (np.abs(offset[:, 2]) <= horizontal * np.tan(half_vfov))
+            ok[ok] = self.sees(centers[ok], goal)
+            # Rather a view that looks through the goal into the unknown beside it: seen from the
+            # side, a frontier cell hides the unknown cell behind it and stays a frontier.
+            facing = ok & (offset[:, :2] @ self.map.unknown_direction(goal) >= 0.5 * horizontal)
+            return facing if facing.any() else ok
+
+        return self._plan(start, goal, views, view_max + 1.0, tolerance)
+
+    def plan_to(self, start, point, tolerance):
+        """Waypoints (N x 3, m) from start to point itself (the planning cell it lies in, then the
+        point), or, if that cell cannot be reached, to the reachable cell nearest it if it is
+        within `tolerance` (m); else None."""
+        point = np.asarray(point, dtype=float)
+        reach = 0.5 * np.sqrt(3.0) * self.resolution  # the planning cell that holds the point
+        path = self._plan(start, point, lambda centers, reachable: reachable & (
+            np.linalg.norm(point - centers, axis=1) <= reach), 1.0, tolerance)
+        if path is None or np.linalg.norm(path[-1] - point) > reach:
+            return path
+        return np.vstack([path, point])
+
+    def _plan(self, start, goal, targets, margin_m, tolerance):
+        """The shortest path from start to a cell that targets(centers, reachable) accepts. The
+        search starts in a box around start and goal (margin_m around them) and doubles its margin
+        while it finds no target, up to the whole map: most paths are short, and the cost grows
+        with the box."""
         shape = np.array(self.grid_shape())
         origin = self.map.center(np.zeros(3)) - 0.5 * self.map.resolution  # corner of the grid
         start_idx = np.floor((np.asarray(start) - origin) / self.resolution).astype(int)
         if np.any(start_idx < 0) or np.any(start_idx >= shape):
             return None
-        goal_idx = np.clip(np.floor((np.asarray(goal) - origin) / self.resolution).astype(int), 0, shape - 1)
-        margin = int(np.ceil((view_max + 1.0) / self.resolution))
+        goal_idx = np.clip(np.floor((goal - origin) / self.resolution).astype(int), 0, shape - 1)
+        margin = int(np.ceil(margin_m / self.resolution))
         while True:
             lo = np.maximum(np.minimum(start_idx, goal_idx) - margin, 0)
             hi = np.minimum(np.maximum(start_idx, goal_idx) + margin + 1, shape)
             whole = bool(np.all(lo == 0) and np.all(hi == shape))
-            path = self.search(lo, hi, start_idx - lo, origin + lo * self.resolution, goal, view_min, view_max,
-                               half_vfov, tolerance if whole else None)
+            path = self.search(lo, hi, start_idx - lo, origin + lo * self.resolution, goal, targets,
+                               tolerance if whole else None)
             if path is not None or whole:
                 return path
             margin *= 2
 
-    def search(self, lo, hi, start_idx, origin, goal, view_min, view_max, half_vfov, tolerance):
-        """plan() in the window [lo, hi) whose corner is at origin (m); start_idx is relative to
-        it. With tolerance None, no fallback: None unless a view is found."""
+    def search(self, lo, hi, start_idx, origin, goal, targets, tolerance):
+        """_plan() in the window [lo, hi) whose corner is at origin (m); start_idx is relative to
+        it. With tolerance None, no fallback: None unless a target is found."""
         safe = self.safe_cells(lo, hi)
         safe[tuple(start_idx)] = True  # wherever the MAV is, it can leave
         flat = np.flatnonzero(safe)
@@ -194,22 +223,13 @@ class Planner:
         source = int(index_of[np.ravel_multi_index(start_idx, safe.shape)])
         dist, pred = dijkstra(graph, directed=False, indices=source, return_predecessors=True)
         centers = origin + (coords + 0.5) * self.resolution
-        offset = np.asarray(goal) - centers
-        horizontal = np.hypot(offset[:, 0], offset[:, 1])
-        views = np.isfinite(dist) & (horizontal >= view_min) & (horizontal <= view_max) & \
-            (np.abs(offset[:, 2]) <= horizontal * np.tan(half_vfov))
-        views[views] = self.sees(centers[views], np.asarray(goal, dtype=float))
-        # Rather a view that looks through the goal into the unknown beside it: seen from the side,
-        # a frontier cell hides the unknown cell behind it and stays a frontier.
-        facing = views & (offset[:, :2] @ self.map.unknown_direction(goal) >= 0.5 * horizontal)
-        if facing.any():
-            views = facing
+        views = targets(centers, np.isfinite(dist))
         if views.any():
             best = int(np.argmin(np.where(views, dist, np.inf)))
         elif tolerance is None:
             return None
         else:
-            to_goal = np.where(np.isfinite(dist), np.linalg.norm(offset, axis=1), np.inf)
+            to_goal = np.where(np.isfinite(dist), np.linalg.norm(goal - centers, axis=1), np.inf)
             best = int(np.argmin(to_goal))
             if to_goal[best] > tolerance:
                 return None

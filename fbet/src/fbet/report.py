@@ -34,8 +34,8 @@ def tenths(per_stage):
 def write(output_dir, run):
     """Writes coverage.csv, report.json, coverage.png and summary.txt; returns the summary text.
 
-    run: dict with world, strategy, times, coverage, trajectory (x, y, z, yaw per time), path_length_m, goals, stop_reason,
-    collisions, stages {node: {stage: [ms]}}, peak_memory_mib {node: MiB}, map_file, wall_s."""
+    run: dict with world, strategy, interface, times, coverage, trajectory (x, y, z, yaw per time), path_length_m,
+    goals (goal changes), goal_switches (changes by more than 1 m), stop_reason, collisions, stages {node: {stage: [ms]}}, peak_memory_mib {node: MiB}, map_file, wall_s."""
     os.makedirs(output_dir, exist_ok=True)
     times, coverage = np.asarray(run["times"]), np.asarray(run["coverage"])
     poses = np.asarray(run["trajectory"], dtype=float).reshape(-1, 4)
@@ -44,7 +44,8 @@ def write(output_dir, run):
     milestones = {"%d%%" % round(100 * lv): time_to(times, coverage, lv) for lv in (0.90, 0.95, 0.99)}
     stages = {node: {name: stage_stats(v) for name, v in per.items()} for node, per in run["stages"].items()}
     per_update = {node: tenths(per) for node, per in run["stages"].items()}
-    summary = {k: run[k] for k in ("world", "strategy", "path_length_m", "goals", "stop_reason", "collisions",
+    summary = {k: run[k] for k in ("world", "strategy", "interface", "path_length_m", "goals", "goal_switches",
+                                   "stop_reason", "collisions",
                                    "peak_memory_mib", "map_file", "wall_s", "resolution", "camera")}
     summary.update(sim_time_s=float(times[-1]) if len(times) else 0.0,
                    final_coverage=float(coverage[-1]) if len(coverage) else 0.0,
@@ -57,8 +58,8 @@ def write(output_dir, run):
                  run["stop_reason"], summary["sim_time_s"], run["wall_s"]),
              "  coverage           %.1f %% of the world's free cells" % (100 * summary["final_coverage"]),
              "  time to 90/95/99 %% %s" % " / ".join("-" if t is None else "%.1f s" % t for t in milestones.values()),
-             "  path length        %.1f m, %d goals, %d collisions" % (run["path_length_m"], run["goals"],
-                                                                     run["collisions"])]
+             "  path length        %.1f m, %d goals (%d moves of more than 1 m), %d collisions" % (
+                 run["path_length_m"], run["goals"], run["goal_switches"], run["collisions"])]
     for node, per in stages.items():
         parts = ["%s %s/%s" % (name, _ms(s["median"]), _ms(s["p95"])) for name, s in per.items()]
         lines.append("  %-18s %s (ms, median/p95); peak memory %.1f MiB" % (

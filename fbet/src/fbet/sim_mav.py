@@ -1,21 +1,26 @@
 """sim_mav: a holonomic MAV with yaw that carries the simulated RGB-D camera, flies to
 fbet_frontier's goals through the space the map knows to be free, and writes the exploration
-report. In simulated time it advances only after fbet_server and fbet_frontier have processed the
-last frame, so a world and seed give the same run on any machine."""
+report. The goals come as a move_base_msgs/MoveBase action that it serves (interface "action",
+as a robot's navigation stack would), or on fbet_frontier's ~goal topic (interface "topic"). In
+simulated time it advances only after fbet_server and fbet_frontier have processed the last
+frame, so a world and seed give the same run on any machine."""
 import math
 import os
 import threading
 import time
 import xmlrpc.client
 
+import actionlib
 import numpy as np
 import rosgraph
 import rosnode
 import rospy
-from fbet.msg import FrontierStats, MapUpdate
+from actionlib_msgs.msg import GoalStatus
+from fbet.msg import ExplorationState, FrontierStats, MapUpdate
 from fbet.srv import BlacklistRegion, GetChanges, SaveMap
 from geometry_msgs.msg import Point, PoseStamped
-from std_msgs.msg import Bool, ColorRGBA, Header
+from move_base_msgs.msg import MoveBaseAction
+from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker
 
 from fbet import camera, conversions, planner, report, world as world_mod
@@ -30,8 +35,11 @@ def load_params(get=rospy.get_param):
         ("goal_tolerance_m", 1.0), ("replan_distance_m", 0.5), ("no_goal_timeout_s", 10.0),
         ("blacklist_radius_m", 0.5), ("view_dwell_s", 1.0), ("view_min_m", 0.8), ("view_max_m", 2.0),
         ("plan_resolution", 0.1), ("output_dir", "fbet_output"),
-        ("strategy", "fbet"), ("map_frame", "map"), ("base_frame", "base_link"),
+        ("strategy", "fbet"), ("interface", "action"), ("move_base_action", "move_base"),
+        ("map_frame", "map"), ("base_frame", "base_link"),
         ("optical_frame", "camera_depth_optical_frame"), ("server", "fbet_server"), ("frontier", "fbet_frontier"))}
+    if p["interface"] not in ("action", "topic"):
+        raise ValueError("~interface must be action or topic, not %r" % p["interface"])
     p["clearance_margin_m"] = float(p["clearance_margin_m"])
     if p["clearance_margin_m"] < 0.0:
         raise ValueError("~clearance_margin_m must be >= 0")
@@ -52,6 +60,84 @@ class Latest:
         self.msg = msg
 
 
+class NavigationServer:
+    """The MoveBase action as sim_mav serves it: one goal at a time; a new goal preempts the one
+    before, a cancel stops it, and the flight ends it (succeeded, or aborted with the reason).
+    actionlib calls back with its own lock held, so the callbacks only queue; the main loop
+    takes the queue and answers."""
+
+    def __init__(self, name, frame):
+        self.frame, self.cond, self.inbox = frame, threading.Condition(), []
+        self.active, self.received = None, 0
+        self.server = actionlib.ActionServer(name, MoveBaseAction, self.on_event, self.on_event, auto_start=False)
+        self.server.start()
+
+    def on_event(self, handle):
+        with self.cond:
+            self.inbox.append(handle)
+            self.cond.notify_all()
+
+    def connected(self):
+        """Whether a client listens to the goals' status and results and sends goals."""
+        s = self.server
+        return min(s.status_pub.get_num_connections(), s.result_pub.get_num_connections(),
+                   s.goal_sub.get_num_connections()) > 0
+
+    def take(self):
+        """Answers what came: accepts a new goal (preempting the active one), or cancels."""
+        with self.cond:
+            handles, self.inbox = self.inbox, []
+        for handle in handles:
+            status = handle.get_goal_status().status
+            if status == GoalStatus.PENDING:
+                pose = handle.get_goal().target_pose
+                if self.active is not None:
+                    self.active.set_canceled(text="preempted by a new goal")
+                    self.active = None
+                if pose.header.frame_id.lstrip("/") != self.frame:
+                    handle.set_rejected(text="the goal is in frame '%s', not '%s'" % (pose.header.frame_id, self.frame))
+                    continue
+                handle.set_accepted()
+                self.active, self.received = handle, self.received + 1
+            elif status in (GoalStatus.PREEMPTING, GoalStatus.RECALLING):
+                handle.set_canceled(text="cancelled")
+                if handle == self.active:
+                    self.active = None
+
+    def goal(self):
+        """(position, yaw) of the active goal, or None."""
+        if self.active is None:
+            return None
+        pose = self.active.get_goal().target_pose.pose
+        q = pose.orientation
+        return np.array([pose.position.x, pose.position.y, pose.position.z]), \
+            math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+
+    def wait_for(self, position, timeout_s):
+        """Until the active goal is at position (None: no active goal) or timeout_s (wall time)
+        passed; whether it is."""
+        deadline = time.monotonic() + timeout_s
+        while True:
+            self.take()
+            goal = self.goal()
+            if (goal is None) if position is None else (goal is not None and np.allclose(goal[0], position, atol=1e-5)):
+                return True
+            with self.cond:
+                left = deadline - time.monotonic()
+                if left <= 0.0:
+                    return False
+                if not self.inbox:
+                    self.cond.wait(left)
+
+    def finish(self, succeeded, text=""):
+        if self.active is not None:
+            if succeeded:
+                self.active.set_succeeded(text=text)
+            else:
+                self.active.set_aborted(text=text)
+            self.active = None
+
+
 class SimMav:
     def __init__(self, p):
         self.p = p
@@ -61,10 +147,12 @@ class SimMav:
                                          noise_stddev=p["noise_stddev"], seed=p["seed"])
         self.out = FramePublisher(p["map_frame"])
         srv, front = p["server"].rstrip("/") + "/", p["frontier"].rstrip("/") + "/"
-        self.goal, self.complete = Latest(), Latest()
+        self.goal, self.state = Latest(), Latest()  # the goal on ~goal (topic interface); fbet_frontier's state
         if not self.out.lockstep:  # in lockstep, each frame's FrontierStats carries its decision
-            rospy.Subscriber(front + "goal", PoseStamped, self.goal, queue_size=1)
-            rospy.Subscriber(front + "exploration_complete", Bool, self.complete, queue_size=1)
+            if p["interface"] == "topic":
+                rospy.Subscriber(front + "goal", PoseStamped, self.goal, queue_size=1)
+            rospy.Subscriber(front + "state", ExplorationState, lambda m: self.state(m.state), queue_size=1)
+        self.nav = NavigationServer(p["move_base_action"], p["map_frame"]) if p["interface"] == "action" else None
         self.stats_cond = threading.Condition()
         self.frontier_stats, self.server_ms = {}, []
         self.stats_received, self.stats_seen = 0, 0
@@ -72,17 +160,18 @@ class SimMav:
         rospy.Subscriber(srv + "map_updates", MapUpdate, lambda m: self.server_ms.append(m.insert_ms), queue_size=50)
         for name in ("get_changes", "save_map"):
             rospy.wait_for_service(srv + name, 60.0)
-        rospy.wait_for_service(front + "blacklist", 60.0)
         self.changes_service, self.get_changes = srv + "get_changes", None
         self.save_map = rospy.ServiceProxy(srv + "save_map", SaveMap)
-        self.blacklist = rospy.ServiceProxy(front + "blacklist", BlacklistRegion)
+        if self.nav is None:  # with the action, failures go back as its results
+            rospy.wait_for_service(front + "blacklist", 60.0)
+            self.blacklist = rospy.ServiceProxy(front + "blacklist", BlacklistRegion)
         self.frontier_alive = True
         self.path_pub = rospy.Publisher("~path", Marker, queue_size=1, latch=True)
         self.local = None
         self.pose = np.array(self.world.start, dtype=float)  # x, y, z, yaw
         if self.bubble_m(self.pose[:3]) < p["radius"]:
             raise ValueError("the world's start is within ~radius of a box")
-        self.path, self.planned_goal, self.arrived = None, None, None
+        self.path, self.planned_goal, self.arrived = None, None, None  # planned_goal: (position, to_point)
         self.stage_ms = {"render": [], "plan": []}
         self.stages_frontier = {k: [] for k in ("fetch", "frontier", "clustering", "evaluation", "publish")}
 
@@ -105,10 +194,11 @@ class SimMav:
         while not rospy.is_shutdown() and time.monotonic() < deadline:
             _, subscribers, _ = master.getSystemState()
             if node in next((nodes for t, nodes in subscribers if t == topic), []) and \
-                    self.stats_sub.get_num_connections():
+                    self.stats_sub.get_num_connections() and (self.nav is None or self.nav.connected()):
                 return
             time.sleep(0.05)  # wall time: the simulated clock stands still
-        rospy.logwarn("sim_mav: %s does not listen to %s: going on without waiting" % (node, topic))
+        rospy.logwarn("sim_mav: %s does not listen to %s%s: going on without waiting" % (
+            node, topic, "" if self.nav is None else " or to the %s action" % self.p["move_base_action"]))
 
     def wait_for_frontier(self, stamp):
         """Lockstep with fbet_frontier too (its goal for this frame comes before its stats), while it
@@ -126,11 +216,18 @@ class SimMav:
             rospy.logwarn("sim_mav: no answer from fbet_frontier for the frame at t = %.2f" % stamp.to_sec())
         self.frontier_alive = msg is not None or answered
         if msg is not None:
-            # This frame's decision, rather than whatever came last on the goal topics.
+            # This frame's decision, rather than whatever came last on the goal and state topics.
             self.goal.msg = PoseStamped(header=msg.header, pose=msg.goal) if msg.has_goal else self.goal.msg
-            self.complete.msg = Bool(msg.complete)
+            self.state(msg.state)
             for name in self.stages_frontier:
                 self.stages_frontier[name].append(getattr(msg, name + "_ms"))
+            # The action's goal (or cancel) travels beside the stats: wait for it to match them.
+            if self.nav is not None:
+                position = np.array([msg.goal.position.x, msg.goal.position.y, msg.goal.position.z]) \
+                    if msg.has_goal else None
+                if not self.nav.wait_for(position, 1.0):
+                    rospy.logwarn("sim_mav: the %s action's goal does not match fbet_frontier's decision for the frame "
+                                  "at t = %.2f: the run may not repeat" % (self.p["move_base_action"], stamp.to_sec()))
 
     def run(self):
         p, world = self.p, self.world
@@ -142,7 +239,7 @@ class SimMav:
         self.wait_for_frontier_node()
         rate = None if self.out.lockstep else rospy.Rate(p["rate_hz"])
         times, coverage, trajectory = [], [], []
-        path_length, collisions, goals, last_goal = 0.0, 0, 0, None
+        path_length, collisions, goals, switches, last_goal = 0.0, 0, 0, 0, None
         wall_start = time.time()
         stop_reason = "shutdown"
         for i in range(int(p["time_limit_s"] * p["rate_hz"]) + 1):
@@ -184,34 +281,29 @@ class SimMav:
             if i % int(max(1, 5 * p["rate_hz"])) == 0:
                 rospy.loginfo("t = %6.1f s  coverage %5.1f %%  at (%.2f, %.2f, %.2f)  goals %3d  goal %s", t,
                               100 * coverage[-1], self.pose[0], self.pose[1], self.pose[2], goals,
-                              "-" if self.goal.msg is None else "(%.2f, %.2f, %.2f)" % (
-                                  self.goal.msg.pose.position.x, self.goal.msg.pose.position.y,
-                                  self.goal.msg.pose.position.z))
-            if self.complete.msg is not None and self.complete.msg.data:
+                              "-" if last_goal is None else "(%.2f, %.2f, %.2f)" % tuple(last_goal))
+            if self.state.msg == ExplorationState.COMPLETE:
                 stop_reason = "exploration complete"
                 break
-            goal = self.goal.msg
-            if goal is not None:
-                g = np.array([goal.pose.position.x, goal.pose.position.y, goal.pose.position.z])
-                if last_goal is None or np.linalg.norm(g - last_goal) > 1e-6:
-                    goals += 1
-                    last_goal = g
-            if goal is None or (stamp - goal.header.stamp).to_sec() > p["no_goal_timeout_s"]:
+            target = self.target(stamp)
+            if target is not None and (last_goal is None or np.linalg.norm(target[0] - last_goal) > 1e-6):
+                goals += 1
+                switches += int(last_goal is not None and np.linalg.norm(target[0] - last_goal) > 1.0)
+                last_goal = target[0]
+            if target is None:
                 # No goal yet, or goals stopped coming: hold position, turning in place to look around.
-                if goal is not None:
-                    rospy.logwarn_throttle(10.0, "sim_mav: no goal for %.0f s: holding position" % (
-                        (stamp - goal.header.stamp).to_sec()))
                 self.path = None
                 self.pose[3] += p["yaw_rate"] * dt
             else:
-                moved, collided = self.step(last_goal, t, dt)
+                moved, collided = self.step(target, t, dt)
                 path_length += moved
                 collisions += collided
             if rate is not None:
                 rate.sleep()
         else:
             stop_reason = "time limit"
-        self.finish(times, coverage, trajectory, path_length, goals, stop_reason, collisions, time.time() - wall_start)
+        self.finish(times, coverage, trajectory, path_length, goals, switches, stop_reason, collisions,
+                    time.time() - wall_start)
 
     def bubble_m(self, position):
         """Radius of the free bubble assumed around the MAV on a new map: min_range + radius +
@@ -234,20 +326,45 @@ class SimMav:
             self.get_changes = None
             return None
 
-    def step(self, goal, t, dt):
-        """Flies one time step towards a view of goal; returns (distance moved, 1 if a collision was
-        stopped)."""
+    def target(self, stamp):
+        """What to fly to: (position, yaw, to_point) of the goal, to_point when fbet_frontier
+        returns to the start (the pose itself, not a view of a frontier); None without a goal."""
+        to_point = self.state.msg == ExplorationState.RETURNING
+        if self.nav is not None:
+            if not self.out.lockstep:
+                self.nav.take()
+            goal = self.nav.goal()
+            return None if goal is None else (goal[0], goal[1], to_point)
+        goal = self.goal.msg
+        if goal is None:
+            return None
+        age = (stamp - goal.header.stamp).to_sec()
+        if age > self.p["no_goal_timeout_s"]:
+            rospy.logwarn_throttle(10.0, "sim_mav: no goal for %.0f s: holding position" % age)
+            return None
+        q = goal.pose.orientation
+        return np.array([goal.pose.position.x, goal.pose.position.y, goal.pose.position.z]), \
+            math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z)), to_point
+
+    def step(self, target, t, dt):
+        """Flies one time step towards a view of the goal, or to the goal itself (to_point);
+        returns (distance moved, 1 if a collision was stopped)."""
         p = self.p
-        if self.path is None or np.linalg.norm(goal - self.planned_goal) > p["replan_distance_m"]:
+        goal, goal_yaw, to_point = target
+        if self.path is None or self.planned_goal[1] != to_point or \
+                np.linalg.norm(goal - self.planned_goal[0]) > p["replan_distance_m"]:
             self.arrived = None
             start = time.perf_counter()
-            # A view of the goal within the camera's depth range and (with a margin) its vertical field.
-            self.path = self.planner.plan(self.pose[:3], goal, p["view_min_m"], p["view_max_m"],
-                                          math.radians(p["vfov_deg"]) / 2.0 * 0.8, p["goal_tolerance_m"])
+            if to_point:
+                self.path = self.planner.plan_to(self.pose[:3], goal, p["goal_tolerance_m"])
+            else:
+                # A view of the goal within the camera's depth range and (with a margin) its vertical field.
+                self.path = self.planner.plan(self.pose[:3], goal, p["view_min_m"], p["view_max_m"],
+                                              math.radians(p["vfov_deg"]) / 2.0 * 0.8, p["goal_tolerance_m"])
             self.stage_ms["plan"].append(1e3 * (time.perf_counter() - start))
-            self.planned_goal = goal
+            self.planned_goal = goal, to_point
             if self.path is None:
-                self.report_unreachable(goal, "no path to a view of", p["blacklist_radius_m"])
+                self.unreachable(goal, "no path to the start at" if to_point else "no path to a view of", to_point)
                 return 0.0, 0
             self.path = self.path[1:] if len(self.path) > 1 else self.path
             self.publish_path()
@@ -260,24 +377,33 @@ class SimMav:
                 self.path = self.path[1:]
             else:
                 position, budget = position + step * (budget / d), 0.0
-        # Face the way it flies (the camera sees where it goes), and the goal once there.
+        # Face the way it flies (the camera sees where it goes), and the goal (or the goal's yaw)
+        # once there.
         heading = position - self.pose[:3]
         to_goal = goal - position
         arriving = len(self.path) == 0 or np.linalg.norm(self.path[-1] - position) < 0.5
-        target_yaw = math.atan2(to_goal[1], to_goal[0]) if arriving or np.hypot(heading[0], heading[1]) < 1e-6 \
-            else math.atan2(heading[1], heading[0])
+        if to_point and len(self.path) == 0:
+            target_yaw = goal_yaw
+        elif arriving or np.hypot(heading[0], heading[1]) < 1e-6:
+            target_yaw = math.atan2(to_goal[1], to_goal[0])
+        else:
+            target_yaw = math.atan2(heading[1], heading[0])
         turn = math.atan2(math.sin(target_yaw - self.pose[3]), math.cos(target_yaw - self.pose[3]))
         self.pose[3] += float(np.clip(turn, -p["yaw_rate"] * dt, p["yaw_rate"] * dt))
         if not len(self.path) and abs(turn) < 0.1:
-            # At the view, facing the goal: it should vanish from the frontiers; if it stays, the
-            # camera cannot see it from here.
-            self.arrived = t if self.arrived is None else self.arrived
-            if t - self.arrived > p["view_dwell_s"]:
-                self.report_unreachable(goal, "cannot see", p["blacklist_radius_m"])
-                self.path, self.arrived = None, None
+            if to_point:
+                if self.nav is not None:  # on the topic, fbet_frontier sees the MAV there
+                    self.nav.finish(True, "at the goal")
+            else:
+                # At the view, facing the goal: it should vanish from the frontiers; if it stays,
+                # the camera cannot see it from here.
+                self.arrived = t if self.arrived is None else self.arrived
+                if t - self.arrived > p["view_dwell_s"]:
+                    self.unreachable(goal, "cannot see", to_point)
+                    self.path, self.arrived = None, None
         if self.world.collides(position, p["radius"]) or not self.world.inside_bounds(position):
             rospy.logerr("sim_mav: collision at (%.2f, %.2f, %.2f): the step is refused", *position)
-            self.report_unreachable(goal, "collided on the way to", p["blacklist_radius_m"])
+            self.unreachable(goal, "collided on the way to", to_point)
             self.path = None
             return 0.0, 1
         moved = float(np.linalg.norm(position - self.pose[:3]))
@@ -292,14 +418,24 @@ class SimMav:
         m.points = [Point(*q) for q in np.vstack([self.pose[:3], self.path]).tolist()]
         self.path_pub.publish(m)
 
-    def report_unreachable(self, goal, why, radius):
-        rospy.logwarn("sim_mav: %s (%.2f, %.2f, %.2f): blacklisting %.2f m around it", why, *goal, radius)
+    def unreachable(self, goal, why, to_point):
+        """A goal the MAV cannot reach or see: the action aborts it (fbet_frontier blacklists
+        it), or, on the topic interface, ~blacklist is called (not for the start)."""
+        what = "%s (%.2f, %.2f, %.2f)" % (why, goal[0], goal[1], goal[2])
+        if self.nav is not None:
+            rospy.logwarn("sim_mav: %s: aborting the goal" % what)
+            self.nav.finish(False, what)
+            return
+        if to_point:
+            rospy.logwarn_throttle(10.0, "sim_mav: %s" % what)
+            return
+        rospy.logwarn("sim_mav: %s: blacklisting %.2f m around it" % (what, self.p["blacklist_radius_m"]))
         try:
-            self.blacklist(center=Point(*goal), radius=radius)
+            self.blacklist(center=Point(*goal), radius=self.p["blacklist_radius_m"])
         except (rospy.ServiceException, rospy.ROSException) as e:
             rospy.logwarn("sim_mav: blacklist failed: %s" % e)
 
-    def finish(self, times, coverage, trajectory, path_length, goals, stop_reason, collisions, wall_s):
+    def finish(self, times, coverage, trajectory, path_length, goals, switches, stop_reason, collisions, wall_s):
         p = self.p
         output_dir = os.path.abspath(os.path.expanduser(p["output_dir"]))
         os.makedirs(output_dir, exist_ok=True)
@@ -309,9 +445,9 @@ class SimMav:
         except (rospy.ServiceException, rospy.ROSException):
             saved = False
         run = {"world": os.path.splitext(os.path.basename(world_mod.world_path(p["world"])))[0],
-               "strategy": p["strategy"], "times": times, "coverage": coverage, "trajectory": trajectory,
+               "strategy": p["strategy"], "interface": p["interface"], "times": times, "coverage": coverage, "trajectory": trajectory,
                "path_length_m": path_length,
-               "goals": goals, "stop_reason": stop_reason, "collisions": collisions, "wall_s": wall_s,
+               "goals": goals, "goal_switches": switches, "stop_reason": stop_reason, "collisions": collisions, "wall_s": wall_s,
                "map_file": map_file if saved else None, "resolution": self.local.resolution if self.local else None,
                "camera": "%d x %d at %.0f Hz" % (self.camera.width, self.camera.height, p["rate_hz"]),
                "stages": {"fbet_server": {"insert": self.server_ms}, "fbet_frontier": self.stages_frontier,

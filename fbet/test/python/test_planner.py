@@ -98,3 +98,23 @@ def test_the_view_looks_through_the_goal_into_the_unknown_beside_it():
     assert path is not None
     offset = goal[:2] - path[-1][:2]
     assert offset[0] >= 0.5 * np.linalg.norm(offset)
+
+
+def test_plan_to_ends_at_the_point_itself_and_goes_around_walls():
+    m, centers = room()
+    # A wall at x = 1.0 with a gap at y > 0.7: the way to the point must pass through it.
+    wall = centers[(np.abs(centers[:, 0] - 1.05) < 1e-6) & (centers[:, 1] < 0.7)]
+    m.apply(wall, np.full(len(wall), frontier.OCCUPIED, np.uint8), False)
+    path = planner.Planner(m, 0.1).plan_to([0.5, 0.3, 0.5], [1.63, 0.31, 0.47], 0.05)
+    assert path is not None
+    np.testing.assert_allclose(path[-1], [1.63, 0.31, 0.47])
+    crossing = path[np.abs(path[:, 0] - 1.05) < 0.06]
+    assert len(crossing) and np.all(crossing[:, 1] > 0.7)
+    assert np.all(np.linalg.norm(np.diff(path, axis=0), axis=1) <= np.sqrt(3) * RES + 1e-9)
+
+
+def test_plan_to_a_point_behind_a_closed_wall_is_none():
+    m, centers = room()
+    wall = centers[np.abs(centers[:, 0] - 1.05) < 1e-6]
+    m.apply(wall, np.full(len(wall), frontier.OCCUPIED, np.uint8), False)
+    assert planner.Planner(m, 0.1).plan_to([0.5, 0.3, 0.5], [1.6, 0.3, 0.5], 0.3) is None

@@ -9,8 +9,9 @@ from fbet import report
 def test_milestones_and_per_update_tenths(tmp_path):
     times = np.arange(100) * 0.1
     coverage = np.linspace(0.0, 0.96, 100)
-    run = {"world": "office", "strategy": "fbet", "times": times, "coverage": coverage,
-           "trajectory": np.zeros((100, 4)), "path_length_m": 3.0, "goals": 4, "stop_reason": "time limit",
+    run = {"world": "office", "strategy": "fbet", "interface": "action", "times": times, "coverage": coverage,
+           "trajectory": np.zeros((100, 4)), "path_length_m": 3.0, "goals": 4, "goal_switches": 2,
+           "stop_reason": "time limit",
            "collisions": 0, "wall_s": 2.0, "map_file": None, "resolution": 0.1, "camera": "160 x 120 at 10 Hz",
            # fbet_frontier: two stages per update, the updates getting dearer; sim_mav: plans now and then
            "stages": {"fbet_frontier": {"a": np.linspace(1.0, 2.0, 100), "b": np.ones(100)},
@@ -25,6 +26,8 @@ def test_milestones_and_per_update_tenths(tmp_path):
     assert tenth["last_tenth_ms"] == pytest.approx(1.0 + np.median(np.linspace(1.0, 2.0, 100)[-10:]))
     assert r["per_update"]["sim_mav"] is None
     assert "first tenth" in text
+    assert (r["goals"], r["goal_switches"], r["interface"]) == (4, 2, "action")
+    assert "4 goals (2 moves of more than 1 m)" in text
     assert (tmp_path / "coverage.png").stat().st_size > 0
     rows = np.loadtxt(tmp_path / "coverage.csv", delimiter=",", skiprows=1)
     assert rows.shape == (100, 6)

@@ -1,0 +1,164 @@
+"""family_benchmark: exploration over a family of generated worlds (and the built-in ones), per
+strategy, as distributions rather than single samples.
+
+Each world (fbet.worldgen, seeds --first-seed to --first-seed + --worlds - 1, plus --builtins) is
+explored with each strategy by explore_sim.launch with its defaults (lockstep, so a run depends
+only on the world, the strategy and the code), --jobs runs at a time, each on a ROS master of its
+own. A run whose report.json exists in --out is not run again. Printed: one row per world and
+strategy, then per strategy the distribution over the worlds (median, 80th percentile, worst) of
+the time to 95 % as a ratio to the nearest-frontier baseline's on the same world, final
+coverage, goal switches (moves of more than 1 m) per minute and collisions. A run that does not
+reach 95 % counts as the time limit there (a lower bound, marked ">"). The coverage over time
+(median and the 20-80 % band across the generated worlds) goes to family_coverage.png.
+"""
+import argparse
+import concurrent.futures
+import json
+import os
+import subprocess
+
+import numpy as np
+
+from fbet import worldgen, world as world_mod
+
+
+def run_one(job):
+    world_file, strategy, out, time_limit_s, port, extra = job
+    report = os.path.join(out, "report.json")
+    if not os.path.exists(report):
+        os.makedirs(out, exist_ok=True)
+        env = dict(os.environ, ROS_MASTER_URI="http://localhost:%d" % port)
+        with open(os.path.join(out, "roslaunch.log"), "w") as log:
+            subprocess.run(["roslaunch", "-p", str(port), "fbet", "explore_sim.launch", "world_file:=" + world_file,
+                            "strategy:=" + strategy, "time_limit_s:=%g" % time_limit_s, "output_dir:=" + out] + extra,
+                           stdout=log, stderr=subprocess.STDOUT, env=env, check=False)
+    if not os.path.exists(report):
+        return None
+    with open(report) as f:
+        r = json.load(f)
+    rows = np.loadtxt(os.path.join(out, "coverage.csv"), delimiter=",", skiprows=1, ndmin=2)
+    r["curve"] = rows[:, :2]
+    return r
+
+
+def worlds(args):
+    """(name, world file) of every world of the family, generated worlds written to --out."""
+    os.makedirs(os.path.join(args.out, "worlds"), exist_ok=True)
+    out = []
+    for seed in range(args.first_seed, args.first_seed + args.worlds):
+        path = os.path.join(args.out, "worlds", "gen%03d.yaml" % seed)
+        worldgen.write(path, worldgen.generate(seed))
+        out.append(("gen%03d" % seed, path))
+    out += [(name, world_mod.world_path(name)) for name in args.builtins]
+    return out
+
+
+def t95(r, limit):
+    """(time to 95 %, reached): the time limit, not reached, if the run stopped short."""
+    t = r["time_to"]["95%"]
+    return (t, True) if t is not None else (limit, False)
+
+
+def distribution(values):
+    v = np.asarray(values, dtype=float)
+    return np.median(v), np.percentile(v, 80), v.max()
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--out", default="fbet_family")
+    parser.add_argument("--worlds", type=int, default=20, help="generated worlds")
+    parser.add_argument("--first-seed", type=int, default=0)
+    parser.add_argument("--builtins", nargs="*", default=["office", "meeting_room", "small_room"])
+    parser.add_argument("--strategies", nargs="+", default=["fbet", "nearest", "gain"])
+    parser.add_argument("--time-limit-s", type=float, default=1500.0)
+    parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--port", type=int, default=11500, help="first ROS master port")
+    parser.add_argument("extra", nargs="*", help="more explore_sim.launch arguments (name:=value)")
+    args = parser.parse_args()
+    if "nearest" not in args.strategies:
+        parser.error("the ratios are to nearest: --strategies must include it")
+    family = worlds(args)
+    jobs = [(path, strategy, os.path.join(args.out, "%s_%s" % (name, strategy)), args.time_limit_s,
+             args.port + i, args.extra) for i, ((name, path), strategy) in
+            enumerate((w, s) for w in family for s in args.strategies)]
+    with concurrent.futures.ThreadPoolExecutor(args.jobs) as pool:
+        results = list(pool.map(run_one, jobs))
+    runs = {(name, s): r for ((name, _), s), r in zip(((w, s) for w in family for s in args.strategies), results)}
+    print(table(family, args, runs))
+
+
+def table(family, args, runs):
+    lines = ["| world | strategy | coverage | to 95 % | / nearest | path | goals | switches/min | collisions |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    ratios = {s: [] for s in args.strategies}
+    per = {s: {"coverage": [], "switches": [], "collisions": [], "curves": []} for s in args.strategies}
+    failed = []
+    for name, _ in family:
+        base = runs.get((name, "nearest"))
+        for s in args.strategies:
+            r = runs.get((name, s))
+            if r is None:
+                failed.append("%s/%s" % (name, s))
+                continue
+            t, reached = t95(r, args.time_limit_s)
+            ratio = ""
+            if base is not None:
+                tb, reached_b = t95(base, args.time_limit_s)
+                ratio = "%.2f" % (t / tb) if reached and reached_b else ("> %.2f" % (t / tb) if reached_b else "?")
+                if reached or reached_b:
+                    ratios[s].append(t / tb)
+            minutes = max(r["sim_time_s"], 1e-9) / 60.0
+            per[s]["coverage"].append(r["final_coverage"])
+            per[s]["switches"].append(r["goal_switches"] / minutes)
+            per[s]["collisions"].append(r["collisions"])
+            if name.startswith("gen"):
+                per[s]["curves"].append(r["curve"])
+            lines.append("| %s | %s | %.1f %% | %s%.0f s | %s | %.0f m | %d | %.1f | %d |" % (
+                name, s, 100 * r["final_coverage"], "" if reached else "> ", t, ratio, r["path_length_m"], r["goals"],
+                r["goal_switches"] / minutes, r["collisions"]))
+    lines += ["", "Over %d worlds (time to 95 %% as a ratio to nearest on the same world: median / 80th "
+              "percentile / worst):" % len(family), ""]
+    lines += ["| strategy | t95 / nearest | final coverage (median / worst) | switches per minute (median) | "
+              "collisions (total) |", "| --- | --- | --- | --- | --- |"]
+    for s in args.strategies:
+        if not per[s]["coverage"]:
+            continue
+        d = distribution(ratios[s]) if ratios[s] else (float("nan"),) * 3
+        lines.append("| %s | %.2f / %.2f / %.2f | %.1f %% / %.1f %% | %.1f | %d |" % (
+            s, d[0], d[1], d[2], 100 * np.median(per[s]["coverage"]), 100 * min(per[s]["coverage"]),
+            np.median(per[s]["switches"]), sum(per[s]["collisions"])))
+    if failed:
+        lines += ["", "runs without a report: %s" % ", ".join(failed)]
+    plot(os.path.join(args.out, "family_coverage.png"), {s: per[s]["curves"] for s in args.strategies},
+         args.time_limit_s)
+    text = "\n".join(lines)
+    with open(os.path.join(args.out, "family.md"), "w") as f:
+        f.write(text + "\n")
+    return text
+
+
+def plot(path, curves, limit):
+    """Median coverage over time and its 20-80 % band across worlds, per strategy."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    grid = np.linspace(0.0, limit, 301)
+    fig, ax = plt.subplots(figsize=(7, 4), dpi=100)
+    for s, runs in curves.items():
+        if not runs:
+            continue
+        # A run that ended (complete) keeps its last coverage.
+        c = np.array([np.interp(grid, r[:, 0], r[:, 1]) for r in runs])
+        line, = ax.plot(grid, 100 * np.median(c, axis=0), label="%s (%d worlds)" % (s, len(runs)))
+        ax.fill_between(grid, 100 * np.percentile(c, 20, axis=0), 100 * np.percentile(c, 80, axis=0),
+                        color=line.get_color(), alpha=0.2)
+    ax.set_xlabel("simulated time (s)")
+    ax.set_ylabel("coverage of free space (%)")
+    ax.set_ylim(0, 100)
+    ax.set_title("generated worlds: median and 20-80 % band")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="lower right")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
