@@ -12,7 +12,7 @@ set +u
 source "$repo/ws/devel/setup.bash"
 set -u
 for world in ${worlds[@]}; do
-  for strategy in fbet nearest gain; do
+  for strategy in fbet paper nearest gain; do
     for interface in ${FBET_INTERFACES:-action}; do
       dir="$out/${world}_${strategy}_${interface}"
       mkdir -p "$dir"

@@ -4,7 +4,7 @@
 <launch>
   <arg name="world" default="office" doc="office, meeting_room, floor or small_room"/>
   <arg name="world_file" default="$(find fbet)/worlds/$(arg world).yaml" doc="or any world file"/>
-  <arg name="strategy" default="fbet" doc="fbet (Eq. 1, depth-first), nearest or gain"/>
+  <arg name="strategy" default="fbet" doc="fbet (Eq. 1, depth-first), paper (as published), nearest or gain"/>
   <arg name="interface" default="action" doc="action: fbet_frontier sends its goals as the move_base action that sim_mav serves; topic: sim_mav follows ~goal and calls ~blacklist"/>
   <arg name="autostart" default="true" doc="false: fbet_frontier starts paused, until ~resume"/>
   <arg name="return_home" default="false" doc="fly back to the start once exploration is complete"/>
@@ -21,7 +21,7 @@
   <arg name="yaw_rate" default="0.75" doc="rad/s"/>
   <arg name="radius" default="0.2" doc="MAV radius, m"/>
   <arg name="plan_resolution" default="0.1" doc="cell of the MAV's planning grid, m (coarser plans faster in a large world)"/>
-  <arg name="sphere_radius_m" default="1.5" doc="R of Eq. (1), m"/>
+  <arg name="sphere_radius_m" default="$(eval max_range if strategy == 'paper' else 1.5)" doc="R of Eq. (1), m (paper: the sensor range, max_range)"/>
   <arg name="min_cluster_size" default="5" doc="smaller frontier clusters are ignored, cells"/>
   <arg name="realtime" default="false" doc="run in wall-clock time instead of lockstep simulated time"/>
   <arg name="output_dir" default="$(optenv PWD /tmp)/fbet_output" doc="where the report goes"/>

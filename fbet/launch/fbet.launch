@@ -7,7 +7,7 @@
   <arg name="robot_frame" default="base_link" doc="frame whose origin is P_O in Eq. (1)"/>
   <arg name="max_range" default="5.0" doc="sensor_model/max_range, m"/>
   <arg name="map_file" default="" doc=".bt map loaded at start"/>
-  <arg name="strategy" default="fbet" doc="fbet (Eq. 1, depth-first), nearest or gain"/>
+  <arg name="strategy" default="fbet" doc="fbet (Eq. 1, depth-first), paper (as published), nearest or gain"/>
   <arg name="sphere_radius_m" default="1.5" doc="R of Eq. (1), m"/>
   <arg name="bounds" default="" doc="exploration box [xmin, ymin, zmin, xmax, ymax, zmax], m; empty: none"/>
   <arg name="frontier" default="true" doc="start fbet_frontier"/>

@@ -35,10 +35,13 @@ def clusters(codes):
     return labels
 
 
-def candidates(codes, resolution, min_size=1):
+def candidates(codes, resolution, min_size=1, allowed=None):
     """One candidate per cluster of at least min_size cells: the member nearest the cluster's
     centroid (a cell of the cluster, unlike the centroid itself, which may lie off a curved
-    frontier). Returns (candidate codes, cluster sizes), largest clusters first."""
+    frontier). allowed (a bool per cell, None: all) says which cells may be candidates: the
+    clusters and their centroids are those of all the cells, the candidate is the allowed member
+    nearest the centroid, and a cluster without one has none. Returns (candidate codes, cluster
+    sizes), largest clusters first."""
     codes = np.asarray(codes, dtype=np.int64)
     labels = clusters(codes)
     if len(labels) == 0:
@@ -47,10 +50,11 @@ def candidates(codes, resolution, min_size=1):
     sizes = np.bincount(labels)
     centroids = np.stack([np.bincount(labels, weights=centers[:, a]) for a in range(3)], axis=1) / sizes[:, None]
     d2 = np.sum((centers - centroids[labels]) ** 2, axis=1)
-    # Per cluster the member with the smallest distance; ties go to the smallest code.
-    order = np.lexsort((codes, d2, labels))
+    allowed = np.ones(len(codes), dtype=bool) if allowed is None else np.asarray(allowed, dtype=bool)
+    # Per cluster the allowed member with the smallest distance; ties go to the smallest code.
+    order = np.lexsort((codes, np.where(allowed, d2, np.inf), labels))
     first = order[np.r_[True, labels[order][1:] != labels[order][:-1]]]
-    chosen = first[sizes[labels[first]] >= min_size]
+    chosen = first[(sizes[labels[first]] >= min_size) & allowed[first]]
     by_size = np.argsort(-sizes[labels[chosen]], kind="stable")
     return codes[chosen][by_size], sizes[labels[chosen]][by_size]
 
@@ -59,14 +63,16 @@ _OFFSETS = frontier.CODE_OFFSETS.tolist()
 
 
 class BigClusters:
-    """Which cells belong to clusters of at least min_size cells, answered cell by cell: a
-    breadth-first search from a cell stops once it has met min_size cells, so asking about the
-    goal, or for the nearest such cell, costs a few small searches instead of clustering every
-    cell (at tens of thousands of frontier cells, that cost more than the rest of an update).
+    """Which cells are allowed and belong to clusters of at least min_size cells, answered cell
+    by cell: a breadth-first search from a cell stops once it has met min_size cells, so asking
+    about the goal, or for the nearest such cell, costs a few small searches instead of
+    clustering every cell (at tens of thousands of frontier cells, that cost more than the rest
+    of an update).
 
-    The cells are the codes in `members` (anything with `in`: the frontier set) for which
-    `allowed` (codes array -> bool array, None: all) holds; clusters are their 26-connected
-    components."""
+    The clusters are the 26-connected components of the codes in `members` (anything with `in`:
+    the frontier set), all of them: `allowed` (codes array -> bool array, None: all) only says
+    which cells may be answered yes, so that a blacklisted region or the robot's blind range
+    neither splits nor shrinks a cluster."""
 
     def __init__(self, members, min_size, allowed=None):
         self.members, self.min_size = members, min_size
@@ -78,12 +84,9 @@ class BigClusters:
         code = int(code)
         if code in self.small or code not in self.members or not self.allowed(np.array([code]))[0]:
             return False
-        seen, tried, layer = {code}, {code}, [code]
+        seen, layer = {code}, [code]
         while layer and len(seen) < self.min_size:
-            around = {n for c in layer for n in (c + o for o in _OFFSETS) if n not in tried and n in self.members}
-            tried |= around
-            candidates = np.fromiter(around, dtype=np.int64, count=len(around))
-            layer = candidates[self.allowed(candidates)].tolist() if len(around) else []
+            layer = list({n for c in layer for n in (c + o for o in _OFFSETS) if n not in seen and n in self.members})
             seen.update(layer)
         if len(seen) >= self.min_size:
             return True

@@ -24,13 +24,18 @@ class GoalSelector:
     strategy, w1, w2, min_cluster_size, min_goal_distance_m, blacklist_radius_m, goal_timeout_s,
     max_blacklist_radius_m.
 
-    Depth-first (strategy fbet, the paper's): the clusters of the frontier cells new in this
-    update are evaluated with Eq. (1), together with the current goal while it is still a
-    frontier (so the goal moves for a better score, not with every update); when an update brings
-    none, the goal stays while it lies in a cluster of min_cluster_size cells, else the nearest
-    such history cell becomes the goal. nearest and gain choose among the centres of all clusters,
-    anew only once their goal is gone. Exploration is complete when no cluster of at least
-    min_cluster_size cells has a selectable cell (not blacklisted, not next to the robot)."""
+    Depth-first (strategies fbet and paper): the clusters of the frontier cells new in this
+    update are evaluated with Eq. (1). paper is the paper as published: the best new candidate,
+    or, in an update without one, the nearest history cell, chosen anew at every update. fbet
+    evaluates the current goal with the new candidates while it is still a frontier (so the goal
+    moves for a better score, not with every update), and in an update without new candidates
+    keeps the goal while it lies in a cluster of min_cluster_size cells, else takes the nearest
+    such history cell. nearest and gain choose among the centres of all clusters,
+    anew only once their goal is gone. Clusters are formed before cells are filtered: a cluster
+    keeps its size and centre whatever part of it is blacklisted or next to the robot, and its
+    candidate is its selectable cell nearest the centre. Exploration is complete when no cluster
+    of at least min_cluster_size cells has a selectable cell (not blacklisted, not next to the
+    robot)."""
 
     def __init__(self, params):
         self.p = params
@@ -64,25 +69,26 @@ class GoalSelector:
         previous = self.goal
         blacklisted = self._check_progress(resolution, position, now)
         cands, reason, complete = NO_CODES, None, False
-        if p["strategy"] == "fbet":  # depth-first: the frontiers new in this update first
+        depth_first = p["strategy"] in ("fbet", "paper")
+        if depth_first:  # the frontiers new in this update first
             new = np.asarray(new, dtype=np.int64)
-            cands, _ = clustering.candidates(new[self.selectable_mask(new, resolution, position)], resolution,
-                                             min_size)
+            cands, _ = clustering.candidates(new, resolution, min_size, self.selectable_mask(new, resolution, position))
             reason = "best new frontier (Eq. 1)"
         nearest = None
         if len(cands) == 0:
             # The history, specks dropped; all of it is looked at only when the goal has gone.
             history = clustering.BigClusters(frontiers, min_size,
                                              lambda codes: self.selectable_mask(codes, resolution, position))
-            goal_kept = self.goal is not None and history.holds(self.goal)
+            goal_kept = p["strategy"] != "paper" and self.goal is not None and history.holds(self.goal)
             reason = "goal kept"
             if not goal_kept:
                 codes = np.fromiter(frontiers.keys(), dtype=np.int64, count=len(frontiers))
-                allowed = codes[self.selectable_mask(codes, resolution, position)]
-                if p["strategy"] != "fbet":
+                mask = self.selectable_mask(codes, resolution, position)
+                allowed = codes[mask]
+                if not depth_first:
                     # Anew only once the goal is explored (as Yamauchi's robot does): choosing at
                     # every update made the goal alternate between two clusters for ever.
-                    cands, _ = clustering.candidates(allowed, resolution, min_size)
+                    cands, _ = clustering.candidates(codes, resolution, min_size, mask)
                     reason = "best cluster centre (%s)" % p["strategy"]
                 if len(cands) == 0 and len(allowed):
                     distances = np.linalg.norm(_centers(allowed, resolution) - position, axis=1)

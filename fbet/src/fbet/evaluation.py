@@ -7,7 +7,7 @@ N counted over the sphere of radius R around the candidate, P_O the robot's posi
 import numpy as np
 from scipy.spatial import cKDTree
 
-STRATEGIES = ("fbet", "nearest", "gain")
+STRATEGIES = ("fbet", "paper", "nearest", "gain")
 
 
 def scores(unknown, total, distances, w1, w2):
@@ -18,9 +18,9 @@ def scores(unknown, total, distances, w1, w2):
 
 
 def strategy_scores(strategy, unknown, total, distances, w1, w2):
-    """Scores under a goal-selection strategy: 'fbet' (Eq. 1), 'nearest' (the closest frontier,
-    as Yamauchi's), 'gain' (the largest share of unknown space only)."""
-    if strategy == "fbet":
+    """Scores under a goal-selection strategy: 'fbet' and 'paper' (Eq. 1), 'nearest' (the
+    closest frontier, as Yamauchi's), 'gain' (the largest share of unknown space only)."""
+    if strategy in ("fbet", "paper"):
         return scores(unknown, total, distances, w1, w2)
     if strategy == "nearest":
         return -np.asarray(distances, dtype=float)

@@ -70,7 +70,7 @@ def main():
     parser.add_argument("--worlds", type=int, default=20, help="generated worlds")
     parser.add_argument("--first-seed", type=int, default=0)
     parser.add_argument("--builtins", nargs="*", default=["office", "meeting_room", "small_room"])
-    parser.add_argument("--strategies", nargs="+", default=["fbet", "nearest", "gain"])
+    parser.add_argument("--strategies", nargs="+", default=["fbet", "paper", "nearest", "gain"])
     parser.add_argument("--time-limit-s", type=float, default=1500.0)
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--port", type=int, default=11500, help="first ROS master port")

@@ -147,3 +147,43 @@ def test_the_baselines_keep_their_goal_until_it_is_explored(strategy):
     c = cluster(60)
     d = s.decide(frontiers(a, b, c), c, RES, center(c[1]) + [0, 0, 1.0], 1.0, gain_of({c[1]: 1.0}))
     assert d.goal == first
+
+
+def test_paper_takes_the_best_new_candidate_without_weighing_the_goal():
+    a, b, c = cluster(0), cluster(20), cluster(40)
+    s = decision.GoalSelector(params(strategy="paper"))
+    s.decide(frontiers(a, b), a + b, RES, FAR, 0.0, gain_of({a[1]: 0.9, b[1]: 0.1}))
+    assert s.goal == a[1]
+    # A new cluster comes: it is the only candidate, though the goal would score better.
+    d = s.decide(frontiers(a, b, c), c, RES, FAR, 1.0, gain_of({a[1]: 0.9, c[1]: 0.1}))
+    assert d.goal == c[1] and list(d.candidates) == [c[1]]
+    assert d.score == pytest.approx(0.1 - 0.1 * np.linalg.norm(center(c[1]) - FAR))
+
+
+def test_paper_takes_the_nearest_history_cell_at_every_update():
+    a, b = cluster(0), cluster(30)
+    s = decision.GoalSelector(params(strategy="paper"))
+    s.decide(frontiers(a, b), b, RES, FAR, 0.0, gain_of({b[1]: 0.5}))
+    assert s.goal == b[1]
+    # No new frontier: not the goal kept (as fbet would), the history cell nearest the robot.
+    position = center(a[0]) + [0, 0, 1.0]
+    d = s.decide(frontiers(a, b), [], RES, position, 1.0, gain_of({}))
+    assert d.goal == a[0] and d.reason == "nearest history frontier"
+    position = center(b[2]) + [0, 0, 1.0]
+    assert s.decide(frontiers(a, b), [], RES, position, 2.0, gain_of({})).goal == b[2]
+
+
+def test_a_blacklist_or_the_blind_range_neither_splits_nor_shrinks_a_cluster():
+    row = cluster(0, n=9)  # min_cluster_size 3 in params(): make it 7 here
+    s = decision.GoalSelector(params(min_cluster_size=7))
+    s.blacklist.add(center(row[4]), 0.15)  # the middle three cells
+    d = s.decide(frontiers(row), row, RES, FAR, 0.0, gain_of({row[2]: 0.5, row[6]: 0.5}))
+    assert d.goal in (row[2], row[6]) and len(d.candidates) == 1
+    assert s.blacklist.allowed(center(d.goal)[None, :])[0]
+    # The robot next to one end: the cells within min_goal_distance_m are no goals, but count.
+    s = decision.GoalSelector(params(min_cluster_size=9))
+    d = s.decide(frontiers(row), row, RES, center(row[0]) + [0, 0, 0.3], 0.0, gain_of({}))
+    assert len(d.candidates) == 1 and d.complete is False
+    # Without new frontiers, the nearest history cell of the whole cluster.
+    d = s.decide(frontiers(row), [], RES, center(row[0]) + [0, 0, 0.3], 1.0, gain_of({}))
+    assert d.goal is not None and np.linalg.norm(center(d.goal) - center(row[0]) - [0, 0, 0.3]) >= 0.5

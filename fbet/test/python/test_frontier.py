@@ -215,6 +215,19 @@ def test_candidate_is_the_member_nearest_the_centroid():
     assert len(clustering.candidates(codes, RES, min_size=1)[0]) == 2
 
 
+def test_cells_not_allowed_keep_their_cluster_whole():
+    # A row of 9 cells; the middle three are not allowed (blacklisted): the cluster stays one of 9
+    # with its centroid, and the candidate is the allowed member nearest it.
+    row = np.array([code(x, 0, 0) for x in range(9)], dtype=np.int64)
+    allowed = np.array([x not in (3, 4, 5) for x in range(9)])
+    cands, sizes = clustering.candidates(row, RES, min_size=7, allowed=allowed)
+    assert sizes.tolist() == [9] and cands[0] in (code(2, 0, 0), code(6, 0, 0))
+    # Filtered first, it would have split into two clusters of three, both below min_size.
+    assert len(clustering.candidates(row[allowed], RES, min_size=7)[0]) == 0
+    # A cluster without an allowed cell has no candidate.
+    assert len(clustering.candidates(row, RES, allowed=np.zeros(9, dtype=bool))[0]) == 0
+
+
 def test_equation_1_by_hand():
     # w1 * 30/100 - w2 * 2 = 0.6 - 0.2; w1 * 0/50 - w2 * 0.5
     got = evaluation.scores([30, 0], [100, 50], [2.0, 0.5], w1=2.0, w2=0.1)
@@ -321,12 +334,11 @@ def test_big_clusters_answer_as_a_full_clustering_would(seed):
         distances = rng.uniform(0, 5, len(codes))
         expected = codes[big][np.argmin(distances[big])] if big.any() else None
         assert history.nearest(codes, distances) == expected
-        # Clusters of the allowed cells only, as of a set filtered before clustering.
+        # Cells not allowed are answered no, but still count in their clusters: filtering after
+        # clustering neither splits nor shrinks a cluster.
         keep = rng.random(len(codes)) < 0.7
         allowed = dict(zip(codes.tolist(), keep.tolist()))
-        kept_labels = clustering.clusters(codes[keep])
-        big_kept = np.bincount(kept_labels)[kept_labels] >= min_size
         history = clustering.BigClusters(set(codes.tolist()), min_size,
                                          lambda cs: np.array([allowed[int(c)] for c in cs], dtype=bool))
-        assert [history.holds(c) for c in codes[keep]] == big_kept.tolist()
+        assert [history.holds(c) for c in codes[keep]] == big[keep].tolist()
         assert not any(history.holds(c) for c in codes[~keep])
