@@ -17,6 +17,10 @@
   <arg name="time_limit_s" default="600.0" doc="simulated time limit, s"/>
   <arg name="seed" default="0" doc="seed of the depth noise"/>
   <arg name="noise_stddev" default="0.0" doc="depth noise at 1 m, m"/>
+  <arg name="pose_drift_m" default="0.0" doc="drift of the pose estimate the map is built from (random walk), m per sqrt(s)"/>
+  <arg name="pose_drift_yaw_rad" default="0.0" doc="its yaw drift, rad per sqrt(s)"/>
+  <arg name="pose_noise_m" default="0.0" doc="jitter of the published pose, m"/>
+  <arg name="pose_noise_yaw_rad" default="0.0" doc="jitter of the published yaw, rad"/>
   <arg name="max_speed" default="0.5" doc="m/s"/>
   <arg name="yaw_rate" default="0.75" doc="rad/s"/>
   <arg name="radius" default="0.2" doc="MAV radius, m"/>
@@ -57,6 +61,10 @@
     <param name="time_limit_s" value="$(arg time_limit_s)"/>
     <param name="seed" value="$(arg seed)"/>
     <param name="noise_stddev" value="$(arg noise_stddev)"/>
+    <param name="pose_drift_m" value="$(arg pose_drift_m)"/>
+    <param name="pose_drift_yaw_rad" value="$(arg pose_drift_yaw_rad)"/>
+    <param name="pose_noise_m" value="$(arg pose_noise_m)"/>
+    <param name="pose_noise_yaw_rad" value="$(arg pose_noise_yaw_rad)"/>
     <param name="max_speed" value="$(arg max_speed)"/>
     <param name="yaw_rate" value="$(arg yaw_rate)"/>
     <param name="radius" value="$(arg radius)"/>

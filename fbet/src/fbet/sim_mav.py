@@ -24,6 +24,7 @@ from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker
 
 from fbet import camera, conversions, planner, report, world as world_mod
+from fbet.pose_error import PoseError
 from fbet.sensor_nodes import FramePublisher
 
 
@@ -31,6 +32,7 @@ def load_params(get=rospy.get_param):
     p = {name: get("~" + name, default) for name, default in (
         ("world", "office"), ("width", 160), ("height", 120), ("hfov_deg", 58.0), ("vfov_deg", 45.0),
         ("min_range", 0.5), ("max_range", 4.0), ("noise_stddev", 0.0), ("seed", 0), ("rate_hz", 10.0),
+        ("pose_drift_m", 0.0), ("pose_drift_yaw_rad", 0.0), ("pose_noise_m", 0.0), ("pose_noise_yaw_rad", 0.0),
         ("max_speed", 0.5), ("yaw_rate", 0.75), ("radius", 0.2), ("clearance_margin_m", 0.1), ("time_limit_s", 300.0),
         ("goal_tolerance_m", 1.0), ("replan_distance_m", 0.5), ("no_goal_timeout_s", 10.0),
         ("blacklist_radius_m", 0.5), ("view_dwell_s", 1.0), ("view_min_m", 0.8), ("view_max_m", 2.0),
@@ -168,7 +170,11 @@ class SimMav:
         self.frontier_alive = True
         self.path_pub = rospy.Publisher("~path", Marker, queue_size=1, latch=True)
         self.local = None
-        self.pose = np.array(self.world.start, dtype=float)  # x, y, z, yaw
+        # The pose the MAV flies by (its estimate: x, y, z, yaw), and the estimate's error: the map is
+        # built from the estimate, the camera sees from the truth, collisions happen there.
+        self.pose = np.array(self.world.start, dtype=float)
+        self.pose_error = PoseError(p["pose_drift_m"], p["pose_drift_yaw_rad"], p["pose_noise_m"],
+                                    p["pose_noise_yaw_rad"], p["seed"])
         if self.bubble_m(self.pose[:3]) < p["radius"]:
             raise ValueError("the world's start is within ~radius of a box")
         self.path, self.planned_goal, self.arrived = None, None, None  # planned_goal: (position, to_point)
@@ -248,10 +254,12 @@ class SimMav:
             t = i * dt
             stamp = self.out.stamp(stamp0, i, p["rate_hz"])
             start = time.perf_counter()
-            points = self.camera.render(world, self.pose[:3], self.pose[3])
+            true_pose = self.pose_error.true_pose(self.pose)
+            points = self.camera.render(world, true_pose[:3], true_pose[3])
             self.stage_ms["render"].append(1e3 * (time.perf_counter() - start))
-            tf = conversions.transform(p["map_frame"], p["base_frame"], stamp, self.pose[:3],
-                                       conversions.yaw_quaternion(self.pose[3]))
+            reported = self.pose_error.published(self.pose)
+            tf = conversions.transform(p["map_frame"], p["base_frame"], stamp, reported[:3],
+                                       conversions.yaw_quaternion(reported[3]))
             self.out.publish(stamp, [tf], points, p["optical_frame"], self.camera.width, self.camera.height)
             self.wait_for_frontier(stamp)
             answer = self.fetch_changes()  # None while fbet_server is away: fly on with the map as it was
@@ -277,7 +285,7 @@ class SimMav:
             self.local.sweep(self.pose[:3], self.bubble_m(self.pose[:3]) if new_map else p["radius"])
             times.append(t)
             coverage.append(self.local.coverage())
-            trajectory.append(self.pose.copy())
+            trajectory.append(true_pose)
             if i % int(max(1, 5 * p["rate_hz"])) == 0:
                 rospy.loginfo("t = %6.1f s  coverage %5.1f %%  at (%.2f, %.2f, %.2f)  goals %3d  goal %s", t,
                               100 * coverage[-1], self.pose[0], self.pose[1], self.pose[2], goals,
@@ -298,6 +306,7 @@ class SimMav:
                 moved, collided = self.step(target, t, dt)
                 path_length += moved
                 collisions += collided
+            self.pose_error.step(dt)
             if rate is not None:
                 rate.sleep()
         else:
@@ -401,8 +410,9 @@ class SimMav:
                 if t - self.arrived > p["view_dwell_s"]:
                     self.unreachable(goal, "cannot see", to_point)
                     self.path, self.arrived = None, None
-        if self.world.collides(position, p["radius"]) or not self.world.inside_bounds(position):
-            rospy.logerr("sim_mav: collision at (%.2f, %.2f, %.2f): the step is refused", *position)
+        truth = position - self.pose_error.offset[:3]
+        if self.world.collides(truth, p["radius"]) or not self.world.inside_bounds(truth):
+            rospy.logerr("sim_mav: collision at (%.2f, %.2f, %.2f): the step is refused", *truth)
             self.unreachable(goal, "collided on the way to", to_point)
             self.path = None
             return 0.0, 1
