@@ -7,7 +7,8 @@ from fbet.msg import MapUpdate
 from fbet.srv import GetChanges, GetNeighbors, GetSphereStats
 from std_msgs.msg import Bool
 
-from fbet import conversions, grid
+from fbet.core import grid
+from fbet.nodes import conversions
 
 SERVER = "/fbet_server/"
 

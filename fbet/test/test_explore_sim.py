@@ -15,7 +15,7 @@ import numpy as np
 import rosnode
 import rospy
 import rostest
-from fbet import worldgen
+from fbet.sim import worldgen
 from rosgraph_msgs.msg import Clock
 
 GENERATED_SEED = 214  # the smallest of the first 300 generated worlds: one 6 x 6 x 3.6 m room

@@ -16,7 +16,7 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Header
 from std_srvs.srv import Trigger
 
-from fbet import conversions
+from fbet.nodes import conversions
 
 OPTICAL = (-0.5, 0.5, -0.5, 0.5)  # z forward along the map's x
 

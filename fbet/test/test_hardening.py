@@ -22,7 +22,7 @@ from fbet.srv import GetChanges, GetNeighbors, GetSphereStats, SaveMap
 from sensor_msgs.msg import PointField
 from std_msgs.msg import Header
 
-from fbet import conversions
+from fbet.nodes import conversions
 
 SERVER = "/fbet_server/"
 SENSOR = "sensor"

@@ -18,7 +18,9 @@ import rospy
 import rostest
 from rosgraph_msgs.msg import Clock
 
-from fbet import conversions, frontier, grid, world as world_mod
+from fbet.core import frontier, grid
+from fbet.nodes import conversions
+from fbet.sim import world as world_mod
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import map_checks  # noqa: E402

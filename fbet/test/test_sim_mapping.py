@@ -17,7 +17,8 @@ from std_msgs.msg import Header
 from std_srvs.srv import Empty
 from visualization_msgs.msg import MarkerArray
 
-from fbet import conversions, world as world_mod
+from fbet.nodes import conversions
+from fbet.sim import world as world_mod
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import map_checks  # noqa: E402

@@ -1,7 +1,7 @@
 import numpy as np
 from std_msgs.msg import Header
 
-from fbet import conversions
+from fbet.nodes import conversions
 
 
 def test_cloud_round_trip_keeps_nan_and_organisation():

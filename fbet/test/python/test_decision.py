@@ -3,7 +3,7 @@ history fallback, goal persistence, the blacklist, goal timeouts and completion.
 import numpy as np
 import pytest
 
-from fbet import decision, grid
+from fbet.core import decision, grid
 
 RES = 0.1
 BASE = np.array([32768, 32768, 32768])

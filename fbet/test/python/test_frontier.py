@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from fbet import clustering, evaluation, frontier, grid
+from fbet.core import clustering, evaluation, frontier, grid
 
 RES = 0.1
 BASE = np.array([32768, 32768, 32768])
@@ -267,13 +267,13 @@ def test_goal_faces_the_unknown():
                                          ("~bounds", [0, 0, 0, 1, 1]), ("~bounds", [0, 0, 0, -1, 1, 1]),
                                          ("~goal_timeout_s", 0.0)])
 def test_invalid_frontier_parameters_are_refused_by_name(name, value):
-    from fbet.frontier_node import load_params
+    from fbet.nodes.frontier_node import load_params
     with pytest.raises(ValueError, match=name.lstrip("~").split("_")[0]):
         load_params(lambda n, default: value if n == name else default)
 
 
 def test_default_frontier_parameters():
-    from fbet.frontier_node import load_params
+    from fbet.nodes.frontier_node import load_params
     p = load_params(lambda n, default: default)
     assert (p["w1"], p["w2"], p["sphere_radius_m"], p["strategy"], p["bounds"]) == (1.0, 0.1, 1.5, "fbet", None)
 

@@ -1,6 +1,7 @@
 import numpy as np
 
-from fbet import frontier, planner
+from fbet.core import frontier
+from fbet.sim import planner
 
 RES = 0.1
 

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from fbet.pose_error import PoseError
+from fbet.sim.pose_error import PoseError
 
 
 def test_without_error_the_estimate_is_the_truth():

@@ -3,7 +3,7 @@ import json
 import numpy as np
 import pytest
 
-from fbet import report
+from fbet.sim import report
 
 
 def test_milestones_and_per_update_tenths(tmp_path):

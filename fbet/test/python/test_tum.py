@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from conftest import SHARED
-from fbet import camera
-from fbet.tum import TumSequence, read_intrinsics
+from fbet.sim import camera
+from fbet.sim.tum import TumSequence, read_intrinsics
 
 CABINET = os.path.join(SHARED, "data", "tum_fr3_cabinet")
 

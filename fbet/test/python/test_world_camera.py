@@ -3,7 +3,8 @@ import math
 import numpy as np
 import pytest
 
-from fbet import camera, grid, trajectory, world as world_mod
+from fbet.core import grid
+from fbet.sim import camera, trajectory, world as world_mod
 
 
 def one_box_world():

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 from scipy import ndimage
 
-from fbet import world, worldgen
+from fbet.sim import world, worldgen
 
 SEEDS = range(40)
 

@@ -3,7 +3,7 @@ import math
 
 import numpy as np
 
-from fbet import world as world_mod
+from fbet.sim import world as world_mod
 
 # Rotation from the optical frame (REP-103: z forward, x right, y down) to the body frame
 # (x forward, y left, z up): body = R_BODY_OPTICAL @ optical.

@@ -22,8 +22,9 @@ import tf2_ros
 from fbet.msg import FrontierStats, MapUpdate
 from std_msgs.msg import Header
 
-from fbet import camera, conversions, trajectory, world as world_mod
-from fbet.map_benchmark import fmt, stats
+from fbet.nodes import conversions
+from fbet.sim import camera, trajectory, world as world_mod
+from fbet.bench.map_benchmark import fmt, stats
 
 
 def render_frames(world, count, width, height):

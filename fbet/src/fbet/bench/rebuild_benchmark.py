@@ -16,7 +16,8 @@ import time
 
 import numpy as np
 
-from fbet import frontier, world as world_mod
+from fbet.core import frontier
+from fbet.sim import world as world_mod
 
 
 def write_map(world, resolution, path):
@@ -44,7 +45,8 @@ def child(bounds):
     import rospy
     from fbet.srv import GetChanges
 
-    from fbet import conversions, grid
+    from fbet.core import grid
+    from fbet.nodes import conversions
     rospy.init_node("rebuild_client", anonymous=True, disable_signals=True)
     call = rospy.ServiceProxy("/fbet_server/get_changes", conversions.numpy_service(GetChanges))
     rospy.wait_for_service("/fbet_server/get_changes", 60.0)

@@ -27,8 +27,10 @@ from fbet.msg import FrontierStats
 from fbet.srv import GetChanges
 from std_msgs.msg import Header
 
-from fbet import camera, conversions, frontier, grid, trajectory, world as world_mod
-from fbet.map_benchmark import fmt, stats
+from fbet.core import frontier, grid
+from fbet.nodes import conversions
+from fbet.sim import camera, trajectory, world as world_mod
+from fbet.bench.map_benchmark import fmt, stats
 
 # Table I of the paper: (frontier cells, extraction time in s) on the authors' EPIA-P910.
 PAPER_TABLE_I = [(6, 0.000198522), (11, 0.000479162), (22, 0.000711354), (35, 0.00101569), (45, 0.00207981),

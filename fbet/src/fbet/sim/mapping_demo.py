@@ -10,7 +10,9 @@ from fbet.msg import MapUpdate
 from fbet.srv import GetChanges, SaveMap
 from std_msgs.msg import Bool
 
-from fbet import conversions, grid, world as world_mod
+from fbet.core import grid
+from fbet.nodes import conversions
+from fbet.sim import world as world_mod
 
 
 def main():

@@ -16,22 +16,17 @@ from diagnostic_msgs.msg import DiagnosticStatus
 from dynamic_reconfigure.server import Server as ReconfigureServer
 from fbet.cfg import FrontierConfig
 from fbet.msg import ExplorationState, FrontierStats, MapUpdate
-from fbet.srv import BlacklistRegion, BlacklistRegionResponse, GetChanges, GetNeighbors, GetSphereStats
+from fbet.srv import BlacklistRegion, BlacklistRegionResponse
 from geometry_msgs.msg import Point, PoseStamped
 from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
-from std_msgs.msg import Bool, ColorRGBA, Header
+from std_msgs.msg import Bool, Header
 from std_srvs.srv import Empty, EmptyResponse, Trigger, TriggerResponse
 from visualization_msgs.msg import Marker, MarkerArray
 
-from fbet import conversions, decision, evaluation, frontier, grid
+from fbet.core import decision, evaluation, frontier, grid
+from fbet.nodes import conversions, markers
+from fbet.nodes.map_client import MapClient, merge
 
-RED = ColorRGBA(1.0, 0.0, 0.0, 1.0)
-YELLOW = ColorRGBA(1.0, 1.0, 0.0, 1.0)
-ORANGE = ColorRGBA(1.0, 0.5, 0.0, 0.8)
-WHITE = ColorRGBA(1.0, 1.0, 1.0, 1.0)
-# Request sizes, within fbet_server's default ~max_query_cells and ~max_sphere_centers.
-NEIGHBOR_CHUNK = 200000
-SPHERE_CHUNK = 1000
 
 
 def load_params(get=rospy.get_param):
@@ -121,10 +116,7 @@ class FrontierNode:
         self.tf_buffer = tf2_ros.Buffer()
         self.tf_listener = tf2_ros.TransformListener(self.tf_buffer)
 
-        srv = self.p["server"].rstrip("/") + "/"
-        self.get_changes = Persistent(srv + "get_changes", GetChanges)
-        self.get_neighbors = Persistent(srv + "get_neighbors", GetNeighbors)
-        self.get_sphere_stats = Persistent(srv + "get_sphere_stats", GetSphereStats)
+        self.server = MapClient(self.p["server"])
         # Eq. (1) counts only the space to explore: the unknown beyond the bounds (behind the walls,
         # under the floor) would draw the goals to them.
         self.sphere_bounds = np.zeros(0, np.float32) if self.p["bounds"] is None else \
@@ -168,15 +160,9 @@ class FrontierNode:
         # Wall time: a simulated clock may stand still while the node is very much alive.
         threading.Thread(target=self.diagnose_loop, daemon=True).start()
 
-        for name in ("get_changes", "get_neighbors", "get_sphere_stats"):
-            while not rospy.is_shutdown():
-                try:
-                    rospy.wait_for_service(srv + name, timeout=5.0)
-                    break
-                except rospy.ROSException:
-                    rospy.loginfo("fbet_frontier: waiting for %s%s", srv, name)
+        self.server.wait()
         # Listening before the robot's tf comes: the first cloud and its tf come together.
-        rospy.Subscriber(srv + "map_updates", MapUpdate, self.on_map_update, queue_size=1)
+        rospy.Subscriber(self.server.ns + "map_updates", MapUpdate, self.on_map_update, queue_size=1)
         self.wait_for_robot_pose(10.0)
         with self.lock:
             if self.tracker is None:  # no map update came yet
@@ -333,7 +319,7 @@ class FrontierNode:
         all_known = all_known or self.tracker is None  # a (re)started node rebuilds from the whole map
         t = [time.perf_counter()]
         try:
-            answer = self.get_changes(all_known=all_known)
+            answer = self.server.get_changes(all_known=all_known)
         except (rospy.ServiceException, rospy.ROSException) as e:
             rospy.logwarn_throttle(5.0, "fbet_frontier: get_changes failed, retrying at the next update: %s" % e)
             self.failure = "get_changes failed: %s" % e
@@ -368,13 +354,13 @@ class FrontierNode:
             rospy.loginfo("fbet_frontier: rebuilt from %d known leaves: %d frontier cells", len(codes), len(new))
         else:
             if self.pending is not None:
-                codes, states = _merge(self.pending, (codes, states))
+                codes, states = merge(self.pending, (codes, states))
             if np.any(states == frontier.UNKNOWN):
                 self.pending = None
                 return self.update(all_known=True, idle=idle)
             check = self.tracker.cells_to_check(codes, states)
             try:
-                neighbor_states = self.neighbor_states(check)
+                neighbor_states = self.server.neighbor_states(self.center(check))
             except (rospy.ServiceException, rospy.ROSException) as e:
                 self.pending = (codes, states)
                 rospy.logwarn_throttle(5.0, "fbet_frontier: get_neighbors failed, retrying at the next update: %s" % e)
@@ -410,16 +396,6 @@ class FrontierNode:
 
     def center(self, codes):
         return grid.centers_of(frontier.keys_from_codes(np.atleast_1d(codes)), self.tracker.resolution)
-
-    def neighbor_states(self, check):
-        """The 26 neighbour states of each cell, in requests of at most NEIGHBOR_CHUNK cells."""
-        parts = [np.zeros(0, dtype=np.uint8)]
-        for first in range(0, len(check), NEIGHBOR_CHUNK):
-            reply = self.get_neighbors(points=self.center(check[first:first + NEIGHBOR_CHUNK]).astype(np.float32).ravel())
-            if not reply.success:
-                raise rospy.ServiceException(reply.message)
-            parts.append(np.frombuffer(reply.states, dtype=np.uint8))
-        return np.concatenate(parts)
 
     def robot_position(self, at_map_stamp):
         """P_O: the robot's position when the newest cloud in the map was taken (its tf may still
@@ -539,20 +515,12 @@ class FrontierNode:
 
     def sphere_gain(self, cands):
         """(unknown, total) cell counts of the spheres of Eq. (1) around the candidates, from
-        fbet_server, in requests of at most SPHERE_CHUNK centres; None if a call fails."""
-        unknown, total = [], []
+        fbet_server; None if a call fails."""
         try:
-            for first in range(0, len(cands), SPHERE_CHUNK):
-                reply = self.get_sphere_stats(centers=self.center(cands[first:first + SPHERE_CHUNK]).astype(
-                    np.float32).ravel(), radius=self.p["sphere_radius_m"], bounds=self.sphere_bounds)
-                if not reply.success:
-                    raise rospy.ServiceException(reply.message)
-                unknown.append(np.asarray(reply.unknown))
-                total.append(np.asarray(reply.total))
+            return self.server.sphere_counts(self.center(cands), self.p["sphere_radius_m"], self.sphere_bounds)
         except (rospy.ServiceException, rospy.ROSException) as e:
             rospy.logwarn_throttle(5.0, "fbet_frontier: get_sphere_stats failed: %s" % e)
             return None
-        return np.concatenate(unknown), np.concatenate(total)
 
     def set_complete(self, complete, remaining):
         if complete != self.complete:
@@ -581,16 +549,16 @@ class FrontierNode:
             if send_cloud:
                 self.cloud_pub.publish(conversions.xyz_to_cloud(centers, header))
             if send_cells:
-                self.cells_pub.publish(MarkerArray(markers=[_cube_list(header, "frontier_cells", centers, res, RED)]))
+                self.cells_pub.publish(markers.frontier_cells(header, centers, res))
         if send_markers and self.candidates_pub.get_num_connections():
-            self.candidates_pub.publish(_candidate_markers(
+            self.candidates_pub.publish(markers.candidates(
                 header, self.center(candidates[0]) if len(candidates[0]) else np.zeros((0, 3)), candidates[1], res))
         self.goal_pose = None
         goal = HOME if self.state == ExplorationState.RETURNING else self.selector.goal
         if goal is None:
             self.navigate(None, None)
             if self.published_goal is not None:
-                self.goal_marker_pub.publish(Marker(header=header, ns="frontier_goal", id=0, action=Marker.DELETE))
+                self.goal_marker_pub.publish(markers.no_goal(header))
                 self.published_goal = None
             return
         if goal == HOME:
@@ -611,70 +579,13 @@ class FrontierNode:
         if goal != self.published_goal:
             self.goal_since = now
         self.published_goal, self.goal_published_at = goal, now
-        marker = _cube_list(header, "frontier_goal", c[None, :], 2.0 * res, YELLOW)  # twice a cell: it stands out
-        marker.type, marker.pose, marker.points = Marker.CUBE, pose.pose, []
-        self.goal_marker_pub.publish(marker)
+        self.goal_marker_pub.publish(markers.goal(header, pose.pose, res))
 
 
 _STATE_NAMES = {ExplorationState.WAITING_FOR_MAP: "waiting for the map", ExplorationState.EXPLORING: "exploring",
                 ExplorationState.PAUSED: "paused", ExplorationState.RETURNING: "returning to the start",
                 ExplorationState.COMPLETE: "exploration complete"}
 HOME = "home"  # the goal while returning to the start, beside the frontier cells' codes
-
-
-class Persistent:
-    """A persistent (one connection) service proxy with numpy arrays, made anew after a failure:
-    a new connection per call would cost about a millisecond each."""
-
-    def __init__(self, name, srv_class):
-        self.name, self.srv_class = name, conversions.numpy_service(srv_class)
-        self.proxy = None
-
-    def __call__(self, **request):
-        if self.proxy is None:
-            self.proxy = rospy.ServiceProxy(self.name, self.srv_class, persistent=True)
-        try:
-            return self.proxy(**request)
-        except (rospy.ServiceException, rospy.ROSException):
-            self.proxy.close()
-            self.proxy = None
-            raise
-
-
-def _merge(older, newer):
-    """One change per cell, the newer state winning."""
-    codes = np.concatenate([newer[0], older[0]])
-    states = np.concatenate([newer[1], older[1]])
-    codes, first = np.unique(codes, return_index=True)
-    return codes, states[first]
-
-
-def _cube_list(header, ns, centers, size, color):
-    m = Marker(header=header, ns=ns, id=0, type=Marker.CUBE_LIST, action=Marker.ADD, color=color)
-    m.pose.orientation.w = 1.0
-    m.scale.x = m.scale.y = m.scale.z = size
-    m.points = [Point(*p) for p in np.asarray(centers, dtype=float).tolist()]
-    if not m.points:
-        m.action = Marker.DELETE
-    return m
-
-
-def _candidate_markers(header, centers, scores, res):
-    markers = [Marker(header=header, action=Marker.DELETEALL)]
-    for i, c in enumerate(np.asarray(centers, dtype=float).tolist()):
-        sphere = Marker(header=header, ns="candidates", id=i, type=Marker.SPHERE, action=Marker.ADD, color=ORANGE)
-        sphere.pose.position = Point(*c)
-        sphere.pose.orientation.w = 1.0
-        sphere.scale.x = sphere.scale.y = sphere.scale.z = 2.0 * res
-        markers.append(sphere)
-        if i < len(scores):
-            text = Marker(header=header, ns="scores", id=i, type=Marker.TEXT_VIEW_FACING, action=Marker.ADD,
-                          color=WHITE, text="%.3f" % scores[i])
-            text.pose.position = Point(c[0], c[1], c[2] + 3.0 * res)
-            text.pose.orientation.w = 1.0
-            text.scale.z = 3.0 * res
-            markers.append(text)
-    return MarkerArray(markers=markers)
 
 
 def main():

@@ -19,7 +19,7 @@ import subprocess
 
 import numpy as np
 
-from fbet import worldgen, world as world_mod
+from fbet.sim import worldgen, world as world_mod
 
 
 def run_one(job):

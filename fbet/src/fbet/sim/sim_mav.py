@@ -23,9 +23,10 @@ from move_base_msgs.msg import MoveBaseAction
 from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker
 
-from fbet import camera, conversions, planner, report, world as world_mod
-from fbet.pose_error import PoseError
-from fbet.sensor_nodes import FramePublisher
+from fbet.nodes import conversions
+from fbet.sim import camera, planner, report, world as world_mod
+from fbet.sim.pose_error import PoseError
+from fbet.sim.sensor_nodes import FramePublisher
 
 
 def load_params(get=rospy.get_param):

@@ -10,7 +10,7 @@ Cells are int64 codes of octomap keys (see grid.codes_of). States: 0 unknown, 1 
 import numpy as np
 from scipy import ndimage
 
-from fbet import grid
+from fbet.core import grid
 
 UNKNOWN, FREE, OCCUPIED = 0, 1, 2
 

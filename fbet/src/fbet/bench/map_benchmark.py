@@ -18,8 +18,8 @@ import time
 
 import numpy as np
 
-from fbet import camera, trajectory, world as world_mod
-from fbet.tum import TumSequence
+from fbet.sim import camera, trajectory, world as world_mod
+from fbet.sim.tum import TumSequence
 
 
 def stats(values):
@@ -87,7 +87,7 @@ def round_trips(frames, resolution, cells=10000):
     from fbet.srv import GetChanges, GetNeighbors
     from std_msgs.msg import Header
 
-    from fbet import conversions
+    from fbet.nodes import conversions
 
     server = subprocess.Popen(["roslaunch", "fbet", "fbet_server.launch", "resolution:=%s" % resolution,
                                "cloud_in:=/bench/points"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)

@@ -6,7 +6,7 @@ from scipy import ndimage
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from fbet import frontier, grid
+from fbet.core import frontier, grid
 
 
 class LocalMap:

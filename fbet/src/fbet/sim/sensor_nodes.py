@@ -10,8 +10,9 @@ from fbet.msg import MapUpdate
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Bool, Header
 
-from fbet import camera, conversions, trajectory, world as world_mod
-from fbet.tum import TumSequence
+from fbet.nodes import conversions
+from fbet.sim import camera, trajectory, world as world_mod
+from fbet.sim.tum import TumSequence
 
 
 class FramePublisher:

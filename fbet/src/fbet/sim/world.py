@@ -10,7 +10,7 @@ import os
 import numpy as np
 import yaml
 
-WORLDS_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "worlds")
+WORLDS_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "..", "worlds")
 
 
 class World:

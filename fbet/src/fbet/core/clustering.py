@@ -4,7 +4,7 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from fbet import frontier, grid
+from fbet.core import frontier, grid
 
 # Half of the 26 offsets: each undirected adjacency is found once.
 _FORWARD = frontier.CODE_OFFSETS[13:]

@@ -7,7 +7,7 @@ import time
 
 import numpy as np
 
-from fbet import clustering, evaluation, frontier, grid
+from fbet.core import clustering, evaluation, frontier, grid
 
 # goal: code of the goal cell or None; score: its Eq. (1) (or strategy) score, NaN if not scored;
 # reason: why this goal; complete: exploration complete (None: not decided, an empty map);
