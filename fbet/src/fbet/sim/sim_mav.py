@@ -26,6 +26,7 @@ from visualization_msgs.msg import Marker
 from fbet.nodes import conversions
 from fbet.sim import camera, planner, report, world as world_mod
 from fbet.sim.pose_error import PoseError
+from fbet.sim.vehicle import Vehicle
 from fbet.sim.sensor_nodes import FramePublisher
 
 
@@ -171,15 +172,12 @@ class SimMav:
         self.frontier_alive = True
         self.path_pub = rospy.Publisher("~path", Marker, queue_size=1, latch=True)
         self.local = None
-        # The pose the MAV flies by (its estimate: x, y, z, yaw), and the estimate's error: the map is
-        # built from the estimate, the camera sees from the truth, collisions happen there.
-        self.pose = np.array(self.world.start, dtype=float)
-        self.pose_error = PoseError(p["pose_drift_m"], p["pose_drift_yaw_rad"], p["pose_noise_m"],
-                                    p["pose_noise_yaw_rad"], p["seed"])
-        if self.bubble_m(self.pose[:3]) < p["radius"]:
+        # The map is built from the vehicle's pose estimate; the camera sees from the truth.
+        self.vehicle = Vehicle(self.world, p, PoseError(p["pose_drift_m"], p["pose_drift_yaw_rad"], p["pose_noise_m"],
+                                                        p["pose_noise_yaw_rad"], p["seed"]))
+        if self.bubble_m(self.vehicle.pose[:3]) < p["radius"]:
             raise ValueError("the world's start is within ~radius of a box")
-        self.path, self.planned_goal, self.arrived = None, None, None  # planned_goal: (position, to_point)
-        self.stage_ms = {"render": [], "plan": []}
+        self.stage_ms = {"render": [], "plan": self.vehicle.plan_ms}
         self.stages_frontier = {k: [] for k in ("fetch", "frontier", "clustering", "evaluation", "publish")}
 
     def on_stats(self, msg):
@@ -255,10 +253,10 @@ class SimMav:
             t = i * dt
             stamp = self.out.stamp(stamp0, i, p["rate_hz"])
             start = time.perf_counter()
-            true_pose = self.pose_error.true_pose(self.pose)
+            true_pose = self.vehicle.true_pose()
             points = self.camera.render(world, true_pose[:3], true_pose[3])
             self.stage_ms["render"].append(1e3 * (time.perf_counter() - start))
-            reported = self.pose_error.published(self.pose)
+            reported = self.vehicle.pose_error.published(self.vehicle.pose)
             tf = conversions.transform(p["map_frame"], p["base_frame"], stamp, reported[:3],
                                        conversions.yaw_quaternion(reported[3]))
             self.out.publish(stamp, [tf], points, p["optical_frame"], self.camera.width, self.camera.height)
@@ -270,7 +268,7 @@ class SimMav:
             if self.local is None:
                 self.local = planner.LocalMap(world.bounds, answer.resolution)
                 # Plan with a margin: thin things seen edge-on may be missing from the map.
-                self.planner = planner.Planner(self.local, p["radius"] + p["clearance_margin_m"],
+                self.vehicle.planner = planner.Planner(self.local, p["radius"] + p["clearance_margin_m"],
                                                max(1, int(round(p["plan_resolution"] / answer.resolution))))
                 idx, inside = self.local.index(world.free_cell_centers(answer.resolution))
                 self.local.track(idx[inside])
@@ -283,13 +281,13 @@ class SimMav:
             # free space that the camera saw from further back. A new map (a restarted fbet_server)
             # starts like the first: the MAV is in free space, in a bubble it cannot see.
             new_map = i == 0 or (answer is not None and answer.full)
-            self.local.sweep(self.pose[:3], self.bubble_m(self.pose[:3]) if new_map else p["radius"])
+            self.local.sweep(self.vehicle.pose[:3], self.bubble_m(self.vehicle.pose[:3]) if new_map else p["radius"])
             times.append(t)
             coverage.append(self.local.coverage())
             trajectory.append(true_pose)
             if i % int(max(1, 5 * p["rate_hz"])) == 0:
                 rospy.loginfo("t = %6.1f s  coverage %5.1f %%  at (%.2f, %.2f, %.2f)  goals %3d  goal %s", t,
-                              100 * coverage[-1], self.pose[0], self.pose[1], self.pose[2], goals,
+                              100 * coverage[-1], self.vehicle.pose[0], self.vehicle.pose[1], self.vehicle.pose[2], goals,
                               "-" if last_goal is None else "(%.2f, %.2f, %.2f)" % tuple(last_goal))
             if self.state.msg == ExplorationState.COMPLETE:
                 stop_reason = "exploration complete"
@@ -301,13 +299,12 @@ class SimMav:
                 last_goal = target[0]
             if target is None:
                 # No goal yet, or goals stopped coming: hold position, turning in place to look around.
-                self.path = None
-                self.pose[3] += p["yaw_rate"] * dt
+                self.vehicle.hold(dt)
             else:
                 moved, collided = self.step(target, t, dt)
                 path_length += moved
                 collisions += collided
-            self.pose_error.step(dt)
+            self.vehicle.pose_error.step(dt)
             if rate is not None:
                 rate.sleep()
         else:
@@ -357,76 +354,25 @@ class SimMav:
             math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z)), to_point
 
     def step(self, target, t, dt):
-        """Flies one time step towards a view of the goal, or to the goal itself (to_point);
-        returns (distance moved, 1 if a collision was stopped)."""
-        p = self.p
-        goal, goal_yaw, to_point = target
-        if self.path is None or self.planned_goal[1] != to_point or \
-                np.linalg.norm(goal - self.planned_goal[0]) > p["replan_distance_m"]:
-            self.arrived = None
-            start = time.perf_counter()
-            if to_point:
-                self.path = self.planner.plan_to(self.pose[:3], goal, p["goal_tolerance_m"])
-            else:
-                # A view of the goal within the camera's depth range and (with a margin) its vertical field.
-                self.path = self.planner.plan(self.pose[:3], goal, p["view_min_m"], p["view_max_m"],
-                                              math.radians(p["vfov_deg"]) / 2.0 * 0.8, p["goal_tolerance_m"])
-            self.stage_ms["plan"].append(1e3 * (time.perf_counter() - start))
-            self.planned_goal = goal, to_point
-            if self.path is None:
-                self.unreachable(goal, "no path to the start at" if to_point else "no path to a view of", to_point)
-                return 0.0, 0
-            self.path = self.path[1:] if len(self.path) > 1 else self.path
+        """Flies one time step (the vehicle model's); reports what came of the goal. Returns
+        (distance moved, 1 if a collision was stopped)."""
+        step = self.vehicle.fly(target, t, dt)
+        if step.replanned:
             self.publish_path()
-        budget, position = p["max_speed"] * dt, self.pose[:3].copy()
-        while budget > 1e-9 and len(self.path):
-            step = self.path[0] - position
-            d = float(np.linalg.norm(step))
-            if d <= budget:
-                position, budget = self.path[0].copy(), budget - d
-                self.path = self.path[1:]
-            else:
-                position, budget = position + step * (budget / d), 0.0
-        # Face the way it flies (the camera sees where it goes), and the goal (or the goal's yaw)
-        # once there.
-        heading = position - self.pose[:3]
-        to_goal = goal - position
-        arriving = len(self.path) == 0 or np.linalg.norm(self.path[-1] - position) < 0.5
-        if to_point and len(self.path) == 0:
-            target_yaw = goal_yaw
-        elif arriving or np.hypot(heading[0], heading[1]) < 1e-6:
-            target_yaw = math.atan2(to_goal[1], to_goal[0])
-        else:
-            target_yaw = math.atan2(heading[1], heading[0])
-        turn = math.atan2(math.sin(target_yaw - self.pose[3]), math.cos(target_yaw - self.pose[3]))
-        self.pose[3] += float(np.clip(turn, -p["yaw_rate"] * dt, p["yaw_rate"] * dt))
-        if not len(self.path) and abs(turn) < 0.1:
-            if to_point:
-                if self.nav is not None:  # on the topic, fbet_frontier sees the MAV there
-                    self.nav.finish(True, "at the goal")
-            else:
-                # At the view, facing the goal: it should vanish from the frontiers; if it stays,
-                # the camera cannot see it from here.
-                self.arrived = t if self.arrived is None else self.arrived
-                if t - self.arrived > p["view_dwell_s"]:
-                    self.unreachable(goal, "cannot see", to_point)
-                    self.path, self.arrived = None, None
-        truth = position - self.pose_error.offset[:3]
-        if self.world.collides(truth, p["radius"]) or not self.world.inside_bounds(truth):
-            rospy.logerr("sim_mav: collision at (%.2f, %.2f, %.2f): the step is refused", *truth)
-            self.unreachable(goal, "collided on the way to", to_point)
-            self.path = None
-            return 0.0, 1
-        moved = float(np.linalg.norm(position - self.pose[:3]))
-        self.pose[:3] = position
-        return moved, 0
+        if step.arrived and self.nav is not None:  # on the topic, fbet_frontier sees the MAV there
+            self.nav.finish(True, "at the goal")
+        if step.collided:
+            rospy.logerr("sim_mav: collision: the step from (%.2f, %.2f, %.2f) is refused", *self.vehicle.true_pose()[:3])
+        for why in step.failures:
+            self.unreachable(target[0], why, target[2])
+        return step.moved, int(step.collided)
 
     def publish_path(self):
         m = Marker(header=Header(stamp=rospy.Time.now(), frame_id=self.p["map_frame"]), ns="sim_mav_path",
                    type=Marker.LINE_STRIP, action=Marker.ADD, color=ColorRGBA(0.0, 1.0, 1.0, 1.0))
         m.pose.orientation.w = 1.0
         m.scale.x = 0.03
-        m.points = [Point(*q) for q in np.vstack([self.pose[:3], self.path]).tolist()]
+        m.points = [Point(*q) for q in np.vstack([self.vehicle.pose[:3], self.vehicle.path]).tolist()]
         self.path_pub.publish(m)
 
     def unreachable(self, goal, why, to_point):

@@ -1,0 +1,57 @@
+import numpy as np
+
+from fbet.core import frontier
+from fbet.sim import planner
+from fbet.sim.pose_error import PoseError
+from fbet.sim.vehicle import Vehicle
+from fbet.sim.world import World
+
+RES = 0.1
+P = {"max_speed": 0.5, "yaw_rate": 0.75, "radius": 0.2, "vfov_deg": 45.0, "view_min_m": 0.8, "view_max_m": 2.0,
+     "view_dwell_s": 1.0, "replan_distance_m": 0.5, "goal_tolerance_m": 1.0}
+
+
+def vehicle(pose_error=None):
+    """A 4 x 3 x 2.4 m room with a pillar, its map all known (free where the world is)."""
+    w = World([0, 0, 0, 4, 3, 2.4], [0.8, 0.8, 1.2, 0.0], [[1.8, 1.2, 0.0, 2.2, 1.8, 2.4]])
+    m = planner.LocalMap(w.bounds, RES)
+    g = [np.arange(RES / 2, hi, RES) for hi in (4.0, 3.0, 2.4)]
+    cells = np.stack(np.meshgrid(*g, indexing="ij"), axis=-1).reshape(-1, 3)
+    pillar = np.all((cells >= [1.8, 1.2, 0.0]) & (cells <= [2.2, 1.8, 2.4]), axis=1)
+    m.apply(cells, np.where(pillar, frontier.OCCUPIED, frontier.FREE).astype(np.uint8), True)
+    v = Vehicle(w, P, pose_error)
+    v.planner = planner.Planner(m, 0.3)
+    return v
+
+
+def test_it_flies_around_the_pillar_to_a_pose_and_arrives():
+    v = vehicle()
+    target = (np.array([3.2, 2.2, 1.2]), 1.0, True)
+    steps = [v.fly(target, 0.1 * i, 0.1) for i in range(400)]
+    arrived = [i for i, s in enumerate(steps) if s.arrived]
+    assert arrived, "never arrived"
+    np.testing.assert_allclose(v.pose[:3], target[0], atol=1e-9)
+    assert abs(v.pose[3] - 1.0) < 0.1  # turned to the goal's yaw
+    assert not any(s.collided or s.failures for s in steps)
+    flown = sum(s.moved for s in steps)
+    assert np.linalg.norm(target[0] - [0.8, 0.8, 1.2]) < flown < 4.0  # around the pillar, not through it
+    assert max(s.moved for s in steps) <= 0.05 + 1e-9  # max_speed * dt
+
+
+def test_a_goal_it_faces_but_does_not_see_vanish_fails_after_the_dwell():
+    v = vehicle()
+    target = (np.array([3.0, 0.8, 1.2]), 0.0, False)
+    step = next(s for s in (v.fly(target, 0.1 * i, 0.1) for i in range(300)) if s.failures)
+    assert step.failures == ["cannot see"]
+    horizontal = np.hypot(*(target[0][:2] - v.pose[:2]))
+    assert P["view_min_m"] - 1e-9 <= horizontal <= P["view_max_m"] + 1e-9
+
+
+def test_it_collides_where_it_truly_is():
+    error = PoseError()
+    error.offset[:] = [-1.2, 0.0, 0.0, 0.0]  # truly 1.2 m further along x than it believes
+    v = vehicle(error)
+    target = (np.array([1.0, 1.5, 1.2]), 0.0, True)  # towards the pillar's west face, as it is truly 1.2 m east
+    hit = next(s for s in (v.fly(target, 0.1 * i, 0.1) for i in range(100)) if s.collided)
+    assert hit.failures == ["collided on the way to"] and hit.moved == 0.0
+    assert not v.world.collides(v.true_pose()[:3], P["radius"])  # the step was refused
