@@ -62,7 +62,7 @@ class ExploreSim(unittest.TestCase):
         self.assertEqual(a["goals"], b["goals"])
 
     def test_the_action_interface_explores_as_the_topic_does(self):
-        (action, _), _, (topic, _) = self.runs
+        (action, _), _, (topic, _) = self.runs[:3]
         self.assertEqual((action["interface"], topic["interface"]), ("action", "topic"))
         self.assertEqual(topic["collisions"], 0)
         self.assertGreaterEqual(topic["final_coverage"], 0.95)
