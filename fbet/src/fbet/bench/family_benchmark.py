@@ -128,6 +128,17 @@ def table(family, args, runs):
         lines.append("| %s | %.2f / %.2f / %.2f | %.1f %% / %.1f %% | %.1f | %d |" % (
             s, d[0], d[1], d[2], 100 * np.median(per[s]["coverage"]), 100 * min(per[s]["coverage"]),
             np.median(per[s]["switches"]), sum(per[s]["collisions"])))
+    if "fbet" in args.strategies and per["fbet"]["coverage"]:
+        d = distribution(ratios["fbet"]) if ratios["fbet"] else (float("nan"),) * 3
+        checks = [("median time to 95 % <= 0.8 x nearest's", d[0] <= 0.8, "%.2f" % d[0]),
+                  ("no world above 1.2 x nearest's", d[2] <= 1.2, "worst %.2f" % d[2]),
+                  ("median goal switches <= 12 per minute", np.median(per["fbet"]["switches"]) <= 12.0,
+                   "%.1f" % np.median(per["fbet"]["switches"])),
+                  (">= 99 % final coverage everywhere", min(per["fbet"]["coverage"]) >= 0.99,
+                   "worst %.1f %%" % (100 * min(per["fbet"]["coverage"]))),
+                  ("0 collisions", sum(per["fbet"]["collisions"]) == 0, "%d" % sum(per["fbet"]["collisions"]))]
+        lines += ["", "Targets (strategy fbet):", "", "| target | met | fbet |", "| --- | --- | --- |"]
+        lines += ["| %s | %s | %s |" % (name, "yes" if ok else "no", value) for name, ok, value in checks]
     if failed:
         lines += ["", "runs without a report: %s" % ", ".join(failed)]
     plot(os.path.join(args.out, "family_coverage.png"), {s: per[s]["curves"] for s in args.strategies},
