@@ -54,15 +54,15 @@ class Rviz(unittest.TestCase):
             rospy.Subscriber("/fbet_frontier/goal", PoseStamped, goals.append)
             procs.append(subprocess.Popen(
                 ["roslaunch", "fbet", "explore_sim.launch", "world:=small_room", "realtime:=true",
-                 "time_limit_s:=200", "marker_max_z:=2.3", "output_dir:=" + tempfile.mkdtemp(prefix="fbet_rviz_run_")],
+                 "time_limit_s:=120", "marker_max_z:=2.3", "output_dir:=" + tempfile.mkdtemp(prefix="fbet_rviz_run_")],
                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
             deadline = time.time() + 120
             while not goals and time.time() < deadline:
                 time.sleep(0.1)
             self.assertTrue(goals, "no goal from fbet_frontier")
             # The goal may hide behind cells from rviz's fixed view: look every few seconds while
-            # the room is being explored (on a loaded machine the real-time run is slower).
-            for _ in range(30):
+            # the room is being explored.
+            for _ in range(12):
                 time.sleep(5.0)
                 subprocess.run(["import", "-window", "root", "-display", display, shot], check=True)
                 counts = colour_counts(shot)

@@ -105,7 +105,8 @@ class NavigationServer:
                 self.active, self.received = handle, self.received + 1
             elif status in (GoalStatus.PREEMPTING, GoalStatus.RECALLING):
                 handle.set_canceled(text="cancelled")
-                if handle == self.active:
+                # (actionlib's handles cannot be compared with None)
+                if self.active is not None and handle.get_goal_id().id == self.active.get_goal_id().id:
                     self.active = None
 
     def goal(self):
