@@ -8,7 +8,8 @@ own. A run whose report.json exists in --out is not run again. Printed: one row 
 strategy, then per strategy the distribution over the worlds (median, 80th percentile, worst) of
 the time to 95 % as a ratio to the nearest-frontier baseline's on the same world, final
 coverage, goal switches (moves of more than 1 m) per minute and collisions. A run that does not
-reach 95 % counts as the time limit there (a lower bound, marked ">"). The coverage over time
+reach 95 % counts as the time limit there (so its ratio is a bound, marked ">" or "<", and
+enters the distribution as that bound). The coverage over time
 (median and the 20-80 % band across the generated worlds) goes to family_coverage.png.
 """
 import argparse
@@ -91,8 +92,7 @@ def main():
 def table(family, args, runs):
     lines = ["| world | strategy | coverage | to 95 % | / nearest | path | goals | switches/min | collisions |",
              "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
-    ratios = {s: [] for s in args.strategies}
-    per = {s: {"coverage": [], "switches": [], "collisions": [], "curves": []} for s in args.strategies}
+    rows = {s: [] for s in args.strategies}  # (generated, ratio or None, coverage, switches, collisions, curve)
     failed = []
     for name, _ in family:
         base = runs.get((name, "nearest"))
@@ -102,47 +102,52 @@ def table(family, args, runs):
                 failed.append("%s/%s" % (name, s))
                 continue
             t, reached = t95(r, args.time_limit_s)
-            ratio = ""
+            ratio, shown = None, "?"
             if base is not None:
                 tb, reached_b = t95(base, args.time_limit_s)
-                ratio = "%.2f" % (t / tb) if reached and reached_b else ("> %.2f" % (t / tb) if reached_b else "?")
+                # A run short of 95 % counts as the time limit: a bound on the ratio, not its value.
                 if reached or reached_b:
-                    ratios[s].append(t / tb)
+                    ratio = t / tb
+                    shown = {(True, True): "", (False, True): "> ", (True, False): "< "}[reached, reached_b] + \
+                        "%.2f" % ratio
             minutes = max(r["sim_time_s"], 1e-9) / 60.0
-            per[s]["coverage"].append(r["final_coverage"])
-            per[s]["switches"].append(r["goal_switches"] / minutes)
-            per[s]["collisions"].append(r["collisions"])
-            if name.startswith("gen"):
-                per[s]["curves"].append(r["curve"])
+            rows[s].append((name.startswith("gen"), ratio, r["final_coverage"], r["goal_switches"] / minutes,
+                            r["collisions"], r["curve"]))
             lines.append("| %s | %s | %.1f %% | %s%.0f s | %s | %.0f m | %d | %.1f | %d |" % (
-                name, s, 100 * r["final_coverage"], "" if reached else "> ", t, ratio, r["path_length_m"], r["goals"],
+                name, s, 100 * r["final_coverage"], "" if reached else "> ", t, shown, r["path_length_m"], r["goals"],
                 r["goal_switches"] / minutes, r["collisions"]))
-    lines += ["", "Over %d worlds (time to 95 %% as a ratio to nearest on the same world: median / 80th "
-              "percentile / worst):" % len(family), ""]
-    lines += ["| strategy | t95 / nearest | final coverage (median / worst) | switches per minute (median) | "
-              "collisions (total) |", "| --- | --- | --- | --- | --- |"]
-    for s in args.strategies:
-        if not per[s]["coverage"]:
-            continue
-        d = distribution(ratios[s]) if ratios[s] else (float("nan"),) * 3
-        lines.append("| %s | %.2f / %.2f / %.2f | %.1f %% / %.1f %% | %.1f | %d |" % (
-            s, d[0], d[1], d[2], 100 * np.median(per[s]["coverage"]), 100 * min(per[s]["coverage"]),
-            np.median(per[s]["switches"]), sum(per[s]["collisions"])))
-    if "fbet" in args.strategies and per["fbet"]["coverage"]:
-        d = distribution(ratios["fbet"]) if ratios["fbet"] else (float("nan"),) * 3
-        checks = [("median time to 95 % <= 0.8 x nearest's", d[0] <= 0.8, "%.2f" % d[0]),
-                  ("no world above 1.2 x nearest's", d[2] <= 1.2, "worst %.2f" % d[2]),
-                  ("median goal switches <= 12 per minute", np.median(per["fbet"]["switches"]) <= 12.0,
-                   "%.1f" % np.median(per["fbet"]["switches"])),
-                  (">= 99 % final coverage everywhere", min(per["fbet"]["coverage"]) >= 0.99,
-                   "worst %.1f %%" % (100 * min(per["fbet"]["coverage"]))),
-                  ("0 collisions", sum(per["fbet"]["collisions"]) == 0, "%d" % sum(per["fbet"]["collisions"]))]
+
+    def summary(s, generated):
+        picked = [row for row in rows[s] if row[0] == generated]
+        ratios = [row[1] for row in picked if row[1] is not None]
+        return (len(picked), distribution(ratios) if ratios else (float("nan"),) * 3,
+                [row[2] for row in picked], [row[3] for row in picked], sum(row[4] for row in picked))
+
+    lines += ["", "Time to 95 % as a ratio to nearest on the same world (median / 80th percentile / worst):", "",
+              "| worlds | strategy | t95 / nearest | final coverage (median / worst) | switches per minute (median) | "
+              "collisions |", "| --- | --- | --- | --- | --- | --- |"]
+    for generated in (True, False):
+        for s in args.strategies:
+            n, d, coverage, switches, collisions = summary(s, generated)
+            if n:
+                lines.append("| %d %s | %s | %.2f / %.2f / %.2f | %.1f %% / %.1f %% | %.1f | %d |" % (
+                    n, "generated" if generated else "built-in", s, d[0], d[1], d[2], 100 * np.median(coverage),
+                    100 * min(coverage), np.median(switches), collisions))
+    if "fbet" in args.strategies and rows["fbet"]:
+        n, d, _, switches, _ = summary("fbet", True)
+        coverage = [row[2] for row in rows["fbet"]]
+        collisions = sum(row[4] for row in rows["fbet"])
+        checks = [("median time to 95 % over the generated worlds <= 0.8 x nearest's", d[0] <= 0.8, "%.3f" % d[0]),
+                  ("no generated world above 1.2 x nearest's", d[2] <= 1.2, "worst %.2f" % d[2]),
+                  ("median goal switches <= 12 per minute", np.median(switches) <= 12.0, "%.1f" % np.median(switches)),
+                  (">= 99 % final coverage everywhere", min(coverage) >= 0.99, "worst %.1f %%" % (100 * min(coverage))),
+                  ("0 collisions", collisions == 0, "%d" % collisions)]
         lines += ["", "Targets (strategy fbet):", "", "| target | met | fbet |", "| --- | --- | --- |"]
         lines += ["| %s | %s | %s |" % (name, "yes" if ok else "no", value) for name, ok, value in checks]
     if failed:
         lines += ["", "runs without a report: %s" % ", ".join(failed)]
-    plot(os.path.join(args.out, "family_coverage.png"), {s: per[s]["curves"] for s in args.strategies},
-         args.time_limit_s)
+    plot(os.path.join(args.out, "family_coverage.png"),
+         {s: [row[5] for row in rows[s] if row[0]] for s in args.strategies}, args.time_limit_s)
     text = "\n".join(lines)
     with open(os.path.join(args.out, "family.md"), "w") as f:
         f.write(text + "\n")
