@@ -8,9 +8,7 @@ source "$repo/tools/ros_env.sh"
 out="${1:-$PWD/fbet_compare}"
 shift || true
 worlds=("${@:-office meeting_room}")
-set +u
-source "$repo/ws/devel/setup.bash"
-set -u
+ws_env
 for world in ${worlds[@]}; do
   for strategy in fbet paper nearest gain; do
     for interface in ${FBET_INTERFACES:-action}; do

@@ -10,9 +10,7 @@ output="${OUTPUT_DIR:-$PWD/fbet_output}"
 bash "$repo/tools/install_deps.sh"
 mkdir -p "$repo/ws"
 bash "$repo/tools/build.sh" > "$repo/ws/build.log" 2>&1 || { tail -n 40 "$repo/ws/build.log"; exit 1; }
-set +u
-source "$repo/ws/devel/setup.bash"
-set -u
+ws_env
 summary="$output/summary.txt"
 rm -f "$summary"
 # sim_mav writes the summary and ends; the rest of the launch is then shut down as Ctrl-C would,

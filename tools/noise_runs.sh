@@ -7,9 +7,7 @@ source "$repo/tools/ros_env.sh"
 out="${1:-$PWD/fbet_noise}"
 shift || true
 worlds=("${@:-small_room office meeting_room}")
-set +u
-source "$repo/ws/devel/setup.bash"
-set -u
+ws_env
 for world in ${worlds[@]}; do
   for case in depth pose; do
     if [ "$case" = depth ]; then

@@ -3,3 +3,11 @@
 # ROS tools that start with "#!/usr/bin/env python3".
 export PATH="/usr/bin:$PATH"
 hash -r
+
+# The built workspace (ws/), for the tools that run fbet: catkin's setup reads unset variables.
+fbet_tools="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+ws_env() {
+  set +u
+  source "$fbet_tools/../ws/devel/setup.bash"
+  set -u
+}

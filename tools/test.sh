@@ -6,9 +6,7 @@ repo="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 source "$repo/tools/ros_env.sh"
 bash "$repo/tools/install_deps.sh"
 bash "$repo/tools/build.sh"
-set +u
-source "$repo/ws/devel/setup.bash"
-set -u
+ws_env
 export ROS_HOME="$repo/ws/ros_home" ROS_LOG_DIR="$repo/ws/ros_home/log"
 tum="$repo/../shared/data/tum_fr3_cabinet"
 [ -d "$tum" ] || { echo "missing the TUM RGB-D test data at $tum" >&2; exit 1; }
