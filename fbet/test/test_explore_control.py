@@ -1,7 +1,9 @@
 #!/usr/bin/python3
 """Exploration control in the closed loop, through the real launch file and nodes and the move_base
 action: with ~autostart false no goal comes until ~resume; ~pause stops the goals and cancels the
-one being flown; with ~return_home the MAV ends back at its start; ~state follows all of it."""
+one being flown; goals sim_mav aborts (it cannot see them from their view) are blacklisted and
+exploration goes on to completion; with ~return_home the MAV ends back at its start; ~state
+follows all of it."""
 import json
 import os
 import subprocess
@@ -15,9 +17,9 @@ import rospkg
 import rospy
 import rostest
 import yaml
-from actionlib_msgs.msg import GoalID
+from actionlib_msgs.msg import GoalID, GoalStatus
 from fbet.msg import ExplorationState
-from move_base_msgs.msg import MoveBaseActionGoal
+from move_base_msgs.msg import MoveBaseActionGoal, MoveBaseActionResult
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
 
@@ -30,11 +32,12 @@ class ExploreControl(unittest.TestCase):
         rospy.init_node("test_explore_control")
         cls.out = tempfile.mkdtemp(prefix="fbet_control_")
         cls.lock = threading.Lock()
-        cls.clock, cls.states, cls.goals, cls.cancels = 0.0, [], [], []
+        cls.clock, cls.states, cls.goals, cls.cancels, cls.results = 0.0, [], [], [], []
         rospy.Subscriber("/clock", Clock, lambda m: setattr(cls, "clock", m.clock.to_sec()))
         rospy.Subscriber("/fbet_frontier/state", ExplorationState, cls.record("states"))
         rospy.Subscriber("/move_base/goal", MoveBaseActionGoal, cls.record("goals"))
         rospy.Subscriber("/move_base/cancel", GoalID, cls.record("cancels"))
+        rospy.Subscriber("/move_base/result", MoveBaseActionResult, cls.record("results"))
         cmd = ["roslaunch", "fbet", "explore_sim.launch", "world:=small_room", "output_dir:=" + cls.out,
                "time_limit_s:=250", "autostart:=false", "return_home:=true"]
         cls.log = open(os.path.join(cls.out, "roslaunch.log"), "w")
@@ -101,6 +104,20 @@ class ExploreControl(unittest.TestCase):
         self.assertIn(sent_before[-1].goal_id.id, [c.id for t, c in cancels if t >= t_pause - 0.5])
         # And exploring goes on after ~resume.
         self.assertTrue(any(g.header.stamp.to_sec() > self.events["resume"][0] for _, g in self.goals))
+
+    def test_aborted_goals_are_blacklisted_and_exploration_goes_on_to_completion(self):
+        sent = {g.goal_id.id: g for _, g in self.goals}
+        aborted = [sent[r.status.goal_id.id] for _, r in self.results if r.status.status == GoalStatus.ABORTED]
+        self.assertTrue(aborted, "sim_mav aborted no goal: nothing to check")
+        home = self.goals[-1][1]  # the way back to the start
+        for a in aborted:
+            p = a.goal.target_pose.pose.position
+            for _, g in self.goals:
+                q = g.goal.target_pose.pose.position
+                if g.header.stamp > a.header.stamp and g is not home:
+                    self.assertGreater(np.linalg.norm([q.x - p.x, q.y - p.y, q.z - p.z]), 0.5,
+                                       "a goal in the region of an aborted one")
+        self.assertEqual(self.report["stop_reason"], "exploration complete")
 
     def test_the_mav_returns_to_its_start_and_state_follows(self):
         self.assertEqual(self.report["stop_reason"], "exploration complete")
