@@ -12,7 +12,7 @@ FAR = np.array([100.0, 100.0, 100.0])  # a robot far from every cell: every cell
 
 def params(**changes):
     p = {"strategy": "fbet", "w1": 1.0, "w2": 0.1, "min_cluster_size": 3, "min_goal_distance_m": 0.5,
-         "blacklist_radius_m": 0.5, "goal_timeout_s": 10.0, "max_blacklist_radius_m": 5.0}
+         "blacklist_radius_m": 0.5, "goal_timeout_s": 10.0, "max_blacklist_radius_m": 5.0, "switch_margin": 0.0}
     p.update(changes)
     return p
 
@@ -187,3 +187,14 @@ def test_a_blacklist_or_the_blind_range_neither_splits_nor_shrinks_a_cluster():
     # Without new frontiers, the nearest history cell of the whole cluster.
     d = s.decide(frontiers(row), [], RES, center(row[0]) + [0, 0, 0.3], 1.0, gain_of({}))
     assert d.goal is not None and np.linalg.norm(center(d.goal) - center(row[0]) - [0, 0, 0.3]) >= 0.5
+
+
+def test_with_a_switch_margin_a_new_candidate_must_beat_the_goal_by_it():
+    a, b = cluster(0), cluster(30)
+    s = decision.GoalSelector(params(w2=0.0, switch_margin=0.2))
+    s.decide(frontiers(a), a, RES, FAR, 0.0, gain_of({a[1]: 0.5}))
+    assert s.goal == a[1]
+    d = s.decide(frontiers(a, b), b, RES, FAR, 1.0, gain_of({a[1]: 0.5, b[1]: 0.65}))
+    assert d.goal == a[1] and d.score == pytest.approx(0.5)  # better, but by less than the margin
+    d = s.decide(frontiers(a, b), b, RES, FAR, 2.0, gain_of({a[1]: 0.5, b[1]: 0.75}))
+    assert d.goal == b[1] and d.score == pytest.approx(0.75)

@@ -22,7 +22,7 @@ NO_CODES = np.zeros(0, dtype=np.int64)
 class GoalSelector:
     """Chooses goals update after update. Parameters (a dict, replaced on reconfiguration):
     strategy, w1, w2, min_cluster_size, min_goal_distance_m, blacklist_radius_m, goal_timeout_s,
-    max_blacklist_radius_m.
+    max_blacklist_radius_m, switch_margin.
 
     Depth-first (strategies fbet and paper): the clusters of the frontier cells new in this
     update are evaluated with Eq. (1). paper is the paper as published: the best new candidate,
@@ -115,7 +115,8 @@ class GoalSelector:
             else:
                 distances = np.linalg.norm(_centers(cands, resolution) - position, axis=1)
                 scores = evaluation.strategy_scores(p["strategy"], counts[0], counts[1], distances, p["w1"], p["w2"])
-                best = int(np.argmax(scores))
+                # A new candidate must beat the competing goal by switch_margin to replace it.
+                best = int(np.argmax(scores + p["switch_margin"] * (cands == self.goal)))
                 self.goal, score = int(cands[best]), float(scores[best])
                 if self.goal == previous:
                     reason = "goal kept: it scores best"
