@@ -1,10 +1,17 @@
 #!/usr/bin/python3
 """Counts the test cases of every JUnit XML file below a folder (gtest, rostest, roslaunch checks,
-pytest), lists the failed ones, and ends with the line 'N passed, N failed'. Exit 1 on a failure or
+pytest), lists the failed ones with the start of their messages, and ends with the line 'N passed, N failed'. Exit 1 on a failure or
 when nothing ran."""
 import os
 import sys
 import xml.etree.ElementTree as ET
+
+
+def why(element, lines=12):
+    """The first lines of a failure's message, so that a log that keeps only the end says why."""
+    text = (element.get("message") or "") + "\n" + (element.text or "")
+    kept = [line for line in text.splitlines() if line.strip()][:lines]
+    return "".join("\n    " + line for line in kept)
 
 
 def main(root):
@@ -21,8 +28,10 @@ def main(root):
                 continue
             for case in cases:
                 label = "%s: %s.%s" % (name, case.get("classname"), case.get("name"))
-                if case.find("failure") is not None or case.find("error") is not None:
-                    failed.append(label)
+                bad = case.find("failure")
+                bad = case.find("error") if bad is None else bad
+                if bad is not None:
+                    failed.append(label + why(bad))
                 elif case.find("skipped") is not None:
                     skipped += 1
                 else:
