@@ -11,7 +11,7 @@ ws_env
 for world in ${worlds[@]}; do
   for case in depth pose; do
     if [ "$case" = depth ]; then
-      extra=(noise_stddev:=0.01)
+      extra=(noise_stddev_m:=0.01)
     else
       extra=(pose_drift_m:=0.005 pose_drift_yaw_rad:=0.001 pose_noise_m:=0.01 pose_noise_yaw_rad:=0.005)
     fi

@@ -12,20 +12,20 @@
   <arg name="width" default="160" doc="camera image width, px"/>
   <arg name="height" default="120" doc="camera image height, px"/>
   <arg name="rate_hz" default="10.0" doc="camera frame rate, Hz"/>
-  <arg name="camera_max_range" default="8.0" doc="farthest depth the camera returns, m"/>
-  <arg name="max_range" default="4.0" doc="sensor_model/max_range: longer rays only clear free space up to it, m"/>
+  <arg name="camera_max_range_m" default="8.0" doc="farthest depth the camera returns, m"/>
+  <arg name="max_range_m" default="4.0" doc="sensor_model/max_range: longer rays only clear free space up to it, m"/>
   <arg name="time_limit_s" default="600.0" doc="simulated time limit, s"/>
   <arg name="seed" default="0" doc="seed of the depth noise"/>
-  <arg name="noise_stddev" default="0.0" doc="depth noise at 1 m, m"/>
+  <arg name="noise_stddev_m" default="0.0" doc="depth noise at 1 m, m"/>
   <arg name="pose_drift_m" default="0.0" doc="drift of the pose estimate the map is built from (random walk), m per sqrt(s)"/>
   <arg name="pose_drift_yaw_rad" default="0.0" doc="its yaw drift, rad per sqrt(s)"/>
   <arg name="pose_noise_m" default="0.0" doc="jitter of the published pose, m"/>
   <arg name="pose_noise_yaw_rad" default="0.0" doc="jitter of the published yaw, rad"/>
-  <arg name="max_speed" default="0.5" doc="m/s"/>
-  <arg name="yaw_rate" default="0.75" doc="rad/s"/>
-  <arg name="radius" default="0.2" doc="MAV radius, m"/>
-  <arg name="plan_resolution" default="0.1" doc="cell of the MAV's planning grid, m (coarser plans faster in a large world)"/>
-  <arg name="sphere_radius_m" default="$(eval max_range if strategy == 'paper' else 1.5)" doc="R of Eq. (1), m (paper: the sensor range, max_range)"/>
+  <arg name="max_speed_mps" default="0.5" doc="m/s"/>
+  <arg name="yaw_rate_radps" default="0.75" doc="rad/s"/>
+  <arg name="radius_m" default="0.2" doc="MAV radius, m"/>
+  <arg name="plan_resolution_m" default="0.1" doc="cell of the MAV's planning grid, m (coarser plans faster in a large world)"/>
+  <arg name="sphere_radius_m" default="$(eval max_range_m if strategy == 'paper' else 1.5)" doc="R of Eq. (1), m (paper: the sensor range, max_range_m)"/>
   <arg name="min_cluster_size" default="5" doc="smaller frontier clusters are ignored, cells"/>
   <arg name="switch_margin" default="0.0" doc="a new candidate must beat the goal's Eq. (1) score by this to replace it"/>
   <arg name="realtime" default="false" doc="run in wall-clock time instead of lockstep simulated time"/>
@@ -47,7 +47,7 @@
   <include file="$(find fbet)/launch/fbet.launch">
     <arg name="cloud_in" value="camera/depth/points"/>
     <arg name="resolution" value="$(arg resolution)"/>
-    <arg name="max_range" value="$(arg max_range)"/>
+    <arg name="max_range_m" value="$(arg max_range_m)"/>
     <arg name="strategy" value="$(arg strategy)"/>
     <arg name="sphere_radius_m" value="$(arg sphere_radius_m)"/>
     <arg name="rviz" value="$(arg rviz)"/>
@@ -59,18 +59,18 @@
     <param name="width" value="$(arg width)"/>
     <param name="height" value="$(arg height)"/>
     <param name="rate_hz" value="$(arg rate_hz)"/>
-    <param name="max_range" value="$(arg camera_max_range)"/>
+    <param name="max_range_m" value="$(arg camera_max_range_m)"/>
     <param name="time_limit_s" value="$(arg time_limit_s)"/>
     <param name="seed" value="$(arg seed)"/>
-    <param name="noise_stddev" value="$(arg noise_stddev)"/>
+    <param name="noise_stddev_m" value="$(arg noise_stddev_m)"/>
     <param name="pose_drift_m" value="$(arg pose_drift_m)"/>
     <param name="pose_drift_yaw_rad" value="$(arg pose_drift_yaw_rad)"/>
     <param name="pose_noise_m" value="$(arg pose_noise_m)"/>
     <param name="pose_noise_yaw_rad" value="$(arg pose_noise_yaw_rad)"/>
-    <param name="max_speed" value="$(arg max_speed)"/>
-    <param name="yaw_rate" value="$(arg yaw_rate)"/>
-    <param name="radius" value="$(arg radius)"/>
-    <param name="plan_resolution" value="$(arg plan_resolution)"/>
+    <param name="max_speed_mps" value="$(arg max_speed_mps)"/>
+    <param name="yaw_rate_radps" value="$(arg yaw_rate_radps)"/>
+    <param name="radius_m" value="$(arg radius_m)"/>
+    <param name="plan_resolution_m" value="$(arg plan_resolution_m)"/>
     <param name="lockstep" value="$(eval not realtime)"/>
     <param name="output_dir" value="$(arg output_dir)"/>
     <remap from="map_updates" to="fbet_server/map_updates"/>

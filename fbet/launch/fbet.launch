@@ -5,7 +5,7 @@
   <arg name="resolution" default="0.05" doc="cell edge, m"/>
   <arg name="frame_id" default="map" doc="fixed frame of the map"/>
   <arg name="robot_frame" default="base_link" doc="frame whose origin is P_O in Eq. (1)"/>
-  <arg name="max_range" default="5.0" doc="sensor_model/max_range, m"/>
+  <arg name="max_range_m" default="5.0" doc="sensor_model/max_range, m"/>
   <arg name="map_file" default="" doc=".bt map loaded at start"/>
   <arg name="strategy" default="fbet" doc="fbet (Eq. 1, depth-first), paper (as published), nearest or gain"/>
   <arg name="sphere_radius_m" default="1.5" doc="R of Eq. (1), m"/>
@@ -18,7 +18,7 @@
     <arg name="cloud_in" value="$(arg cloud_in)"/>
     <arg name="resolution" value="$(arg resolution)"/>
     <arg name="frame_id" value="$(arg frame_id)"/>
-    <arg name="max_range" value="$(arg max_range)"/>
+    <arg name="max_range_m" value="$(arg max_range_m)"/>
     <arg name="map_file" value="$(arg map_file)"/>
     <arg name="manager" value="$(arg manager)"/>
     <arg name="rviz" value="$(arg rviz)"/>

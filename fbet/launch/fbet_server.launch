@@ -4,7 +4,7 @@
   <arg name="cloud_in" default="cloud_in" doc="input PointCloud2 topic"/>
   <arg name="resolution" default="0.05" doc="cell edge, m"/>
   <arg name="frame_id" default="map" doc="fixed frame of the map"/>
-  <arg name="max_range" default="5.0" doc="sensor_model/max_range, m"/>
+  <arg name="max_range_m" default="5.0" doc="sensor_model/max_range, m"/>
   <arg name="map_file" default="" doc=".bt map loaded at start"/>
   <arg name="manager" default="" doc="a nodelet manager to load fbet_server into (a camera driver's); empty: a node of its own"/>
   <arg name="rviz" default="false"/>
@@ -13,7 +13,7 @@
   <node pkg="fbet" type="fbet_server" name="fbet_server" output="screen" if="$(eval manager == '')">
     <param name="resolution" value="$(arg resolution)"/>
     <param name="frame_id" value="$(arg frame_id)"/>
-    <param name="sensor_model/max_range" value="$(arg max_range)"/>
+    <param name="sensor_model/max_range" value="$(arg max_range_m)"/>
     <param name="map_file" value="$(arg map_file)"/>
     <remap from="cloud_in" to="$(arg cloud_in)"/>
   </node>
@@ -21,7 +21,7 @@
         args="load fbet/MapServerNodelet $(arg manager)">
     <param name="resolution" value="$(arg resolution)"/>
     <param name="frame_id" value="$(arg frame_id)"/>
-    <param name="sensor_model/max_range" value="$(arg max_range)"/>
+    <param name="sensor_model/max_range" value="$(arg max_range_m)"/>
     <param name="map_file" value="$(arg map_file)"/>
     <remap from="cloud_in" to="$(arg cloud_in)"/>
   </node>

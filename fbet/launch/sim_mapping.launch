@@ -9,7 +9,7 @@
   <arg name="width" default="320" doc="camera image width, px"/>
   <arg name="height" default="240" doc="camera image height, px"/>
   <arg name="rate_hz" default="10.0" doc="camera frame rate, Hz (simulated time)"/>
-  <arg name="noise_stddev" default="0.0" doc="depth noise at 1 m, m"/>
+  <arg name="noise_stddev_m" default="0.0" doc="depth noise at 1 m, m"/>
   <arg name="output_dir" default="$(optenv PWD /tmp)/fbet_output" doc="where the map and summary go"/>
   <arg name="demo" default="true" doc="run mapping_demo, which ends the launch when the flight is done"/>
   <arg name="frontier" default="true" doc="run fbet_frontier on the map too"/>
@@ -30,7 +30,7 @@
     <param name="width" value="$(arg width)"/>
     <param name="height" value="$(arg height)"/>
     <param name="rate_hz" value="$(arg rate_hz)"/>
-    <param name="noise_stddev" value="$(arg noise_stddev)"/>
+    <param name="noise_stddev_m" value="$(arg noise_stddev_m)"/>
     <remap from="map_updates" to="fbet_server/map_updates"/>
   </node>
   <node if="$(arg demo)" pkg="fbet" type="mapping_demo" name="mapping_demo" output="screen" required="true">

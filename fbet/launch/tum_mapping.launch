@@ -4,7 +4,7 @@
   <arg name="rate_hz" default="1.5" doc="frame rate, Hz"/>
   <arg name="step" default="1" doc="use every step-th pixel in each direction"/>
   <arg name="resolution" default="0.05" doc="m"/>
-  <arg name="max_range" default="5.0" doc="m"/>
+  <arg name="max_range_m" default="5.0" doc="m"/>
   <arg name="sim_time" default="true" doc="publish in simulated time, in lockstep with the server"/>
   <arg name="output_dir" default="$(optenv PWD /tmp)/fbet_output" doc="where the map and summary go"/>
   <arg name="demo" default="true" doc="run mapping_demo, which ends the launch after the last frame"/>
@@ -14,7 +14,7 @@
   <include file="$(find fbet)/launch/fbet.launch">
     <arg name="cloud_in" value="camera/depth/points"/>
     <arg name="resolution" value="$(arg resolution)"/>
-    <arg name="max_range" value="$(arg max_range)"/>
+    <arg name="max_range_m" value="$(arg max_range_m)"/>
     <arg name="robot_frame" value="camera_depth_optical_frame"/>
     <arg name="rviz" value="$(arg rviz)"/>
   </include>

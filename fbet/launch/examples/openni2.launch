@@ -16,7 +16,7 @@
     <arg name="cloud_in" value="$(arg camera)/depth_registered/points"/>
     <arg name="resolution" value="$(arg resolution)"/>
     <arg name="robot_frame" value="$(arg robot_frame)"/>
-    <arg name="max_range" value="4.0"/>
+    <arg name="max_range_m" value="4.0"/>
     <arg name="manager" value="$(arg camera)/$(arg camera)_nodelet_manager"/>
     <arg name="rviz" value="$(arg rviz)"/>
   </include>

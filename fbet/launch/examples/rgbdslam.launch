@@ -22,7 +22,7 @@
     <arg name="cloud_in" value="rgbdslam/batch_clouds"/>
     <arg name="resolution" value="$(arg resolution)"/>
     <arg name="robot_frame" value="$(arg robot_frame)"/>
-    <arg name="max_range" value="4.0"/>
+    <arg name="max_range_m" value="4.0"/>
     <arg name="rviz" value="$(arg rviz)"/>
   </include>
 </launch>

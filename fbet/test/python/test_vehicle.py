@@ -7,7 +7,7 @@ from fbet.sim.vehicle import Vehicle
 from fbet.sim.world import World
 
 RES = 0.1
-P = {"max_speed": 0.5, "yaw_rate": 0.75, "radius": 0.2, "vfov_deg": 45.0, "view_min_m": 0.8, "view_max_m": 2.0,
+P = {"max_speed_mps": 0.5, "yaw_rate_radps": 0.75, "radius_m": 0.2, "vfov_deg": 45.0, "view_min_m": 0.8, "view_max_m": 2.0,
      "view_dwell_s": 1.0, "replan_distance_m": 0.5, "goal_tolerance_m": 1.0}
 
 
@@ -54,4 +54,4 @@ def test_it_collides_where_it_truly_is():
     target = (np.array([1.0, 1.5, 1.2]), 0.0, True)  # towards the pillar's west face, as it is truly 1.2 m east
     hit = next(s for s in (v.fly(target, 0.1 * i, 0.1) for i in range(100)) if s.collided)
     assert hit.failures == ["collided on the way to"] and hit.moved == 0.0
-    assert not v.world.collides(v.true_pose()[:3], P["radius"])  # the step was refused
+    assert not v.world.collides(v.true_pose()[:3], P["radius_m"])  # the step was refused

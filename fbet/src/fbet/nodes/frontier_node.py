@@ -2,6 +2,7 @@
 and publishes the goal and what rviz shows. The ROS side only: the algorithms are in frontier,
 clustering and evaluation, the goal selection in decision."""
 import collections
+import contextlib
 import threading
 import time
 
@@ -289,7 +290,7 @@ class FrontierNode:
         return status
 
     def on_map_update(self, msg):
-        with self.lock:
+        with self.lock, quiet_at_shutdown():
             self.check_time()
             self.last_update_time = rospy.get_time()
             if not self.update(all_known=False):
@@ -299,7 +300,7 @@ class FrontierNode:
 
     def on_idle(self, _event):
         """Updates when no map update came for idle_update_period_s (clouds stopped)."""
-        with self.lock:
+        with self.lock, quiet_at_shutdown():
             self.check_time()
             if rospy.get_time() - self.last_update_time >= self.p["idle_update_period_s"]:
                 self.last_update_time = rospy.get_time()
@@ -589,6 +590,17 @@ _STATE_NAMES = {ExplorationState.WAITING_FOR_MAP: "waiting for the map", Explora
                 ExplorationState.PAUSED: "paused", ExplorationState.RETURNING: "returning to the start",
                 ExplorationState.COMPLETE: "exploration complete"}
 HOME = "home"  # the goal while returning to the start, beside the frontier cells' codes
+
+
+@contextlib.contextmanager
+def quiet_at_shutdown():
+    """An update that races the node's shutdown fails to publish: nothing is lost then, so no
+    traceback either."""
+    try:
+        yield
+    except rospy.ROSException:
+        if not rospy.is_shutdown():
+            raise
 
 
 def main():

@@ -88,8 +88,8 @@ def sim_camera_main():
         cam = camera.DepthCamera(
             width=rospy.get_param("~width", 640), height=rospy.get_param("~height", 480),
             hfov_deg=rospy.get_param("~hfov_deg", 58.0), vfov_deg=rospy.get_param("~vfov_deg", 45.0),
-            min_range=rospy.get_param("~min_range", 0.5), max_range=rospy.get_param("~max_range", 4.0),
-            noise_stddev=rospy.get_param("~noise_stddev", 0.0), seed=rospy.get_param("~seed", 0))
+            min_range=rospy.get_param("~min_range_m", 0.5), max_range=rospy.get_param("~max_range_m", 4.0),
+            noise_stddev=rospy.get_param("~noise_stddev_m", 0.0), seed=rospy.get_param("~seed", 0))
         rate_hz = float(rospy.get_param("~rate_hz", 30.0))
         if rate_hz <= 0:
             raise ValueError("~rate_hz must be > 0")
@@ -98,7 +98,7 @@ def sim_camera_main():
         waypoints = (trajectory.load_waypoints(path_file) if path_file
                      else [[start[0], start[1], start[2], start[3] + a] for a in (0.0, 3.1, 6.2)])
         poses = trajectory.sample_path(trajectory.np.asarray(waypoints, dtype=float),
-                                       rospy.get_param("~speed", 0.5), rospy.get_param("~yaw_rate", 0.75),
+                                       rospy.get_param("~speed_mps", 0.5), rospy.get_param("~yaw_rate_radps", 0.75),
                                        1.0 / rate_hz)
     except (ValueError, OSError) as e:
         rospy.logfatal("sim_camera: %s" % e)
@@ -117,7 +117,7 @@ def sim_camera_main():
     for i, pose in enumerate(poses):
         if rospy.is_shutdown():
             return
-        if world.collides(pose[:3], rospy.get_param("~radius", 0.2)):
+        if world.collides(pose[:3], rospy.get_param("~radius_m", 0.2)):
             rospy.logerr("sim_camera: the scripted path passes through a box at %s" % pose[:3])
         stamp = out.stamp(stamp0, i, rate_hz)
         points = cam.render(world, pose[:3], pose[3])

@@ -33,12 +33,12 @@ from fbet.sim.sensor_nodes import FramePublisher
 def load_params(get=rospy.get_param):
     p = {name: get("~" + name, default) for name, default in (
         ("world", "office"), ("width", 160), ("height", 120), ("hfov_deg", 58.0), ("vfov_deg", 45.0),
-        ("min_range", 0.5), ("max_range", 4.0), ("noise_stddev", 0.0), ("seed", 0), ("rate_hz", 10.0),
+        ("min_range_m", 0.5), ("max_range_m", 4.0), ("noise_stddev_m", 0.0), ("seed", 0), ("rate_hz", 10.0),
         ("pose_drift_m", 0.0), ("pose_drift_yaw_rad", 0.0), ("pose_noise_m", 0.0), ("pose_noise_yaw_rad", 0.0),
-        ("max_speed", 0.5), ("yaw_rate", 0.75), ("radius", 0.2), ("clearance_margin_m", 0.1), ("time_limit_s", 300.0),
+        ("max_speed_mps", 0.5), ("yaw_rate_radps", 0.75), ("radius_m", 0.2), ("clearance_margin_m", 0.1), ("time_limit_s", 300.0),
         ("goal_tolerance_m", 1.0), ("replan_distance_m", 0.5), ("no_goal_timeout_s", 10.0),
         ("blacklist_radius_m", 0.5), ("view_dwell_s", 1.0), ("view_min_m", 0.8), ("view_max_m", 2.0),
-        ("plan_resolution", 0.1), ("output_dir", "fbet_output"),
+        ("plan_resolution_m", 0.1), ("output_dir", "fbet_output"),
         ("strategy", "fbet"), ("interface", "action"), ("move_base_action", "move_base"),
         ("map_frame", "map"), ("base_frame", "base_link"),
         ("optical_frame", "camera_depth_optical_frame"), ("server", "fbet_server"), ("frontier", "fbet_frontier"))}
@@ -47,9 +47,9 @@ def load_params(get=rospy.get_param):
     p["clearance_margin_m"] = float(p["clearance_margin_m"])
     if p["clearance_margin_m"] < 0.0:
         raise ValueError("~clearance_margin_m must be >= 0")
-    for name in ("rate_hz", "max_speed", "yaw_rate", "radius", "time_limit_s", "goal_tolerance_m",
+    for name in ("rate_hz", "max_speed_mps", "yaw_rate_radps", "radius_m", "time_limit_s", "goal_tolerance_m",
                  "replan_distance_m", "no_goal_timeout_s", "blacklist_radius_m", "view_dwell_s", "view_min_m",
-                 "view_max_m", "plan_resolution"):
+                 "view_max_m", "plan_resolution_m"):
         p[name] = float(p[name])
         if not p[name] > 0.0:
             raise ValueError("~%s must be > 0" % name)
@@ -148,8 +148,8 @@ class SimMav:
         self.p = p
         self.world = world_mod.load_world(p["world"])
         self.camera = camera.DepthCamera(width=p["width"], height=p["height"], hfov_deg=p["hfov_deg"],
-                                         vfov_deg=p["vfov_deg"], min_range=p["min_range"], max_range=p["max_range"],
-                                         noise_stddev=p["noise_stddev"], seed=p["seed"])
+                                         vfov_deg=p["vfov_deg"], min_range=p["min_range_m"], max_range=p["max_range_m"],
+                                         noise_stddev=p["noise_stddev_m"], seed=p["seed"])
         self.out = FramePublisher(p["map_frame"])
         srv, front = p["server"].rstrip("/") + "/", p["frontier"].rstrip("/") + "/"
         self.goal, self.state = Latest(), Latest()  # the goal on ~goal (topic interface); fbet_frontier's state
@@ -176,7 +176,7 @@ class SimMav:
         # The map is built from the vehicle's pose estimate; the camera sees from the truth.
         self.vehicle = Vehicle(self.world, p, PoseError(p["pose_drift_m"], p["pose_drift_yaw_rad"], p["pose_noise_m"],
                                                         p["pose_noise_yaw_rad"], p["seed"]))
-        if self.bubble_m(self.vehicle.pose[:3]) < p["radius"]:
+        if self.bubble_m(self.vehicle.pose[:3]) < p["radius_m"]:
             raise ValueError("the world's start is within ~radius of a box")
         self.stage_ms = {"render": [], "plan": self.vehicle.plan_ms}
         self.stages_frontier = {k: [] for k in ("fetch", "frontier", "clustering", "evaluation", "publish")}
@@ -269,8 +269,8 @@ class SimMav:
             if self.local is None:
                 self.local = planner.LocalMap(world.bounds, answer.resolution)
                 # Plan with a margin: thin things seen edge-on may be missing from the map.
-                self.vehicle.planner = planner.Planner(self.local, p["radius"] + p["clearance_margin_m"],
-                                               max(1, int(round(p["plan_resolution"] / answer.resolution))))
+                self.vehicle.planner = planner.Planner(self.local, p["radius_m"] + p["clearance_margin_m"],
+                                               max(1, int(round(p["plan_resolution_m"] / answer.resolution))))
                 idx, inside = self.local.index(world.free_cell_centers(answer.resolution))
                 self.local.track(idx[inside])
             if answer is not None:
@@ -282,7 +282,7 @@ class SimMav:
             # free space that the camera saw from further back. A new map (a restarted fbet_server)
             # starts like the first: the MAV is in free space, in a bubble it cannot see.
             new_map = i == 0 or (answer is not None and answer.full)
-            self.local.sweep(self.vehicle.pose[:3], self.bubble_m(self.vehicle.pose[:3]) if new_map else p["radius"])
+            self.local.sweep(self.vehicle.pose[:3], self.bubble_m(self.vehicle.pose[:3]) if new_map else p["radius_m"])
             times.append(t)
             coverage.append(self.local.coverage())
             trajectory.append(true_pose)
@@ -317,7 +317,7 @@ class SimMav:
         """Radius of the free bubble assumed around the MAV on a new map: min_range + radius +
         clearance margin, or up to the nearest box if that is nearer."""
         p = self.p
-        return min(p["min_range"] + p["radius"] + p["clearance_margin_m"], self.world.distance(position) - 1e-3)
+        return min(p["min_range_m"] + p["radius_m"] + p["clearance_margin_m"], self.world.distance(position) - 1e-3)
 
     def fetch_changes(self):
         """This frame's map changes, or None while fbet_server is away (killed, restarting): its

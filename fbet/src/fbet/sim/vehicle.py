@@ -34,7 +34,7 @@ class Vehicle:
     def hold(self, dt):
         """Holds position, turning in place to look around."""
         self.path = None
-        self.pose[3] += self.p["yaw_rate"] * dt
+        self.pose[3] += self.p["yaw_rate_radps"] * dt
 
     def fly(self, target, t, dt):
         """One time step towards target (position, yaw, to_point): a view of the goal, or the goal
@@ -59,7 +59,7 @@ class Vehicle:
                             False)
             self.path = self.path[1:] if len(self.path) > 1 else self.path
             replanned = True
-        budget, position = p["max_speed"] * dt, self.pose[:3].copy()
+        budget, position = p["max_speed_mps"] * dt, self.pose[:3].copy()
         while budget > 1e-9 and len(self.path):
             step = self.path[0] - position
             d = float(np.linalg.norm(step))
@@ -80,7 +80,7 @@ class Vehicle:
         else:
             target_yaw = math.atan2(heading[1], heading[0])
         turn = math.atan2(math.sin(target_yaw - self.pose[3]), math.cos(target_yaw - self.pose[3]))
-        self.pose[3] += float(np.clip(turn, -p["yaw_rate"] * dt, p["yaw_rate"] * dt))
+        self.pose[3] += float(np.clip(turn, -p["yaw_rate_radps"] * dt, p["yaw_rate_radps"] * dt))
         arrived = False
         if not len(self.path) and abs(turn) < 0.1:
             if to_point:
@@ -93,7 +93,7 @@ class Vehicle:
                     failures.append("cannot see")
                     self.path, self.arrived = None, None
         truth = position - self.pose_error.offset[:3]
-        if self.world.collides(truth, p["radius"]) or not self.world.inside_bounds(truth):
+        if self.world.collides(truth, p["radius_m"]) or not self.world.inside_bounds(truth):
             failures.append("collided on the way to")
             self.path = None
             return Step(0.0, replanned, arrived, failures, True)
