@@ -12,7 +12,7 @@ FAR = np.array([100.0, 100.0, 100.0])  # a robot far from every cell: every cell
 
 def params(**changes):
     p = {"strategy": "fbet", "w1": 1.0, "w2": 0.1, "min_cluster_size": 3, "min_goal_distance_m": 0.5,
-         "blacklist_radius_m": 0.5, "goal_timeout_s": 10.0, "max_blacklist_radius_m": 5.0, "switch_margin": 0.0}
+         "blacklist_radius_m": 0.5, "goal_timeout_s": 10.0, "max_blacklist_radius_m": 5.0, "keep_goal": False}
     p.update(changes)
     return p
 
@@ -189,12 +189,32 @@ def test_a_blacklist_or_the_blind_range_neither_splits_nor_shrinks_a_cluster():
     assert d.goal is not None and np.linalg.norm(center(d.goal) - center(row[0]) - [0, 0, 0.3]) >= 0.5
 
 
-def test_with_a_switch_margin_a_new_candidate_must_beat_the_goal_by_it():
+def test_with_keep_goal_the_goal_stays_while_it_is_a_frontier_of_a_big_cluster():
     a, b = cluster(0), cluster(30)
-    s = decision.GoalSelector(params(w2=0.0, switch_margin=0.2))
+    s = decision.GoalSelector(params(keep_goal=True))
     s.decide(frontiers(a), a, RES, FAR, 0.0, gain_of({a[1]: 0.5}))
     assert s.goal == a[1]
-    d = s.decide(frontiers(a, b), b, RES, FAR, 1.0, gain_of({a[1]: 0.5, b[1]: 0.65}))
-    assert d.goal == a[1] and d.score == pytest.approx(0.5)  # better, but by less than the margin
-    d = s.decide(frontiers(a, b), b, RES, FAR, 2.0, gain_of({a[1]: 0.5, b[1]: 0.75}))
-    assert d.goal == b[1] and d.score == pytest.approx(0.75)
+    d = s.decide(frontiers(a, b), b, RES, FAR, 1.0, gain_of({a[1]: 0.5, b[1]: 0.9}))
+    assert d.goal == a[1] and d.reason == "goal kept: still a frontier" and d.complete is False
+    # The goal cell seen (no longer a frontier): the best new candidate.
+    rest = [a[0], a[2]]
+    d = s.decide(frontiers(rest, b), b, RES, FAR, 2.0, gain_of({b[1]: 0.9}))
+    assert d.goal == b[1] and d.score == pytest.approx(0.9 - 0.1 * np.linalg.norm(center(b[1]) - FAR))
+    # Its cluster shrunk below min_cluster_size: the nearest cell of a big cluster instead.
+    c = cluster(60)
+    d = s.decide(frontiers([b[1]], c), [], RES, FAR, 3.0, gain_of({}))
+    assert d.goal in c
+    # Blacklisted: a new goal at once.
+    s.blacklist.add(center(d.goal), 0.5)
+    d = s.decide(frontiers(a, c), [], RES, FAR, 4.0, gain_of({}))
+    assert d.goal in a
+
+
+def test_without_keep_goal_a_better_new_candidate_replaces_the_goal():
+    a, b = cluster(0), cluster(30)
+    s = decision.GoalSelector(params(keep_goal=False, w2=0.0))
+    s.decide(frontiers(a), a, RES, FAR, 0.0, gain_of({a[1]: 0.5}))
+    d = s.decide(frontiers(a, b), b, RES, FAR, 1.0, gain_of({a[1]: 0.5, b[1]: 0.6}))
+    assert d.goal == b[1] and d.score == pytest.approx(0.6)
+    d = s.decide(frontiers(a, b), [], RES, FAR, 2.0, gain_of({}))
+    assert d.goal == b[1] and d.reason == "goal kept"

@@ -22,15 +22,15 @@ NO_CODES = np.zeros(0, dtype=np.int64)
 class GoalSelector:
     """Chooses goals update after update. Parameters (a dict, replaced on reconfiguration):
     strategy, w1, w2, min_cluster_size, min_goal_distance_m, blacklist_radius_m, goal_timeout_s,
-    max_blacklist_radius_m, switch_margin.
+    max_blacklist_radius_m, keep_goal.
 
     Depth-first (strategies fbet and paper): the clusters of the frontier cells new in this
     update are evaluated with Eq. (1). paper is the paper as published: the best new candidate,
     or, in an update without one, the nearest history cell, chosen anew at every update. fbet
-    evaluates the current goal with the new candidates while it is still a frontier (so the goal
-    moves for a better score, not with every update), and in an update without new candidates
-    keeps the goal while it lies in a cluster of min_cluster_size cells, else takes the nearest
-    such history cell. nearest and gain choose among the centres of all clusters,
+    with keep_goal keeps its goal while it is a selectable frontier cell of a cluster of
+    min_cluster_size cells (until it is seen, blacklisted or next to the robot), and only then
+    takes the best new candidate or the nearest such history cell; without keep_goal, the goal
+    competes with the new candidates by Eq. (1) at every update. nearest and gain choose among the centres of all clusters,
     anew only once their goal is gone. Clusters are formed before cells are filtered: a cluster
     keeps its size and centre whatever part of it is blacklisted or next to the robot, and its
     candidate is its selectable cell nearest the centre. Exploration is complete when no cluster
@@ -69,6 +69,15 @@ class GoalSelector:
         previous = self.goal
         blacklisted = self._check_progress(resolution, position, now)
         cands, reason, complete = NO_CODES, None, False
+        if p["strategy"] == "fbet" and p["keep_goal"] and self.goal is not None:
+            # A goal that moves at every update makes a planner re-plan at every update; the
+            # goal still borders unknown space, so flying on to it still explores.
+            history = clustering.BigClusters(frontiers, min_size,
+                                             lambda codes: self.selectable_mask(codes, resolution, position))
+            if history.holds(self.goal):
+                clustered = time.perf_counter()
+                return Decision(self.goal, float("nan"), "goal kept: still a frontier", False, NO_CODES,
+                                np.zeros(0), blacklisted, clustered - start, 0.0)
         depth_first = p["strategy"] in ("fbet", "paper")
         if depth_first:  # the frontiers new in this update first
             new = np.asarray(new, dtype=np.int64)
@@ -115,8 +124,7 @@ class GoalSelector:
             else:
                 distances = np.linalg.norm(_centers(cands, resolution) - position, axis=1)
                 scores = evaluation.strategy_scores(p["strategy"], counts[0], counts[1], distances, p["w1"], p["w2"])
-                # A new candidate must beat the competing goal by switch_margin to replace it.
-                best = int(np.argmax(scores + p["switch_margin"] * (cands == self.goal)))
+                best = int(np.argmax(scores))
                 self.goal, score = int(cands[best]), float(scores[best])
                 if self.goal == previous:
                     reason = "goal kept: it scores best"
