@@ -1,7 +1,9 @@
 # Published by fbet_server after every cloud it inserted (and after a reset), so that clients need
 # not poll. The cloud counters run from the server's start; every cloud received is inserted or
 # skipped for one reason: received = inserted + bad_layout + no_transform + overtaken + failed
-# (+ the one being inserted).
+# (+ the one being inserted). The frame_ counters count the same for the inserted cloud's frame
+# alone (a vehicle's sensor, when several map together); the first max_cloud_frames frames are
+# counted apart, later ones share one count.
 uint8 UNKNOWN=0
 uint8 FREE=1
 uint8 OCCUPIED=2
@@ -18,3 +20,7 @@ uint64 clouds_bad_layout    # skipped: fields, steps or data length that cannot 
 uint64 clouds_no_transform  # skipped: no tf to the map frame at the cloud's stamp in time
 uint64 clouds_overtaken     # skipped: a newer cloud arrived before this one was taken
 uint64 clouds_failed        # skipped: the insertion itself failed (out of memory)
+string cloud_frame_id       # frame of the inserted cloud, without a leading slash
+uint64 frame_clouds_received
+uint64 frame_clouds_inserted
+uint64 frame_clouds_skipped # for any of the reasons above

@@ -11,6 +11,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cmath>
@@ -90,6 +91,7 @@ void ServerConfig::validate() const {
   require(std::isfinite(transform_timeout_s) && transform_timeout_s >= 0.0, "transform_timeout_s", "must be >= 0");
   require(max_query_cells > 0, "max_query_cells", "must be > 0");
   require(cloud_queue_size > 0, "cloud_queue_size", "must be > 0");
+  require(max_cloud_frames > 0, "max_cloud_frames", "must be > 0");
   require(max_sphere_centers > 0, "max_sphere_centers", "must be > 0");
 }
 
@@ -137,6 +139,7 @@ void loadConfig(const ros::NodeHandle& pnh, MapConfig* m, ChangeLogConfig* l, Se
   pnh.param("occupancy_max_z", s->occupancy_max_z, s->occupancy_max_z);
   pnh.param("transform_timeout_s", s->transform_timeout_s, s->transform_timeout_s);
   pnh.param("cloud_queue_size", s->cloud_queue_size, s->cloud_queue_size);
+  pnh.param("max_cloud_frames", s->max_cloud_frames, s->max_cloud_frames);
   pnh.param("max_query_cells", s->max_query_cells, s->max_query_cells);
   pnh.param("max_sphere_centers", s->max_sphere_centers, s->max_sphere_centers);
   m->validate();
@@ -202,15 +205,35 @@ MapServer::~MapServer() {
   inserter_.join();
 }
 
+CloudCounts* MapServer::frameCounts(const std::string& frame) {
+  const auto known = frame_counts_.find(frame);
+  if (known != frame_counts_.end()) return &known->second;
+  // Frames come from the clouds: however many a publisher makes up, the counts stay bounded.
+  if (frame.empty() || frame_counts_.size() >= static_cast<size_t>(config_.max_cloud_frames)) return &other_frames_;
+  return &frame_counts_[frame];
+}
+
+void MapServer::count(CloudCounts* frame, uint64_t CloudCounts::*counter) {
+  std::lock_guard<std::mutex> lock(slot_mutex_);
+  ++(counts_.*counter);
+  ++(frame->*counter);
+}
+
 void MapServer::receiveCloud(const sensor_msgs::PointCloud2ConstPtr& cloud) {
   {
     std::lock_guard<std::mutex> lock(slot_mutex_);
+    CloudCounts* frame = frameCounts(stripSlash(cloud->header.frame_id));
     ++counts_.received;
+    ++frame->received;
     last_cloud_at_ = ros::WallTime::now();
-    waiting_.push_back(cloud);
-    if (waiting_.size() > static_cast<size_t>(config_.cloud_queue_size)) {
-      waiting_.pop_front();  // latency stays bounded: the oldest waiting cloud gives way
+    waiting_.push_back({frame, cloud});
+    // Latency stays bounded: the oldest waiting cloud of the same frame gives way, so that a
+    // vehicle sending fast does not push out another's clouds.
+    const auto same = [frame](const Waiting& w) { return w.frame == frame; };
+    if (std::count_if(waiting_.begin(), waiting_.end(), same) > config_.cloud_queue_size) {
+      waiting_.erase(std::find_if(waiting_.begin(), waiting_.end(), same));
       ++counts_.overtaken;
+      ++frame->overtaken;
     }
   }
   slot_cv_.notify_one();
@@ -218,15 +241,15 @@ void MapServer::receiveCloud(const sensor_msgs::PointCloud2ConstPtr& cloud) {
 
 void MapServer::insertLoop() {
   while (true) {
-    sensor_msgs::PointCloud2ConstPtr cloud;
+    Waiting next;
     {
       std::unique_lock<std::mutex> lock(slot_mutex_);
       slot_cv_.wait(lock, [this] { return stopping_ || !waiting_.empty(); });
       if (stopping_) return;
-      cloud = waiting_.front();
+      next = waiting_.front();
       waiting_.pop_front();
     }
-    insertCloud(*cloud);
+    insertCloud(*next.cloud, next.frame);
   }
 }
 
@@ -247,12 +270,9 @@ bool MapServer::waitForTransform(const std::string& frame, const ros::Time& stam
   return true;
 }
 
-void MapServer::insertCloud(const sensor_msgs::PointCloud2& cloud) {
+void MapServer::insertCloud(const sensor_msgs::PointCloud2& cloud, CloudCounts* frame_counts) {
   const ros::WallTime start = ros::WallTime::now();
-  auto skip = [this](uint64_t CloudCounts::*counter) {
-    std::lock_guard<std::mutex> lock(slot_mutex_);
-    ++(counts_.*counter);
-  };
+  auto skip = [this, frame_counts](uint64_t CloudCounts::*counter) { count(frame_counts, counter); };
   CloudLayout layout;
   const std::string bad = checkCloudLayout(cloud, &layout);
   if (!bad.empty()) {
@@ -285,10 +305,7 @@ void MapServer::insertCloud(const sensor_msgs::PointCloud2& cloud) {
     map_.expireClients(steadyNow());
     releaseFreedMemory();
     map_stamp_ = cloud.header.stamp;
-    {
-      std::lock_guard<std::mutex> counts_lock(slot_mutex_);
-      ++counts_.inserted;
-    }
+    count(frame_counts, &CloudCounts::inserted);
     if (stats.dropped_out_of_map > 0) {
       ROS_WARN_THROTTLE(2.0, "fbet_server: dropped %zu points outside the octree's range", stats.dropped_out_of_map);
     }
@@ -298,15 +315,17 @@ void MapServer::insertCloud(const sensor_msgs::PointCloud2& cloud) {
       counts_.insert_ms_sum += insert_ms;
       counts_.insert_ms_max = std::max(counts_.insert_ms_max, insert_ms);
     }
-    publishUpdate(cloud.header.stamp, stats, insert_ms);
+    publishUpdate(frame, frame_counts, cloud.header.stamp, stats, insert_ms);
   } catch (const std::exception& e) {  // std::bad_alloc above all: the cloud goes, the node stays
     skip(&CloudCounts::failed);
     ROS_ERROR_THROTTLE(2.0, "fbet_server: skipped a cloud: insertion failed: %s", e.what());
   }
 }
 
-void MapServer::publishUpdate(const ros::Time& stamp, const InsertStats& stats, double insert_ms) {
+void MapServer::publishUpdate(const std::string& frame, const CloudCounts* counts, const ros::Time& stamp,
+                              const InsertStats& stats, double insert_ms) {
   MapUpdate update;
+  update.cloud_frame_id = frame;
   update.header.stamp = stamp;
   update.header.frame_id = config_.frame_id;
   update.revision = map_.revision();
@@ -322,6 +341,11 @@ void MapServer::publishUpdate(const ros::Time& stamp, const InsertStats& stats, 
     update.clouds_no_transform = counts_.no_transform;
     update.clouds_overtaken = counts_.overtaken;
     update.clouds_failed = counts_.failed;
+    if (counts != nullptr) {
+      update.frame_clouds_received = counts->received;
+      update.frame_clouds_inserted = counts->inserted;
+      update.frame_clouds_skipped = counts->skipped();
+    }
   }
   update_pub_.publish(update);
 }
@@ -338,11 +362,14 @@ void MapServer::releaseFreedMemory() {
 }
 
 void MapServer::diagnose(diagnostic_updater::DiagnosticStatusWrapper& status) {
-  CloudCounts now;
+  CloudCounts now, other;
+  std::map<std::string, CloudCounts> frames;
   ros::WallTime last_cloud;
   {
     std::lock_guard<std::mutex> lock(slot_mutex_);
     now = counts_;
+    frames = frame_counts_;
+    other = other_frames_;
     last_cloud = last_cloud_at_;
     counts_.insert_ms_max = 0.0;
   }
@@ -381,6 +408,12 @@ void MapServer::diagnose(diagnostic_updater::DiagnosticStatusWrapper& status) {
   status.add("skipped: no transform", now.no_transform);
   status.add("skipped: overtaken", now.overtaken);
   status.add("skipped: insertion failed", now.failed);
+  auto per_frame = [&status](const std::string& key, const CloudCounts& c) {
+    status.addf(key, "received %llu, inserted %llu, skipped %llu", static_cast<unsigned long long>(c.received),
+                static_cast<unsigned long long>(c.inserted), static_cast<unsigned long long>(c.skipped()));
+  };
+  for (const auto& f : frames) per_frame("clouds from " + f.first, f.second);
+  if (other.received > 0) per_frame("clouds from other frames", other);
   status.add("octree nodes", nodes);
   status.addf("octree memory (MiB)", "%.1f", bytes / 1048576.0);
   status.add("change log (changes)", log);
@@ -499,7 +532,7 @@ bool MapServer::reset(std_srvs::Empty::Request&, std_srvs::Empty::Response&) {
   std::unique_lock<std::mutex> lock = lockForQuery();
   map_.reset();
   markers_ = projected_ = centers_ = OutputState();
-  publishUpdate(ros::Time::now(), InsertStats(), 0.0);
+  publishUpdate(std::string(), nullptr, ros::Time::now(), InsertStats(), 0.0);
   ROS_INFO("Map reset");
   return true;
 }

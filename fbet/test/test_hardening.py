@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """fbet_server under hostile input: every malformed cloud is skipped and counted while the next good
 one is mapped; abusive requests get error answers in bounded time while mapping goes on; 100
-one-off callers leave memory as it was; save_map refuses links and existing files."""
+one-off callers leave memory as it was; save_map refuses links and existing files; the clouds of
+several frames (vehicles) are queued and counted apart."""
 import os
 import socket
 import struct
@@ -17,6 +18,7 @@ import rosnode
 import rospy
 import rostest
 import tf2_ros
+from diagnostic_msgs.msg import DiagnosticArray
 from fbet.msg import MapUpdate
 from fbet.srv import GetChanges, GetNeighbors, GetSphereStats, SaveMap
 from sensor_msgs.msg import PointField
@@ -84,7 +86,8 @@ class Hardening(unittest.TestCase):
     def setUpClass(cls):
         rospy.init_node("test_hardening")
         cls.tf = tf2_ros.TransformBroadcaster()
-        cls.pub = rospy.Publisher("/cloud", conversions.PointCloud2, queue_size=10)
+        # A queue long enough for a flood of clouds to reach the servers, not to drop here.
+        cls.pub = rospy.Publisher("/cloud", conversions.PointCloud2, queue_size=100)
         cls.updates = []
         cls.cond = threading.Condition()
         rospy.Subscriber(SERVER + "map_updates", MapUpdate, cls.on_update)
@@ -251,6 +254,49 @@ class Hardening(unittest.TestCase):
         a, b = rss_mib("/fbet_server"), rss_mib("/fbet_server_b")
         print("resident memory: %.1f MiB with the one-off callers, %.1f MiB without" % (b, a))
         self.assertLess(b, 1.1 * a, "resident memory %.1f MiB with the one-off callers, %.1f MiB without" % (b, a))
+
+    def test_clouds_of_several_frames_are_queued_and_counted_apart(self):
+        """A flood of large clouds from one vehicle overtakes its own clouds, never another's; each
+        map update and /diagnostics count the clouds per frame; made-up frames share one count
+        beyond max_cloud_frames (16)."""
+        static = tf2_ros.StaticTransformBroadcaster()
+        optical = (-0.5, 0.5, -0.5, 0.5)
+        frames = ["mav_a", "mav_b"] + ["made_up_%d" % i for i in range(20)]
+        static.sendTransform([conversions.transform("map", f, rospy.Time(0), (0.0, 4.0 + 0.2 * i, 1.0), optical)
+                              for i, f in enumerate(frames)])
+        time.sleep(0.5)
+        # 90,000 rays to an 8 x 8 m wall, inserted in some 10-20 ms; sent every 5 ms (a burst with no
+        # gap at all overflows the transport's own queue, before fbet_server can count anything).
+        big = wall_points(3.0, 300) * [4.0, 4.0, 1.0]
+        small = wall_points(2.0, 10)
+
+        def send(points, frame):
+            self.pub.publish(conversions.xyz_to_cloud(points, Header(stamp=rospy.Time.now(), frame_id=frame)))
+            time.sleep(0.005)
+        for i in range(40):
+            send(big, "mav_a")
+            if i % 8 == 0:
+                send(small, "mav_b")
+        for f in frames[2:]:
+            send(small, f)
+        with self.cond:  # until the queue has drained: no update for 3 s
+            seen = -1
+            while len(self.updates) != seen:
+                seen = len(self.updates)
+                self.cond.wait(timeout=3.0)
+            a, b = [next(u for u in reversed(self.updates) if u.cloud_frame_id == f) for f in ("mav_a", "mav_b")]
+        self.assertEqual((b.frame_clouds_received, b.frame_clouds_inserted, b.frame_clouds_skipped), (5, 5, 0))
+        self.assertGreater(a.frame_clouds_skipped, 0, "the flood overtook nothing: the test did not test")
+        self.assertEqual(a.frame_clouds_inserted + a.frame_clouds_skipped, a.frame_clouds_received)
+        status = {}
+        deadline = time.time() + 10.0
+        while "clouds from other frames" not in status and time.time() < deadline:
+            msg = rospy.wait_for_message("/diagnostics", DiagnosticArray, timeout=5.0)
+            status.update({v.key: v.value for st in msg.status if st.name == "fbet_server: Mapping" for v in st.values})
+        self.assertEqual(status.get("clouds from mav_b"), "received 5, inserted 5, skipped 0", status)
+        per_frame = [k for k in status if k.startswith("clouds from ") and k != "clouds from other frames"]
+        self.assertEqual(len(per_frame), 16, per_frame)  # the first frames seen
+        self.assertIn("clouds from other frames", status)
 
     def test_save_map_refuses_links_and_existing_files(self):
         folder = "/tmp/fbet_hardening_maps"

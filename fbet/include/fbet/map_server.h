@@ -2,8 +2,8 @@
  * @file map_server.h
  * @brief fbet_server: the ROS adapter around ExplorationMap (clouds in, services and markers out).
  *
- * Three threads: one receives clouds and keeps the newest cloud_queue_size waiting (older ones are
- * skipped and counted as overtaken), one inserts them, and the main thread answers services and builds
+ * Three threads: one receives clouds and keeps the newest cloud_queue_size of each frame waiting
+ * (older ones are skipped and counted as overtaken; one vehicle's clouds never overtake another's), one inserts them, and the main thread answers services and builds
  * markers. Services work in chunks and let a waiting insertion in between, so that no query
  * stalls mapping for long.
  */
@@ -28,6 +28,7 @@
 #include <condition_variable>
 #include <deque>
 #include <limits>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -50,7 +51,8 @@ struct ServerConfig {
   double occupancy_min_z = -std::numeric_limits<double>::infinity();  ///< markers only, m
   double occupancy_max_z = std::numeric_limits<double>::infinity();   ///< markers only, m
   double transform_timeout_s = 0.5;  ///< wall time a cloud waits for its tf, s
-  int cloud_queue_size = 2;          ///< clouds waiting for insertion; an older one is skipped
+  int cloud_queue_size = 2;          ///< clouds of one frame waiting for insertion; an older one is skipped
+  int max_cloud_frames = 16;         ///< frames (vehicles) counted and queued apart; later frames share a count
   int max_query_cells = 1000000;     ///< cells per get_neighbors request
   int max_sphere_centers = 10000;    ///< centres per get_sphere_stats request
 
@@ -82,9 +84,20 @@ class MapServer {
  private:
   using ChangesEvent = ros::ServiceEvent<GetChanges::Request, GetChanges::Response>;
 
+  /// A cloud waiting for insertion, with the counts of its frame.
+  struct Waiting {
+    CloudCounts* frame;
+    sensor_msgs::PointCloud2ConstPtr cloud;
+  };
+
   void receiveCloud(const sensor_msgs::PointCloud2ConstPtr& cloud);
   void insertLoop();
-  void insertCloud(const sensor_msgs::PointCloud2& cloud);
+  void insertCloud(const sensor_msgs::PointCloud2& cloud, CloudCounts* frame);
+  /// The counts of a frame: its own for the first max_cloud_frames frames, else the shared ones.
+  /// Call with slot_mutex_ held.
+  CloudCounts* frameCounts(const std::string& frame);
+  /// Counts one cloud of `frame` under `counter`, in the totals and in the frame's counts.
+  void count(CloudCounts* frame, uint64_t CloudCounts::*counter);
   /// Waits up to transform_timeout_s (wall time: a simulated clock may stand still) for the
   /// cloud's tf; false with `error` set if it does not come.
   bool waitForTransform(const std::string& frame, const ros::Time& stamp, Eigen::Isometry3f* sensor_to_map,
@@ -100,8 +113,9 @@ class MapServer {
   void publishMarkers();
   void publishProjectedMap();
   void publishOccupiedCenters();
-  /// Call with map_mutex_ held.
-  void publishUpdate(const ros::Time& stamp, const InsertStats& stats, double insert_ms);
+  /// Call with map_mutex_ held. `counts`: those of the cloud's frame; nullptr after a reset.
+  void publishUpdate(const std::string& frame, const CloudCounts* counts, const ros::Time& stamp,
+                     const InsertStats& stats, double insert_ms);
   /// Keys of the xyz triples in `points`; false with `error` set if any is invalid.
   bool toKeys(const std::vector<float>& points, std::vector<octomap::OcTreeKey>* keys,
               std::string* error) const;
@@ -123,12 +137,14 @@ class MapServer {
   ros::CallbackQueue cloud_queue_;     ///< clouds arrive here, on their own thread
   std::unique_ptr<ros::AsyncSpinner> cloud_spinner_;
   ros::Subscriber cloud_sub_;
-  std::mutex slot_mutex_;              ///< waiting_, stopping_ and counts_
+  std::mutex slot_mutex_;              ///< waiting_, stopping_ and the counts
   std::condition_variable slot_cv_;
-  std::deque<sensor_msgs::PointCloud2ConstPtr> waiting_;  ///< the newest clouds not taken yet
+  std::deque<Waiting> waiting_;        ///< the newest clouds of each frame not taken yet, oldest first
   bool stopping_ = false;
   std::thread inserter_;
   CloudCounts counts_;
+  std::map<std::string, CloudCounts> frame_counts_;  ///< per frame; the map keeps their addresses
+  CloudCounts other_frames_;           ///< frames beyond max_cloud_frames, and clouds without a frame
   octomap::Pointcloud points_;         ///< the insertion thread's scratch: a cloud in the map frame
   std::atomic<bool> warned_slash_{false};
   ros::Publisher update_pub_, occupied_pub_, free_pub_, projected_pub_, centers_pub_;
