@@ -12,7 +12,8 @@ FAR = np.array([100.0, 100.0, 100.0])  # a robot far from every cell: every cell
 
 def params(**changes):
     p = {"strategy": "fbet", "w1": 1.0, "w2": 0.1, "min_cluster_size": 3, "min_goal_distance_m": 0.5,
-         "blacklist_radius_m": 0.5, "goal_timeout_s": 10.0, "max_blacklist_radius_m": 5.0, "keep_goal": False}
+         "blacklist_radius_m": 0.5, "goal_timeout_s": 10.0, "max_blacklist_radius_m": 5.0, "keep_goal": False,
+         "robot_frame": "mav_b", "claim_radius_m": 1.0, "sphere_radius_m": 1.5}
     p.update(changes)
     return p
 

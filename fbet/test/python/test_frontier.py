@@ -265,7 +265,8 @@ def test_goal_faces_the_unknown():
 @pytest.mark.parametrize("name, value", [("~w1", -1.0), ("~w2", -0.5), ("~sphere_radius_m", 0.0),
                                          ("~min_cluster_size", 0), ("~strategy", "random"),
                                          ("~bounds", [0, 0, 0, 1, 1]), ("~bounds", [0, 0, 0, -1, 1, 1]),
-                                         ("~goal_timeout_s", 0.0)])
+                                         ("~goal_timeout_s", 0.0), ("~claim_radius_m", -1.0),
+                                         ("~claim_timeout_s", float("inf"))])
 def test_invalid_frontier_parameters_are_refused_by_name(name, value):
     from fbet.nodes.frontier_node import load_params
     with pytest.raises(ValueError, match=name.lstrip("~").split("_")[0]):

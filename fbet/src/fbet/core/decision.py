@@ -7,7 +7,7 @@ import time
 
 import numpy as np
 
-from fbet.core import clustering, evaluation, frontier, grid
+from fbet.core import clustering, coordination, evaluation, frontier, grid
 
 # goal: code of the goal cell or None; score: its Eq. (1) (or strategy) score, NaN if not scored;
 # reason: why this goal; complete: exploration complete (None: not decided, an empty map);
@@ -22,7 +22,8 @@ NO_CODES = np.zeros(0, dtype=np.int64)
 class GoalSelector:
     """Chooses goals update after update. Parameters (a dict, replaced on reconfiguration):
     strategy, w1, w2, min_cluster_size, min_goal_distance_m, blacklist_radius_m, goal_timeout_s,
-    max_blacklist_radius_m, keep_goal.
+    max_blacklist_radius_m, keep_goal, robot_frame (this vehicle's id among others),
+    claim_radius_m, sphere_radius_m.
 
     Depth-first (strategies fbet and paper): the clusters of the frontier cells new in this
     update are evaluated with Eq. (1). paper is the paper as published: the best new candidate,
@@ -35,12 +36,18 @@ class GoalSelector:
     keeps its size and centre whatever part of it is blacklisted or next to the robot, and its
     candidate is its selectable cell nearest the centre. Exploration is complete when no cluster
     of at least min_cluster_size cells has a selectable cell (not blacklisted, not next to the
-    robot)."""
+    robot) and none is left only because other vehicles claim it.
+
+    With other vehicles (fbet.core.coordination), a cell within claim_radius_m of another's goal
+    is not selectable, a candidate's unknown count is reduced by the share of its sphere that the
+    others' goals' spheres cover, and a goal within claim_radius_m of the goal of a vehicle whose
+    id sorts first is given up."""
 
     def __init__(self, params):
         self.p = params
         self.blacklist = evaluation.Blacklist(params["max_blacklist_radius_m"])
         self.goal = None
+        self.others = np.zeros((0, 3))  # the other vehicles' goals in this decision
         self.restart_timeouts()
 
     def restart_timeouts(self):
@@ -56,18 +63,23 @@ class GoalSelector:
             centers = _centers(codes, resolution)
             keep = self.blacklist.allowed(centers)
             keep &= np.sum((centers - position) ** 2, axis=1) >= self.p["min_goal_distance_m"] ** 2
+            keep &= coordination.unclaimed(centers, self.others, self.p["claim_radius_m"])
         return keep
 
-    def decide(self, frontiers, new, resolution, position, now, gain, map_seen=True):
+    def decide(self, frontiers, new, resolution, position, now, gain, map_seen=True, others=None):
         """One update's decision. frontiers: {code: unknown-neighbour mask} of every frontier
         cell; new: codes that became frontiers in this update; position: the robot's (m); now:
         the goal timeouts' time (s); gain(codes) -> (unknown, total) cell counts of the spheres
         around them, or None if they cannot be had; map_seen: whether the map knows any cell (an
-        empty map is not explored yet)."""
+        empty map is not explored yet); others: (ids, goals (k, 3)) of the other vehicles' claims."""
         p, min_size = self.p, self.p["min_cluster_size"]
         start = time.perf_counter()
         previous = self.goal
         blacklisted = self._check_progress(resolution, position, now)
+        ids, self.others = others if others is not None else ([], np.zeros((0, 3)))
+        if self.goal is not None and coordination.yields(p["robot_frame"], _centers(self.goal, resolution)[0],
+                                                         ids, self.others, p["claim_radius_m"]):
+            self.goal = None
         cands, reason, complete = NO_CODES, None, False
         if p["strategy"] == "fbet" and p["keep_goal"] and self.goal is not None:
             # A goal that moves at every update makes a planner re-plan at every update; the
@@ -104,11 +116,15 @@ class GoalSelector:
                     nearest = history.nearest(allowed, distances)
                     reason = "nearest history frontier"
             left = goal_kept or len(cands) > 0 or nearest is not None
-            complete = (not left) if map_seen else None
+            claimed = len(self.others) > 0 and not left and not np.all(
+                coordination.unclaimed(_centers(np.fromiter(frontiers, dtype=np.int64), resolution), self.others,
+                                       p["claim_radius_m"]))
+            complete = (not left and not claimed) if map_seen else None
             if not left:
                 self.goal = None
                 clustered = time.perf_counter()
-                return Decision(None, float("nan"), "no selectable frontier", complete, NO_CODES, np.zeros(0),
+                reason = "every selectable frontier claimed by another vehicle" if claimed else "no selectable frontier"
+                return Decision(None, float("nan"), reason, complete, NO_CODES, np.zeros(0),
                                 blacklisted, clustered - start, 0.0)
         clustered = time.perf_counter()
         if p["strategy"] == "fbet" and len(cands) and self.goal is not None and self.goal in frontiers and \
@@ -122,8 +138,12 @@ class GoalSelector:
             if counts is None:
                 reason = "goal kept: no information gain to be had"
             else:
-                distances = np.linalg.norm(_centers(cands, resolution) - position, axis=1)
-                scores = evaluation.strategy_scores(p["strategy"], counts[0], counts[1], distances, p["w1"], p["w2"])
+                centers = _centers(cands, resolution)
+                distances = np.linalg.norm(centers - position, axis=1)
+                # What another vehicle's goal will see is no gain of this one's.
+                unknown = np.asarray(counts[0], dtype=float) * (
+                    1.0 - coordination.seen_by_others(centers, self.others, p["sphere_radius_m"]))
+                scores = evaluation.strategy_scores(p["strategy"], unknown, counts[1], distances, p["w1"], p["w2"])
                 best = int(np.argmax(scores))
                 self.goal, score = int(cands[best]), float(scores[best])
                 if self.goal == previous:

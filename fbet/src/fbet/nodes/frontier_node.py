@@ -16,7 +16,7 @@ from actionlib_msgs.msg import GoalStatus, GoalStatusArray
 from diagnostic_msgs.msg import DiagnosticStatus
 from dynamic_reconfigure.server import Server as ReconfigureServer
 from fbet.cfg import FrontierConfig
-from fbet.msg import ExplorationState, FrontierStats, MapUpdate
+from fbet.msg import ExplorationState, FrontierStats, MapUpdate, TeamGoal
 from fbet.srv import BlacklistRegion, BlacklistRegionResponse
 from geometry_msgs.msg import Point, PoseStamped
 from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
@@ -24,7 +24,7 @@ from std_msgs.msg import Bool, Header
 from std_srvs.srv import Empty, EmptyResponse, Trigger, TriggerResponse
 from visualization_msgs.msg import Marker, MarkerArray
 
-from fbet.core import decision, evaluation, frontier, grid
+from fbet.core import coordination, decision, evaluation, frontier, grid
 from fbet.nodes import conversions, markers
 from fbet.nodes.map_client import MapClient, merge
 
@@ -58,6 +58,9 @@ def load_params(get=rospy.get_param):
         "home_tolerance_m": float(get("~home_tolerance_m", 0.3)),
         "move_base_action": get("~move_base_action", ""),
         "server": get("~server", "fbet_server"),
+        "team_goals_topic": get("~team_goals_topic", ""),
+        "claim_radius_m": float(get("~claim_radius_m", 1.5)),
+        "claim_timeout_s": float(get("~claim_timeout_s", 5.0)),
     }
     for name in ("frame_id", "robot_frame"):
         if not p[name].lstrip("/"):
@@ -75,7 +78,8 @@ def load_params(get=rospy.get_param):
             raise ValueError("~bounds must be [xmin, ymin, zmin, xmax, ymax, zmax] with each min < max")
         p["bounds"] = b
     for name in ("goal_timeout_s", "blacklist_radius_m", "marker_rate_hz", "idle_update_period_s",
-                 "max_pose_age_s", "goal_republish_period_s", "max_blacklist_radius_m", "home_tolerance_m"):
+                 "max_pose_age_s", "goal_republish_period_s", "max_blacklist_radius_m", "home_tolerance_m",
+                 "claim_timeout_s"):
         if not 0.0 < p[name] < float("inf"):
             raise ValueError("~%s must be > 0 and finite" % name)
     if p["blacklist_radius_m"] > p["max_blacklist_radius_m"]:
@@ -84,6 +88,8 @@ def load_params(get=rospy.get_param):
         raise ValueError("~max_map_cells must be >= 1")
     if p["min_goal_distance_m"] < 0.0:
         raise ValueError("~min_goal_distance_m must be >= 0")
+    if not 0.0 <= p["claim_radius_m"] < float("inf"):
+        raise ValueError("~claim_radius_m must be >= 0 and finite")
     return p
 
 
@@ -151,6 +157,13 @@ class FrontierNode:
         self.set_state(ExplorationState.PAUSED if self.paused else ExplorationState.WAITING_FOR_MAP,
                        "~autostart is false: waiting for ~resume" if self.paused else "started")
         self.map_stamp = rospy.Time(0)  # stamp of the newest cloud in the map, on all this node publishes
+        # Several vehicles: the others' goals (claims) and this one's, shared on one topic.
+        self.claims, self.claims_lock, self.team_pub = None, threading.Lock(), None
+        self.team_sent, self.team_sent_at = None, -float("inf")  # the goal last sent (None: none), ROS time
+        if self.p["team_goals_topic"]:
+            self.claims = coordination.Claims(self.p["robot_frame"], self.p["claim_timeout_s"])
+            self.team_pub = rospy.Publisher(self.p["team_goals_topic"], TeamGoal, queue_size=10)
+            rospy.Subscriber(self.p["team_goals_topic"], TeamGoal, self.on_team_goal, queue_size=100)
         rospy.Service("~blacklist", BlacklistRegion, self.on_blacklist)
         rospy.Service("~clear_blacklist", Empty, self.on_clear_blacklist)
         rospy.Service("~pause", Trigger, self.on_pause)
@@ -201,6 +214,42 @@ class FrontierNode:
             return config
         self.p = self.selector.p = proposed
         return config
+
+    def on_team_goal(self, msg):
+        """Another vehicle's goal; its claim is timed by this node's clock (the vehicles' clocks
+        may differ)."""
+        if msg.header.frame_id.lstrip("/") != self.p["frame_id"]:
+            rospy.logwarn_throttle(10.0, "fbet_frontier: ignoring %s's goal in frame '%s', not '%s'" % (
+                msg.vehicle, msg.header.frame_id, self.p["frame_id"]))
+            return
+        with self.claims_lock:
+            goal = (msg.goal.x, msg.goal.y, msg.goal.z) if msg.has_goal else None
+            if not self.claims.heard(msg.vehicle, goal, rospy.get_time()) and msg.vehicle != self.p["robot_frame"]:
+                rospy.logwarn_throttle(10.0, "fbet_frontier: ignoring %s's goal %s: not finite, or vehicles beyond "
+                                             "%d" % (msg.vehicle, goal, self.claims.max_vehicles))
+
+    def others(self):
+        """(ids, goals) of the other vehicles' claims, or None without a team."""
+        if self.claims is None:
+            return None
+        with self.claims_lock:
+            return self.claims.active(rospy.get_time())
+
+    def share_goal(self, position):
+        """This vehicle's goal on the team topic, when it changes and every claim_timeout_s / 2."""
+        if self.team_pub is None:
+            return
+        now = rospy.get_time()
+        same = position is None if self.team_sent is None else \
+            position is not None and np.array_equal(position, self.team_sent)
+        if same and 0.0 <= now - self.team_sent_at < self.p["claim_timeout_s"] / 2.0:
+            return
+        msg = TeamGoal(header=Header(stamp=rospy.Time.now(), frame_id=self.p["frame_id"]),
+                       vehicle=self.p["robot_frame"], has_goal=position is not None)
+        if position is not None:
+            msg.goal = Point(*position)
+        self.team_pub.publish(msg)
+        self.team_sent, self.team_sent_at = position, now
 
     def on_blacklist(self, req):
         try:
@@ -445,7 +494,7 @@ class FrontierNode:
             t += [time.perf_counter()] * 2
             return np.zeros(0, dtype=np.int64), np.zeros(0)
         d = self.selector.decide(self.tracker.frontiers, new, self.tracker.resolution, position, self.clock,
-                                 self.sphere_gain, self.map_seen)
+                                 self.sphere_gain, self.map_seen, self.others())
         if d.blacklisted is not None:
             rospy.logwarn("fbet_frontier: no progress towards (%.2f, %.2f, %.2f) for %.0f s: blacklisted" % (
                 tuple(d.blacklisted) + (self.p["goal_timeout_s"],)))
@@ -557,6 +606,7 @@ class FrontierNode:
                 header, self.center(candidates[0]) if len(candidates[0]) else np.zeros((0, 3)), candidates[1], res))
         self.goal_pose = None
         goal = HOME if self.state == ExplorationState.RETURNING else self.selector.goal
+        self.share_goal(None if goal is None or goal == HOME or self.paused else self.center(goal)[0])
         if goal is None:
             self.navigate(None, None)
             if self.published_goal is not None:
