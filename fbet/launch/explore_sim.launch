@@ -27,7 +27,7 @@
   <arg name="plan_resolution_m" default="0.1" doc="cell of the MAV's planning grid, m (coarser plans faster in a large world)"/>
   <arg name="sphere_radius_m" default="$(eval max_range_m if strategy == 'paper' else 1.5)" doc="R of Eq. (1), m (paper: the sensor range, max_range_m)"/>
   <arg name="min_cluster_size" default="5" doc="smaller frontier clusters are ignored, cells"/>
-  <arg name="keep_goal" default="true" doc="strategy fbet: keep the goal while it is a frontier (false: new candidates compete with it at every update)"/>
+  <arg name="keep_goal" default="false" doc="strategy fbet: keep the goal while it is a frontier (false: new candidates compete with it at every update)"/>
   <arg name="realtime" default="false" doc="run in wall-clock time instead of lockstep simulated time"/>
   <arg name="output_dir" default="$(optenv PWD /tmp)/fbet_output" doc="where the report goes"/>
   <arg name="marker_max_z" default="2.9" doc="cells above are left out of the map markers (the ceiling), m"/>

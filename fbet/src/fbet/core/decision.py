@@ -31,8 +31,8 @@ class GoalSelector:
     with keep_goal keeps its goal while it is a selectable frontier cell of a cluster of
     min_cluster_size cells (until it is seen, blacklisted or next to the robot), and only then
     takes the best new candidate or the nearest such history cell; without keep_goal, the goal
-    competes with the new candidates by Eq. (1) at every update. nearest and gain choose among the centres of all clusters,
-    anew only once their goal is gone. Clusters are formed before cells are filtered: a cluster
+    competes with the new candidates by Eq. (1) at every update. nearest and gain choose among
+    the centres of all clusters, anew only once their goal is gone. Clusters are formed before cells are filtered: a cluster
     keeps its size and centre whatever part of it is blacklisted or next to the robot, and its
     candidate is its selectable cell nearest the centre. Exploration is complete when no cluster
     of at least min_cluster_size cells has a selectable cell (not blacklisted, not next to the
@@ -55,9 +55,10 @@ class GoalSelector:
         self.progress = evaluation.GoalProgress(self.p["blacklist_radius_m"], self.p["goal_timeout_s"])
 
     def selectable_mask(self, codes, resolution, position):
-        """Which frontier cells may become goals: not blacklisted, and not within
+        """Which frontier cells may become goals: not blacklisted, not within
         min_goal_distance_m of the robot (there the camera sees nothing, so frontiers bordering
-        the unseen space around the robot stay until it looks back from elsewhere)."""
+        the unseen space around the robot stay until it looks back from elsewhere), and not
+        claimed by another vehicle."""
         keep = np.ones(len(codes), dtype=bool)
         if len(codes):
             centers = _centers(codes, resolution)

@@ -46,7 +46,7 @@ def load_params(get=rospy.get_param):
         "goal_timeout_s": float(get("~goal_timeout_s", 60.0)),
         "blacklist_radius_m": float(get("~blacklist_radius_m", 0.5)),
         "min_goal_distance_m": float(get("~min_goal_distance_m", 0.5)),
-        "keep_goal": bool(get("~keep_goal", True)),
+        "keep_goal": bool(get("~keep_goal", False)),
         "marker_rate_hz": float(get("~marker_rate_hz", 2.0)),
         "idle_update_period_s": float(get("~idle_update_period_s", 1.0)),
         "max_pose_age_s": float(get("~max_pose_age_s", 1.0)),
