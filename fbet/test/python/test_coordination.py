@@ -19,6 +19,8 @@ def test_claims_lapse_are_withdrawn_and_stay_bounded():
     assert ids == ["mav_c"]
     assert c.heard("mav_c", None, 6.0)  # no goal any more
     assert c.active(6.0)[0] == [] and c.heard("mav_d", [7, 8, 9], 6.0)
+    c.clear()  # time went back
+    assert c.active(0.0)[0] == []
 
 
 def test_claimed_cells_and_the_share_others_will_see():

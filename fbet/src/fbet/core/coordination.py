@@ -31,6 +31,9 @@ class Claims:
         self.goals[vehicle] = (goal, float(now))
         return True
 
+    def clear(self):
+        self.goals = {}
+
     def expire(self, now):
         self.goals = {v: g for v, g in self.goals.items() if now - g[1] <= self.timeout_s}
 

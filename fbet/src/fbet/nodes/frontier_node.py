@@ -354,14 +354,19 @@ class FrontierNode:
                 self.update(all_known=False, idle=True)
 
     def check_time(self):
-        """Time going back (a restarted simulation, a looping bag) voids the goal timeouts' records;
-        tf2's listener clears its own buffer."""
+        """Time going back (a restarted simulation, a looping bag) voids the goal timeouts' records
+        and the other vehicles' claims (heard in the time before); tf2's listener clears its own
+        buffer."""
         now = rospy.get_time()
         if now < self.latest_time:
             rospy.logwarn("fbet_frontier: time went back %.2f s: goal timeouts start anew" % (self.latest_time - now))
             self.selector.restart_timeouts()
             self.clock = 0.0
             self.last_update_time = now
+            self.team_sent_at = -float("inf")
+            if self.claims is not None:
+                with self.claims_lock:
+                    self.claims.clear()
         self.latest_time = now
 
     # -- one update: changes, frontiers, clusters, evaluation, publishing --------------------
