@@ -27,6 +27,7 @@
   <arg name="plan_resolution_m" default="0.1" doc="cell of the MAV's planning grid, m (coarser plans faster in a large world)"/>
   <arg name="sphere_radius_m" default="$(eval max_range_m if strategy == 'paper' else 1.5)" doc="R of Eq. (1), m (paper: the sensor range, max_range_m)"/>
   <arg name="min_cluster_size" default="5" doc="smaller frontier clusters are ignored, cells"/>
+  <arg name="goal_retries" default="1" doc="how often a region of a goal given up is tried again once nothing else is left"/>
   <arg name="keep_goal" default="false" doc="strategy fbet: keep the goal while it is a frontier (false: new candidates compete with it at every update)"/>
   <arg name="realtime" default="false" doc="run in wall-clock time instead of lockstep simulated time"/>
   <arg name="output_dir" default="$(optenv PWD /tmp)/fbet_output" doc="where the report goes"/>
@@ -41,6 +42,7 @@
   <param name="fbet_server/occupancy_max_z" value="$(arg marker_max_z)"/>
   <param name="fbet_frontier/min_cluster_size" value="$(arg min_cluster_size)"/>
   <param name="fbet_frontier/keep_goal" value="$(arg keep_goal)"/>
+  <param name="fbet_frontier/goal_retries" value="$(arg goal_retries)"/>
   <param name="fbet_frontier/autostart" value="$(arg autostart)"/>
   <param name="fbet_frontier/return_home" value="$(arg return_home)"/>
   <param if="$(eval interface == 'action')" name="fbet_frontier/move_base_action" value="move_base"/>

@@ -39,7 +39,8 @@ class ExploreControl(unittest.TestCase):
         rospy.Subscriber("/move_base/cancel", GoalID, cls.record("cancels"))
         rospy.Subscriber("/move_base/result", MoveBaseActionResult, cls.record("results"))
         cmd = ["roslaunch", "fbet", "explore_sim.launch", "world:=small_room", "output_dir:=" + cls.out,
-               "time_limit_s:=250", "autostart:=false", "return_home:=true"]
+               "time_limit_s:=250", "autostart:=false", "return_home:=true",
+               "goal_retries:=0"]  # aborted regions for good: none may hold a later goal
         cls.log = open(os.path.join(cls.out, "roslaunch.log"), "w")
         cls.launch = subprocess.Popen(cmd, stdout=cls.log, stderr=subprocess.STDOUT)
         cls.events = {}

@@ -12,7 +12,7 @@ FAR = np.array([100.0, 100.0, 100.0])  # a robot far from every cell: every cell
 
 def params(**changes):
     p = {"strategy": "fbet", "w1": 1.0, "w2": 0.1, "min_cluster_size": 3, "min_goal_distance_m": 0.5,
-         "blacklist_radius_m": 0.5, "goal_timeout_s": 10.0, "max_blacklist_radius_m": 5.0, "keep_goal": False,
+         "blacklist_radius_m": 0.5, "goal_timeout_s": 10.0, "max_blacklist_radius_m": 5.0, "keep_goal": False, "goal_retries": 0,
          "robot_frame": "mav_b", "claim_radius_m": 1.0, "sphere_radius_m": 1.5}
     p.update(changes)
     return p
@@ -219,3 +219,20 @@ def test_without_keep_goal_a_better_new_candidate_replaces_the_goal():
     assert d.goal == b[1] and d.score == pytest.approx(0.6)
     d = s.decide(frontiers(a, b), [], RES, FAR, 2.0, gain_of({}))
     assert d.goal == b[1] and d.reason == "goal kept"
+
+
+def test_when_nothing_else_is_left_blacklisted_regions_are_tried_again_then_for_good():
+    a = cluster(0)
+    s = decision.GoalSelector(params(goal_retries=1))
+    s.blacklist.add(center(a[1]), 0.5, retries=1)  # e.g. a goal the navigation gave up
+    d = s.decide(frontiers(a), [], RES, FAR, 0.0, gain_of({}))
+    assert d.goal is None and d.complete is False and "lifted" in d.reason
+    d = s.decide(frontiers(a), [], RES, FAR, 1.0, gain_of({}))
+    assert d.goal in a  # tried again
+    s.blacklist.add(center(d.goal), 0.5, retries=1)  # failed again: no retry left
+    d = s.decide(frontiers(a), [], RES, FAR, 2.0, gain_of({}))
+    assert d.goal is None and d.complete is True
+    # Regions of the ~blacklist service (no retries) are for good from the start.
+    s = decision.GoalSelector(params(goal_retries=1))
+    s.blacklist.add(center(a[1]), 0.5)
+    assert s.decide(frontiers(a), [], RES, FAR, 0.0, gain_of({})).complete is True

@@ -266,7 +266,7 @@ def test_goal_faces_the_unknown():
                                          ("~min_cluster_size", 0), ("~strategy", "random"),
                                          ("~bounds", [0, 0, 0, 1, 1]), ("~bounds", [0, 0, 0, -1, 1, 1]),
                                          ("~goal_timeout_s", 0.0), ("~claim_radius_m", -1.0),
-                                         ("~claim_timeout_s", float("inf"))])
+                                         ("~claim_timeout_s", float("inf")), ("~goal_retries", -1)])
 def test_invalid_frontier_parameters_are_refused_by_name(name, value):
     from fbet.nodes.frontier_node import load_params
     with pytest.raises(ValueError, match=name.lstrip("~").split("_")[0]):
@@ -343,3 +343,16 @@ def test_big_clusters_answer_as_a_full_clustering_would(seed):
                                          lambda cs: np.array([allowed[int(c)] for c in cs], dtype=bool))
         assert [history.holds(c) for c in codes[keep]] == big[keep].tolist()
         assert not any(history.holds(c) for c in codes[~keep])
+
+
+def test_blacklist_retries_lift_a_region_once_per_retry_and_a_refailed_one_keeps_its_count():
+    b = evaluation.Blacklist()
+    b.add([0, 0, 0], 1.0, retries=2)
+    b.add([5, 0, 0], 1.0)  # for good
+    assert b.retry() == 1 and b.allowed([[0, 0, 0]])[0] and not b.allowed([[5, 0, 0]])[0]
+    b.add([0.3, 0, 0], 1.0, retries=2)  # the same region failed again: one retry left, not two
+    assert b.retry() == 1 and b.allowed([[0, 0, 0]])[0]
+    b.add([0, 0.2, 0], 1.0, retries=2)
+    assert b.retry() == 0 and not b.allowed([[0, 0, 0]])[0]
+    b.add([9, 9, 9], 1.0, retries=2)  # elsewhere: a count of its own
+    assert b.retry() == 1

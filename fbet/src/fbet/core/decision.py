@@ -22,7 +22,7 @@ NO_CODES = np.zeros(0, dtype=np.int64)
 class GoalSelector:
     """Chooses goals update after update. Parameters (a dict, replaced on reconfiguration):
     strategy, w1, w2, min_cluster_size, min_goal_distance_m, blacklist_radius_m, goal_timeout_s,
-    max_blacklist_radius_m, keep_goal, robot_frame (this vehicle's id among others),
+    max_blacklist_radius_m, goal_retries, keep_goal, robot_frame (this vehicle's id among others),
     claim_radius_m, sphere_radius_m.
 
     Depth-first (strategies fbet and paper): the clusters of the frontier cells new in this
@@ -36,7 +36,9 @@ class GoalSelector:
     keeps its size and centre whatever part of it is blacklisted or next to the robot, and its
     candidate is its selectable cell nearest the centre. Exploration is complete when no cluster
     of at least min_cluster_size cells has a selectable cell (not blacklisted, not next to the
-    robot) and none is left only because other vehicles claim it.
+    robot), none is left only because other vehicles claim it, and no blacklisted region (of a
+    goal timeout here, or of a goal the navigation gave up, in the node) has a retry left: when
+    nothing else is left, such regions are lifted for goal_retries more tries each.
 
     With other vehicles (fbet.core.coordination), a cell within claim_radius_m of another's goal
     is not selectable, a candidate's unknown count is reduced by the share of its sphere that the
@@ -120,11 +122,15 @@ class GoalSelector:
             claimed = len(self.others) > 0 and not left and not np.all(
                 coordination.unclaimed(_centers(np.fromiter(frontiers, dtype=np.int64), resolution), self.others,
                                        p["claim_radius_m"]))
-            complete = (not left and not claimed) if map_seen else None
+            # Nothing left but blacklisted regions that may be tried again: they are, before
+            # exploration is called complete (the map may offer a path or a view now).
+            retried = self.blacklist.retry() if not left and not claimed and len(frontiers) else 0
+            complete = (not left and not claimed and not retried) if map_seen else None
             if not left:
                 self.goal = None
                 clustered = time.perf_counter()
-                reason = "every selectable frontier claimed by another vehicle" if claimed else "no selectable frontier"
+                reason = "every selectable frontier claimed by another vehicle" if claimed else \
+                    "%d blacklisted regions lifted for another try" % retried if retried else "no selectable frontier"
                 return Decision(None, float("nan"), reason, complete, NO_CODES, np.zeros(0),
                                 blacklisted, clustered - start, 0.0)
         clustered = time.perf_counter()
@@ -162,7 +168,7 @@ class GoalSelector:
         c = _centers(np.array([self.goal]), resolution)[0]
         if not self.progress.failed(self.goal, c, float(np.linalg.norm(c - position)), now):
             return None
-        self.blacklist.add(c, self.p["blacklist_radius_m"])
+        self.blacklist.add(c, self.p["blacklist_radius_m"], self.p["goal_retries"])
         self.goal = None
         return c
 

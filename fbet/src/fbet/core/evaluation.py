@@ -32,7 +32,10 @@ def strategy_scores(strategy, unknown, total, distances, w1, w2):
 class Blacklist:
     """Regions (centre, radius in m) where no goal may be chosen, e.g. unreachable frontiers. A
     region must be finite with a radius in (0, max_radius]: one that covers the whole map would end
-    the exploration for good. At most max_regions regions."""
+    the exploration for good. At most max_regions regions. A region may be given retries: when
+    nothing else is left to explore, retry() lifts it for another try (a path or a view that the
+    map did not offer then may be there now), and where it is blacklisted again, it has one retry
+    fewer."""
 
     def __init__(self, max_radius=5.0, max_regions=100000):
         self.max_radius, self.max_regions = float(max_radius), int(max_regions)
@@ -41,9 +44,11 @@ class Blacklist:
     def clear(self):
         self.centers = np.zeros((0, 3))
         self.radii = np.zeros(0)
+        self.retries = np.zeros(0, dtype=int)
+        self.lifted = (np.zeros((0, 3)), np.zeros(0), np.zeros(0, dtype=int))  # by the last retry()
         self.trees = None  # per radius, a k-d tree of the centres: regions accumulate over a run
 
-    def add(self, center, radius):
+    def add(self, center, radius, retries=0):
         center = np.asarray(center, dtype=float).reshape(1, 3)
         if not np.all(np.isfinite(center)):
             raise ValueError("the centre must be finite")
@@ -51,9 +56,25 @@ class Blacklist:
             raise ValueError("the radius must be in (0, %g] m, not %r" % (self.max_radius, radius))
         if len(self.radii) >= self.max_regions:
             raise ValueError("%d regions are blacklisted already, the most there may be" % self.max_regions)
+        lifted_centers, lifted_radii, lifted_retries = self.lifted
+        again = np.sum((lifted_centers - center) ** 2, axis=1) <= lifted_radii ** 2
+        if np.any(again):  # a lifted region that failed again
+            retries = min(int(retries), int(lifted_retries[again].min()))
         self.centers = np.vstack([self.centers, center])
         self.radii = np.append(self.radii, float(radius))
+        self.retries = np.append(self.retries, max(0, int(retries)))
         self.trees = None
+
+    def retry(self):
+        """Lifts every region that has retries left, each with one fewer; returns how many."""
+        again = self.retries > 0
+        if not np.any(again):
+            return 0
+        self.lifted = (self.centers[again], self.radii[again], self.retries[again] - 1)
+        keep = ~again
+        self.centers, self.radii, self.retries = self.centers[keep], self.radii[keep], self.retries[keep]
+        self.trees = None
+        return int(np.sum(again))
 
     def allowed(self, points):
         """Which points lie in no blacklisted region."""

@@ -47,6 +47,7 @@ def load_params(get=rospy.get_param):
         "blacklist_radius_m": float(get("~blacklist_radius_m", 0.5)),
         "min_goal_distance_m": float(get("~min_goal_distance_m", 0.5)),
         "keep_goal": bool(get("~keep_goal", False)),
+        "goal_retries": int(get("~goal_retries", 1)),
         "marker_rate_hz": float(get("~marker_rate_hz", 2.0)),
         "idle_update_period_s": float(get("~idle_update_period_s", 1.0)),
         "max_pose_age_s": float(get("~max_pose_age_s", 1.0)),
@@ -88,6 +89,8 @@ def load_params(get=rospy.get_param):
         raise ValueError("~max_map_cells must be >= 1")
     if p["min_goal_distance_m"] < 0.0:
         raise ValueError("~min_goal_distance_m must be >= 0")
+    if p["goal_retries"] < 0:
+        raise ValueError("~goal_retries must be >= 0")
     if not 0.0 <= p["claim_radius_m"] < float("inf"):
         raise ValueError("~claim_radius_m must be >= 0 and finite")
     return p
@@ -543,7 +546,7 @@ class FrontierNode:
                 rospy.logwarn("fbet_frontier: %s %s the goal (%.2f, %.2f, %.2f): %s; blacklisting %.2f m around it" % (
                     self.p["move_base_action"], "aborted" if state == GoalStatus.ABORTED else "rejected",
                     centre[0], centre[1], centre[2], text or "no reason given", self.p["blacklist_radius_m"]))
-                self.selector.blacklist.add(centre, self.p["blacklist_radius_m"])
+                self.selector.blacklist.add(centre, self.p["blacklist_radius_m"], self.p["goal_retries"])
                 if self.selector.goal == code:
                     self.selector.goal = None
 
