@@ -1,7 +1,8 @@
 #!/usr/bin/python3
-"""Two vehicles' fbet_frontier nodes on one map keep their goals claim_radius_m apart: from the
-same pose and map, each would choose the other's goal; sharing goals on /team_goals, mav_b (whose
-id sorts after mav_a's) takes another, and gives up its goal when a vehicle sorting first claims it."""
+"""Two vehicles' fbet_frontier nodes on one map (with keep_goal, as the README advises for several
+vehicles): from the same pose and map each would choose the other's goal; sharing goals on
+/team_goals, mav_b (whose id sorts after mav_a's) gives up a goal within claim_radius_m of mav_a's
+at its next update, and one that a vehicle sorting first claims."""
 import threading
 import time
 import unittest
@@ -10,6 +11,7 @@ import numpy as np
 import rospy
 import rostest
 import tf2_ros
+from diagnostic_msgs.msg import DiagnosticArray
 from fbet.msg import TeamGoal
 from geometry_msgs.msg import PoseStamped
 
@@ -29,17 +31,28 @@ class TeamFrontier(unittest.TestCase):
             with lock:
                 p = msg.pose.position
                 latest[vehicle] = np.array([p.x, p.y, p.z])
-                if len(latest) == 2:
-                    samples.append(float(np.linalg.norm(latest["mav_a"] - latest["mav_b"])))
         for v in ("mav_a", "mav_b"):
             rospy.Subscriber("/%s/fbet_frontier/goal" % v, PoseStamped, lambda msg, v=v: on_goal(v, msg))
+        # Sampled every 0.2 s while both have goals: (a's goal, b's goal).
         deadline = time.time() + 120.0
-        while len(samples) < 30 and time.time() < deadline:
+        while len(samples) < 150 and time.time() < deadline:
             time.sleep(0.2)
-        self.assertGreaterEqual(len(samples), 30, "both vehicles had goals %d times" % len(samples))
-        close = sum(d <= radius for d in samples) / len(samples)
-        self.assertLess(close, 0.1, "goals within %.1f m of each other in %.0f %% of %d samples" % (
-            radius, 100 * close, len(samples)))
+            with lock:
+                if len(latest) == 2:
+                    samples.append((latest["mav_a"].copy(), latest["mav_b"].copy()))
+        self.assertGreaterEqual(len(samples), 150, "both vehicles had goals for %.1f s" % (0.2 * len(samples)))
+        # From one pose both may choose the same new goal at once; mav_b, sorting later, gives it
+        # up at its next update, having heard mav_a's. So while mav_a keeps a goal, mav_b holds
+        # one within claim_radius_m of it for a moment at most (without sharing: all along).
+        longest = run = 0
+        for i, (a, b) in enumerate(samples):
+            same_a = i > 0 and np.array_equal(a, samples[i - 1][0])
+            close = np.linalg.norm(a - b) <= radius
+            run = (run + 1 if same_a else 1) if close else 0
+            longest = max(longest, run)
+        self.assertLessEqual(0.2 * longest, 2.0, "mav_b held a goal within %.1f m of mav_a's, which stood, for "
+                                                 "%.1f s" % (radius, 0.2 * longest))
+
         # A third vehicle (mav_0, sorting first) claims mav_b's goal: mav_b gives it up.
         pub = rospy.Publisher("/team_goals", TeamGoal, queue_size=10)
         with lock:
@@ -55,6 +68,13 @@ class TeamFrontier(unittest.TestCase):
             with lock:
                 moved = np.linalg.norm(latest["mav_b"] - claimed) > radius
         self.assertTrue(moved, "mav_b kept a goal that mav_0 claims")
+        status = {}
+        deadline = time.time() + 10.0
+        while "other vehicles' claims" not in status and time.time() < deadline:
+            msg = rospy.wait_for_message("/diagnostics", DiagnosticArray, timeout=5.0)
+            status.update({v.key: v.value for st in msg.status if st.name.startswith("mav_b/fbet_frontier")
+                           for v in st.values})
+        self.assertIn("mav_0", status.get("other vehicles' claims", ""), status)
 
 
 if __name__ == "__main__":

@@ -331,6 +331,9 @@ class FrontierNode:
             self.center(self.selector.goal)[0]))
         status.add("goal age (s)", "%.1f" % (now - self.goal_since))
         status.add("blacklisted regions", len(self.selector.blacklist))
+        others = self.others()
+        if others is not None:
+            status.add("other vehicles' claims", ", ".join(others[0]) or "none")
         status.add("robot pose age (s)", "%.2f" % self.pose_age)
         if self.navigator is not None:
             status.add("action server", "%s (%s)" % (self.p["move_base_action"],
