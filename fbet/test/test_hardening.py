@@ -264,7 +264,6 @@ class Hardening(unittest.TestCase):
         frames = ["mav_a", "mav_b"] + ["made_up_%d" % i for i in range(20)]
         static.sendTransform([conversions.transform("map", f, rospy.Time(0), (0.0, 4.0 + 0.2 * i, 1.0), optical)
                               for i, f in enumerate(frames)])
-        time.sleep(0.5)
         # 90,000 rays to an 8 x 8 m wall, inserted in some 10-20 ms; sent every 5 ms (a burst with no
         # gap at all overflows the transport's own queue, before fbet_server can count anything).
         big = wall_points(3.0, 300) * [4.0, 4.0, 1.0]
@@ -273,6 +272,22 @@ class Hardening(unittest.TestCase):
         def send(points, frame):
             self.pub.publish(conversions.xyz_to_cloud(points, Header(stamp=rospy.Time.now(), frame_id=frame)))
             time.sleep(0.005)
+
+        def last(frame):
+            return next((u for u in reversed(self.updates) if u.cloud_frame_id == frame), None)
+        # Until fbet_server has the frames' tf (a cloud that comes first is skipped, no transform).
+        for _ in range(20):
+            send(small, "mav_b")
+            with self.cond:
+                if self.cond.wait_for(lambda: last("mav_b") is not None, timeout=0.5):
+                    break
+        with self.cond:  # and until the warm-up clouds are all through: no update for 1 s
+            seen = -1
+            while len(self.updates) != seen:
+                seen = len(self.updates)
+                self.cond.wait(timeout=1.0)
+            self.assertIsNotNone(last("mav_b"), "no mav_b cloud mapped")
+            b0 = last("mav_b")
         for i in range(40):
             send(big, "mav_a")
             if i % 8 == 0:
@@ -284,16 +299,23 @@ class Hardening(unittest.TestCase):
             while len(self.updates) != seen:
                 seen = len(self.updates)
                 self.cond.wait(timeout=3.0)
-            a, b = [next(u for u in reversed(self.updates) if u.cloud_frame_id == f) for f in ("mav_a", "mav_b")]
-        self.assertEqual((b.frame_clouds_received, b.frame_clouds_inserted, b.frame_clouds_skipped), (5, 5, 0))
+            a, b = last("mav_a"), last("mav_b")
+        self.assertEqual((b.frame_clouds_received - b0.frame_clouds_received,
+                          b.frame_clouds_inserted - b0.frame_clouds_inserted,
+                          b.frame_clouds_skipped - b0.frame_clouds_skipped), (5, 5, 0))
         self.assertGreater(a.frame_clouds_skipped, 0, "the flood overtook nothing: the test did not test")
         self.assertEqual(a.frame_clouds_inserted + a.frame_clouds_skipped, a.frame_clouds_received)
-        status = {}
+        status = {}  # one subscriber all along: fbet_server_b publishes on /diagnostics too
+
+        def on_diagnostics(msg):
+            status.update({v.key: v.value for st in msg.status if st.name == "fbet_server: Mapping" for v in st.values})
+        sub = rospy.Subscriber("/diagnostics", DiagnosticArray, on_diagnostics)
         deadline = time.time() + 10.0
         while "clouds from other frames" not in status and time.time() < deadline:
-            msg = rospy.wait_for_message("/diagnostics", DiagnosticArray, timeout=5.0)
-            status.update({v.key: v.value for st in msg.status if st.name == "fbet_server: Mapping" for v in st.values})
-        self.assertEqual(status.get("clouds from mav_b"), "received 5, inserted 5, skipped 0", status)
+            time.sleep(0.1)
+        sub.unregister()
+        self.assertEqual(status.get("clouds from mav_b"), "received %d, inserted %d, skipped %d" % (
+            b.frame_clouds_received, b.frame_clouds_inserted, b.frame_clouds_skipped), status)
         per_frame = [k for k in status if k.startswith("clouds from ") and k != "clouds from other frames"]
         self.assertEqual(len(per_frame), 16, per_frame)  # the first frames seen
         self.assertIn("clouds from other frames", status)

@@ -68,12 +68,17 @@ class TeamFrontier(unittest.TestCase):
             with lock:
                 moved = np.linalg.norm(latest["mav_b"] - claimed) > radius
         self.assertTrue(moved, "mav_b kept a goal that mav_0 claims")
-        status = {}
-        deadline = time.time() + 10.0
-        while "other vehicles' claims" not in status and time.time() < deadline:
-            msg = rospy.wait_for_message("/diagnostics", DiagnosticArray, timeout=5.0)
+        status = {}  # one subscriber all along: three nodes publish on /diagnostics
+
+        def on_diagnostics(msg):
             status.update({v.key: v.value for st in msg.status if st.name.startswith("mav_b/fbet_frontier")
                            for v in st.values})
+        sub = rospy.Subscriber("/diagnostics", DiagnosticArray, on_diagnostics)
+        deadline = time.time() + 10.0
+        while "mav_0" not in status.get("other vehicles' claims", "") and time.time() < deadline:
+            pub.publish(msg)  # mav_0's claim stands
+            time.sleep(0.5)
+        sub.unregister()
         self.assertIn("mav_0", status.get("other vehicles' claims", ""), status)
 
 
