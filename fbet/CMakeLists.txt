@@ -51,7 +51,7 @@ target_link_libraries(fbet_grid_to_bt ${OCTOMAP_LIBRARIES})
 catkin_install_python(PROGRAMS
   scripts/sim_camera scripts/tum_player scripts/mapping_demo scripts/map_benchmark scripts/fbet_frontier
   scripts/frontier_benchmark scripts/realtime_benchmark scripts/rebuild_benchmark scripts/sim_mav scripts/generate_world
-  scripts/family_benchmark
+  scripts/family_benchmark scripts/team_benchmark
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 install(TARGETS fbet_map fbet_server_ros fbet_server fbet_server_nodelet fbet_map_benchmark fbet_grid_to_bt
@@ -74,6 +74,7 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(test/sim_mapping_nodelet.test)
   add_rostest(test/tum_mapping.test)
   add_rostest(test/team_frontier.test)
+  add_rostest(test/team_sim.test)
   add_rostest(test/sim_frontier.test)
   add_rostest(test/sim_frontier_free_neighbor.test)
   add_rostest(test/explore_sim.test)

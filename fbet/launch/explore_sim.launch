@@ -1,6 +1,8 @@
 <!-- Closed-loop exploration in simulation: the simulated MAV carries the RGB-D camera and flies to
      fbet_frontier's goals until exploration is complete or the time limit passes, then writes the
-     report to output_dir. Deterministic in simulated time (lockstep) unless realtime:=true. -->
+     report to output_dir. Deterministic in simulated time (lockstep) unless realtime:=true.
+     robots:=N (2 to 4): N MAVs from the world's starts, each with its fbet_frontier in its
+     namespace (mav0, mav1, ...) and its frames (mav0/base_link, ...), on one fbet_server. -->
 <launch>
   <arg name="world" default="office" doc="office, meeting_room, floor or small_room"/>
   <arg name="world_file" default="$(find fbet)/worlds/$(arg world).yaml" doc="or any world file"/>
@@ -33,26 +35,44 @@
   <arg name="output_dir" default="$(optenv PWD /tmp)/fbet_output" doc="where the report goes"/>
   <arg name="marker_max_z" default="2.9" doc="cells above are left out of the map markers (the ceiling), m"/>
   <arg name="end_launch" default="true" doc="the launch ends with the run (sim_mav is required); tools/demo.sh ends it itself"/>
+  <arg name="robots" default="1" doc="how many MAVs explore together (1 to 4)"/>
+  <arg name="claim_radius_m" default="1.5" doc="with several MAVs: no goal within this distance of another's, m"/>
   <arg name="rviz" default="false"/>
 
   <param name="/use_sim_time" value="$(eval not realtime)"/>
-  <!-- The world's bounds become fbet_frontier's exploration box (~bounds). -->
-  <rosparam command="load" file="$(arg world_file)" ns="fbet_frontier"/>
-  <param name="fbet_frontier/goal_timeout_s" value="20.0"/>
   <param name="fbet_server/occupancy_max_z" value="$(arg marker_max_z)"/>
-  <param name="fbet_frontier/min_cluster_size" value="$(arg min_cluster_size)"/>
-  <param name="fbet_frontier/keep_goal" value="$(arg keep_goal)"/>
-  <param name="fbet_frontier/goal_retries" value="$(arg goal_retries)"/>
-  <param name="fbet_frontier/autostart" value="$(arg autostart)"/>
-  <param name="fbet_frontier/return_home" value="$(arg return_home)"/>
-  <param if="$(eval interface == 'action')" name="fbet_frontier/move_base_action" value="move_base"/>
   <include file="$(find fbet)/launch/fbet.launch">
     <arg name="cloud_in" value="camera/depth/points"/>
     <arg name="resolution" value="$(arg resolution)"/>
     <arg name="max_range_m" value="$(arg max_range_m)"/>
-    <arg name="strategy" value="$(arg strategy)"/>
-    <arg name="sphere_radius_m" value="$(arg sphere_radius_m)"/>
+    <arg name="frontier" value="false"/>
     <arg name="rviz" value="$(arg rviz)"/>
+  </include>
+  <!-- roslaunch has no loops: one include per possible vehicle. -->
+  <include if="$(eval robots == 1)" file="$(find fbet)/launch/explore_sim_vehicle.launch" pass_all_args="true">
+    <arg name="ns" value="/"/>
+    <arg name="robot_frame" value="base_link"/>
+    <arg name="team_goals_topic" value=""/>
+  </include>
+  <include if="$(eval robots >= 2)" file="$(find fbet)/launch/explore_sim_vehicle.launch" pass_all_args="true">
+    <arg name="ns" value="mav0"/>
+    <arg name="robot_frame" value="mav0/base_link"/>
+    <arg name="team_goals_topic" value="/team_goals"/>
+  </include>
+  <include if="$(eval robots >= 2)" file="$(find fbet)/launch/explore_sim_vehicle.launch" pass_all_args="true">
+    <arg name="ns" value="mav1"/>
+    <arg name="robot_frame" value="mav1/base_link"/>
+    <arg name="team_goals_topic" value="/team_goals"/>
+  </include>
+  <include if="$(eval robots >= 3)" file="$(find fbet)/launch/explore_sim_vehicle.launch" pass_all_args="true">
+    <arg name="ns" value="mav2"/>
+    <arg name="robot_frame" value="mav2/base_link"/>
+    <arg name="team_goals_topic" value="/team_goals"/>
+  </include>
+  <include if="$(eval robots >= 4)" file="$(find fbet)/launch/explore_sim_vehicle.launch" pass_all_args="true">
+    <arg name="ns" value="mav3"/>
+    <arg name="robot_frame" value="mav3/base_link"/>
+    <arg name="team_goals_topic" value="/team_goals"/>
   </include>
   <node pkg="fbet" type="sim_mav" name="sim_mav" output="screen" required="$(arg end_launch)">
     <param name="world" value="$(arg world_file)"/>
@@ -75,6 +95,8 @@
     <param name="plan_resolution_m" value="$(arg plan_resolution_m)"/>
     <param name="lockstep" value="$(eval not realtime)"/>
     <param name="output_dir" value="$(arg output_dir)"/>
+    <param name="robots" value="$(arg robots)"/>
+    <param name="claim_radius_m" value="$(arg claim_radius_m)"/>
     <remap from="map_updates" to="fbet_server/map_updates"/>
   </node>
 </launch>

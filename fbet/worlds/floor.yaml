@@ -2,6 +2,11 @@
 # on each side, each with a 1.2 m door to the corridor, and some furniture.
 bounds: [0.0, 0.0, 0.0, 40.0, 20.0, 3.0]
 start: [2.0, 10.0, 1.2, 0.0]
+starts:  # several MAVs (explore_sim.launch robots:=N): the first N
+  - [2.0, 10.0, 1.2, 0.0]
+  - [0.8, 10.0, 1.2, 0.0]
+  - [2.9, 10.8, 1.2, 0.0]
+  - [2.9, 9.2, 1.2, 0.0]
 boxes:
   - [-0.20, -0.20, -0.20, 40.20, 20.20, 0.00]
   - [-0.20, -0.20, 3.00, 40.20, 20.20, 3.20]

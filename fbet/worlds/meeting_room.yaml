@@ -2,6 +2,11 @@
 # chairs around it, pillars, a lectern, sofas, cabinets and plants at odd places and angles.
 bounds: [0.0, 0.0, 0.0, 12.6, 7.8, 3.0]
 start: [1.2, 1.2, 1.3, 0.5]
+starts:  # several MAVs (explore_sim.launch robots:=N): the first N
+  - [1.2, 1.2, 1.3, 0.5]
+  - [1.3, 2.4, 1.3, 0.5]
+  - [2.4, 1.3, 1.3, 0.5]
+  - [2.5, 2.5, 1.3, 0.5]
 boxes:
   # floor, ceiling, walls
   - [-0.2, -0.2, -0.2, 12.8, 8.0, 0.0]

@@ -1,6 +1,11 @@
 # Cluttered office, 7 m x 6 m x 3 m (the paper's first scene): walls, desks, chairs, shelves, a partition.
 bounds: [0.0, 0.0, 0.0, 7.0, 6.0, 3.0]
 start: [1.0, 1.0, 1.2, 0.0]
+starts:  # several MAVs (explore_sim.launch robots:=N): the first N
+  - [1.0, 1.0, 1.2, 0.0]
+  - [2.2, 0.9, 1.2, 0.0]
+  - [1.2, 2.8, 1.2, 0.0]
+  - [3.3, 3.3, 1.2, 0.0]
 boxes:
   # floor, ceiling and the four walls, just outside the bounds
   - [-0.2, -0.2, -0.2, 7.2, 6.2, 0.0]

@@ -1,6 +1,9 @@
 # A small room with a few obstacles, for tests: 4 m x 3 m x 2.4 m.
 bounds: [0.0, 0.0, 0.0, 4.0, 3.0, 2.4]
 start: [0.8, 0.8, 1.2, 0.0]
+starts:  # several MAVs (explore_sim.launch robots:=N): the first N
+  - [0.8, 0.8, 1.2, 0.0]
+  - [3.2, 2.2, 1.2, 3.14]
 boxes:
   - [-0.2, -0.2, -0.2, 4.2, 3.2, 0.0]
   - [-0.2, -0.2, 2.4, 4.2, 3.2, 2.6]

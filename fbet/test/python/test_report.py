@@ -6,6 +6,11 @@ import pytest
 from fbet.sim import report
 
 
+def vehicle(name, path, goals, switches, idle=0.0, sent=0.0):
+    return {"name": name, "path_length_m": path, "goals": goals, "goal_switches": switches, "collisions": 0,
+            "vehicle_collisions": 0, "idle_s": idle, "waited_s": 0.0, "sent_bytes_per_s": sent}
+
+
 def test_milestones_and_per_update_tenths(tmp_path):
     times = np.arange(100) * 0.1
     coverage = np.linspace(0.0, 0.96, 100)
@@ -16,7 +21,8 @@ def test_milestones_and_per_update_tenths(tmp_path):
            # fbet_frontier: two stages per update, the updates getting dearer; sim_mav: plans now and then
            "stages": {"fbet_frontier": {"a": np.linspace(1.0, 2.0, 100), "b": np.ones(100)},
                       "sim_mav": {"render": np.ones(100), "plan": np.ones(7)}},
-           "peak_memory_mib": {"fbet_frontier": 50.0}}
+           "peak_memory_mib": {"fbet_frontier": 50.0}, "robots": 1, "goals_within_claim_radius": 0.0,
+           "vehicles": [vehicle("mav", 3.0, 4, 2)]}
     text = report.write(str(tmp_path), run)
     r = json.load(open(tmp_path / "report.json"))
     assert r["time_to"]["90%"] == pytest.approx(times[np.argmax(coverage >= 0.9)])
@@ -31,3 +37,20 @@ def test_milestones_and_per_update_tenths(tmp_path):
     assert (tmp_path / "coverage.png").stat().st_size > 0
     rows = np.loadtxt(tmp_path / "coverage.csv", delimiter=",", skiprows=1)
     assert rows.shape == (100, 6)
+
+
+def test_a_team_report_has_each_vehicle_and_its_trajectory_columns(tmp_path):
+    times = np.arange(10) * 0.1
+    run = {"world": "office", "strategy": "fbet", "interface": "action", "times": times,
+           "coverage": np.linspace(0.0, 1.0, 10), "trajectory": np.arange(10 * 2 * 4).reshape(10, 2, 4),
+           "robots": 2, "vehicles": [vehicle("mav0", 2.0, 3, 1, 0.5, 120e3), vehicle("mav1", 1.0, 2, 0, 0.0, 121e3)],
+           "goals_within_claim_radius": 0.02, "path_length_m": 3.0, "goals": 5, "goal_switches": 1,
+           "stop_reason": "exploration complete", "collisions": 0, "wall_s": 2.0, "map_file": None,
+           "resolution": 0.1, "camera": "160 x 120 at 10 Hz", "stages": {}, "peak_memory_mib": {}}
+    text = report.write(str(tmp_path), run)
+    header = open(tmp_path / "coverage.csv").readline().strip().split(",")
+    assert header[:3] == ["sim_time_s", "coverage", "mav0_x_m"] and header[-1] == "mav1_yaw_rad"
+    rows = np.loadtxt(tmp_path / "coverage.csv", delimiter=",", skiprows=1)
+    np.testing.assert_allclose(rows[:, 2:], np.arange(80).reshape(10, 8))
+    assert "mav1               path 1.0 m, 2 goals" in text and "sends 121 kB/s" in text and "2.0 %" in text
+    assert json.load(open(tmp_path / "report.json"))["vehicles"][0]["idle_s"] == 0.5

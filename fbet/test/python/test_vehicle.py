@@ -11,17 +11,26 @@ P = {"max_speed_mps": 0.5, "yaw_rate_radps": 0.75, "radius_m": 0.2, "vfov_deg": 
      "view_dwell_s": 1.0, "replan_distance_m": 0.5, "goal_tolerance_m": 1.0}
 
 
-def vehicle(pose_error=None):
+def vehicle(pose_error=None, keep_out_m=0.0, pillar=(1.8, 1.2, 0.0, 2.2, 1.8, 2.4)):
     """A 4 x 3 x 2.4 m room with a pillar, its map all known (free where the world is)."""
-    w = World([0, 0, 0, 4, 3, 2.4], [0.8, 0.8, 1.2, 0.0], [[1.8, 1.2, 0.0, 2.2, 1.8, 2.4]])
+    w = World([0, 0, 0, 4, 3, 2.4], [0.8, 0.8, 1.2, 0.0], [pillar])
     m = planner.LocalMap(w.bounds, RES)
     g = [np.arange(RES / 2, hi, RES) for hi in (4.0, 3.0, 2.4)]
     cells = np.stack(np.meshgrid(*g, indexing="ij"), axis=-1).reshape(-1, 3)
-    pillar = np.all((cells >= [1.8, 1.2, 0.0]) & (cells <= [2.2, 1.8, 2.4]), axis=1)
-    m.apply(cells, np.where(pillar, frontier.OCCUPIED, frontier.FREE).astype(np.uint8), True)
+    inside = np.all((cells >= pillar[:3]) & (cells <= pillar[3:]), axis=1)
+    m.apply(cells, np.where(inside, frontier.OCCUPIED, frontier.FREE).astype(np.uint8), True)
     v = Vehicle(w, P, pose_error)
-    v.planner = planner.Planner(m, 0.3)
+    v.planner = planner.Planner(m, 0.3, keep_out_m=keep_out_m)
     return v
+
+
+def fly_until_arrived(v, target, others=(), others_true=(), steps=400):
+    out = []
+    for i in range(steps):
+        out.append(v.fly(target, 0.1 * i, 0.1, others, others_true))
+        if out[-1].arrived:
+            break
+    return out
 
 
 def test_it_flies_around_the_pillar_to_a_pose_and_arrives():
@@ -55,3 +64,30 @@ def test_it_collides_where_it_truly_is():
     hit = next(s for s in (v.fly(target, 0.1 * i, 0.1) for i in range(100)) if s.collided)
     assert hit.failures == ["collided on the way to"] and hit.moved == 0.0
     assert not v.world.collides(v.true_pose()[:3], P["radius_m"])  # the step was refused
+
+
+def test_it_flies_around_another_vehicle_in_its_way():
+    other = np.array([1.4, 0.8, 1.2])  # on the straight line to the goal
+    v = vehicle(keep_out_m=0.6)
+    steps = fly_until_arrived(v, (np.array([2.0, 0.5, 1.2]), 0.0, True), [other], [other])
+    assert steps[-1].arrived and not any(s.collided or s.failures for s in steps)
+    track = np.cumsum([s.moved for s in steps])
+    assert track[-1] > 1.25  # the straight line is 1.24 m
+
+
+def test_it_waits_for_a_vehicle_that_blocks_the_only_way_and_goes_once_it_moved():
+    # A wall from the north wall leaves a 1.2 m gap at the south wall, and the other vehicle is in
+    # it: with a 1 m keep-out, not even over or under it.
+    v = vehicle(keep_out_m=1.0, pillar=(1.8, 1.2, 0.0, 2.2, 3.0, 2.4))
+    target, other = (np.array([3.2, 0.8, 1.2]), 0.0, True), np.array([2.0, 0.6, 1.2])
+    waiting = [v.fly(target, 0.1 * i, 0.1, [other], [other]) for i in range(20)]
+    assert all(s.waited and not s.failures and s.moved == 0.0 for s in waiting)
+    steps = fly_until_arrived(v, target, [[3.5, 2.5, 1.2]], [[3.5, 2.5, 1.2]])  # it moved out of the gap
+    assert steps[-1].arrived and not any(s.waited or s.collided for s in steps)
+
+
+def test_a_step_into_another_vehicle_is_refused_as_a_collision():
+    v = vehicle()  # no keep-out: it plans through the other vehicle, whose true position differs
+    hit = fly_until_arrived(v, (np.array([2.0, 0.8, 1.2]), 0.0, True), [], [[1.4, 0.8, 1.2]])[-1]
+    assert hit.collided == "another vehicle" and hit.failures == ["collided on the way to"] and hit.moved == 0.0
+    assert np.linalg.norm(v.true_pose()[:3] - [1.4, 0.8, 1.2]) >= 2 * P["radius_m"]

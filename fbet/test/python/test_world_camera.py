@@ -31,6 +31,12 @@ def test_distance_to_the_nearest_box():
     ({"bounds": [0, 0, 0, 5, 5, 5], "start": [9, 0, 0, 0]}, "outside"),
     ({"bounds": [0, 0, 0, 5, 5, 5], "start": [1, 1, 1, 0], "boxes": [[0, 0, 0, 2, 2, 2]]}, "inside a box"),
     ({"bounds": [0, 0, 0, 5, 5, 5], "start": [1, 1, 1, 0], "boxes": [[3, 3, 3, 2, 4, 4]]}, r"boxes\[0\]"),
+    ({"bounds": [0, 0, 0, 5, 5, 5], "start": [1, 1, 1, 0], "starts": [[2, 2, 1, 0]]}, r"starts\[0\].*must be start"),
+    ({"bounds": [0, 0, 0, 5, 5, 5], "starts": [[1, 1, 1, 0], [1.5, 1, 1, 0]]}, r"starts\[1\].*0.50 m from another"),
+    ({"bounds": [0, 0, 0, 5, 5, 5], "starts": [[1, 1, 1, 0], [3, 3, 3, 0]], "boxes": [[2.5, 2.5, 2.5, 4, 4, 4]]},
+     r"starts\[1\].*inside a box"),
+    ({"bounds": [0, 0, 0, 5, 5, 5], "starts": [[1, 1, 1, 0], [3, 3, 3]]}, r"starts\[1\]: expected 4"),
+    ({"bounds": [0, 0, 0, 5, 5, 5], "start": [1, 1, 1, 0], "starts": 3}, "must be a list"),
 ])
 def test_bad_worlds_are_refused_with_the_reason(tmp_path, bad, message):
     import yaml
@@ -38,6 +44,13 @@ def test_bad_worlds_are_refused_with_the_reason(tmp_path, bad, message):
     path.write_text(yaml.safe_dump(bad))
     with pytest.raises(ValueError, match=message):
         world_mod.load_world(str(path))
+
+
+def test_builtin_worlds_have_starts_for_several_mavs():
+    for name, n in (("small_room", 2), ("office", 4), ("meeting_room", 4), ("floor", 4)):
+        w = world_mod.load_world(name)
+        assert len(w.starts) == n and np.array_equal(w.starts[0], w.start)
+        assert all(w.distance(s[:3]) >= 0.6 for s in w.starts)
 
 
 def test_missing_world_file_is_a_clear_error():

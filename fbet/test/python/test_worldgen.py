@@ -28,6 +28,8 @@ def test_generated_worlds_are_valid_and_within_the_family(seed, tmp_path):
     assert 6.0 <= min(sx, sy) and max(sx, sy) <= 40.0 and min(sx, sy) <= 20.0
     assert 2.5 <= h <= 5.0
     assert loaded.distance(loaded.start[:3]) >= 0.8
+    assert 2 <= len(loaded.starts) <= worldgen.MAX_STARTS and np.array_equal(loaded.starts[0], loaded.start)
+    assert all(loaded.distance(s[:3]) >= 0.7 for s in loaded.starts)
     assert path.read_text().startswith("# generated ")
 
 

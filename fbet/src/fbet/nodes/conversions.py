@@ -1,5 +1,7 @@
 """numpy <-> ROS message conversions (clouds, poses). The only module besides the nodes that
 knows ROS message types."""
+import io
+
 import numpy as np
 from geometry_msgs.msg import TransformStamped
 from rospy.numpy_msg import numpy_msg
@@ -38,6 +40,13 @@ def cloud_to_xyz(msg):
     if msg.height > 1 and msg.row_step != msg.width * msg.point_step:
         rows = raw.reshape(msg.height, msg.row_step)[:, :msg.width * msg.point_step].reshape(n, msg.point_step)
     return np.stack([rows[:, offsets[c]:offsets[c] + 4].copy().view("<f4")[:, 0] for c in "xyz"], axis=1)
+
+
+def serialized_size(msg):
+    """Bytes of a message on the wire (without the 4 of its length)."""
+    buf = io.BytesIO()
+    msg.serialize(buf)
+    return buf.tell()
 
 
 def transform(parent, child, stamp, translation, quaternion):

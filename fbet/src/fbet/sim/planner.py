@@ -96,13 +96,24 @@ class LocalMap:
 class Planner:
     """Shortest paths over the cells of a planning grid (the map's cells pooled by `stride`) that
     are swept, or known free and never seen occupied, and at least `radius` away from any other
-    cell."""
+    cell, and outside the spheres around other vehicles (set_others)."""
 
-    def __init__(self, local_map, radius, stride=1):
+    def __init__(self, local_map, radius, stride=1, keep_out_m=0.0):
         self.map = local_map
         self.radius = radius
         self.stride = int(stride)
         self.resolution = local_map.resolution * self.stride
+        self.keep_out_m = keep_out_m
+        self.set_others(())
+
+    def set_others(self, positions, start=None):
+        """The other vehicles to keep keep_out_m from (N x 3 positions); a vehicle already closer
+        to start than that is kept from coming closer still, so that it can always move away."""
+        self.others = np.asarray(positions, dtype=float).reshape(-1, 3)
+        self.others_keep_out = np.full(len(self.others), self.keep_out_m)
+        if start is not None and len(self.others):
+            near = np.linalg.norm(self.others - np.asarray(start, dtype=float), axis=1) - self.resolution
+            self.others_keep_out = np.minimum(self.others_keep_out, near)
 
     def grid_shape(self):
         return tuple(int(np.ceil(n / self.stride)) for n in self.map.shape)
@@ -126,8 +137,24 @@ class Planner:
         coarse[[0, -1], :, :] = coarse[:, [0, -1], :] = coarse[:, :, [0, -1]] = False
         clearance = ndimage.distance_transform_edt(coarse) * self.resolution
         # The distance is to the nearest blocked cell's centre; the wall is half a cell nearer.
-        safe = clearance - 0.5 * self.resolution >= self.radius
-        return safe[pad:-pad, pad:-pad, pad:-pad]
+        safe = (clearance - 0.5 * self.resolution >= self.radius)[pad:-pad, pad:-pad, pad:-pad]
+        origin, lo = self.map.center(np.zeros(3)) - 0.5 * self.map.resolution, np.asarray(lo)
+        for q, r in zip(self.others, self.others_keep_out):
+            a = np.maximum(np.floor((q - r - origin) / self.resolution).astype(int) - lo, 0)
+            b = np.minimum(np.floor((q + r - origin) / self.resolution).astype(int) - lo + 1, safe.shape)
+            if r <= 0.0 or np.any(a >= b):
+                continue
+            axes = [origin[k] + (lo[k] + np.arange(a[k], b[k]) + 0.5) * self.resolution - q[k] for k in range(3)]
+            d2 = axes[0][:, None, None] ** 2 + axes[1][None, :, None] ** 2 + axes[2][None, None, :] ** 2
+            safe[tuple(slice(i, j) for i, j in zip(a, b))] &= d2 > r * r
+        return safe
+
+    def blocked_by_others(self, points):
+        """Whether any of points (N x 3) lies in the sphere kept around another vehicle."""
+        if not len(self.others) or not len(points):
+            return False
+        d = np.linalg.norm(np.asarray(points)[:, None, :] - self.others[None, :, :], axis=2)
+        return bool(np.any(d <= self.others_keep_out[None, :]))
 
     def sees(self, viewpoints, goal):
         """Which viewpoints see goal: every map cell on the segment, but the goal's own and its

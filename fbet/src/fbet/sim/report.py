@@ -34,25 +34,35 @@ def tenths(per_stage):
 def write(output_dir, run):
     """Writes coverage.csv, report.json, coverage.png and summary.txt; returns the summary text.
 
-    run: dict with world, strategy, interface, times, coverage, trajectory (x, y, z, yaw per time), path_length_m,
-    goals (goal changes), goal_switches (changes by more than 1 m), stop_reason, collisions, stages {node: {stage: [ms]}}, peak_memory_mib {node: MiB}, map_file, wall_s."""
+    run: dict with world, strategy, interface, times, coverage, trajectory (x, y, z, yaw per time, of each
+    vehicle), path_length_m, goals (goal changes), goal_switches (changes by more than 1 m), stop_reason,
+    collisions, stages {node: {stage: [ms]}}, peak_memory_mib {node: MiB}, map_file, wall_s; the team's
+    (totals above): robots, vehicles (per vehicle: name, path_length_m, goals, goal_switches,
+    collisions, vehicle_collisions, idle_s, waited_s, sent_bytes_per_s) and goals_within_claim_radius
+    (the fraction of the steps with two goals or more in which two were that close)."""
     os.makedirs(output_dir, exist_ok=True)
     times, coverage = np.asarray(run["times"]), np.asarray(run["coverage"])
-    poses = np.asarray(run["trajectory"], dtype=float).reshape(-1, 4)
+    robots = run["robots"]
+    poses = np.asarray(run["trajectory"], dtype=float).reshape(len(times), 4 * robots)
+    names = [v["name"] for v in run["vehicles"]]
+    columns = ["x_m", "y_m", "z_m", "yaw_rad"] if robots == 1 else \
+        ["%s_%s" % (n, c) for n in names for c in ("x_m", "y_m", "z_m", "yaw_rad")]
     np.savetxt(os.path.join(output_dir, "coverage.csv"), np.column_stack([times, coverage, poses]), delimiter=",",
-               header="sim_time_s,coverage,x_m,y_m,z_m,yaw_rad", comments="", fmt="%.4f")
+               header=",".join(["sim_time_s", "coverage"] + columns), comments="", fmt="%.4f")
     milestones = {"%d%%" % round(100 * lv): time_to(times, coverage, lv) for lv in (0.90, 0.95, 0.99)}
     stages = {node: {name: stage_stats(v) for name, v in per.items()} for node, per in run["stages"].items()}
     per_update = {node: tenths(per) for node, per in run["stages"].items()}
-    summary = {k: run[k] for k in ("world", "strategy", "interface", "path_length_m", "goals", "goal_switches",
-                                   "stop_reason", "collisions",
+    summary = {k: run[k] for k in ("world", "strategy", "interface", "robots", "path_length_m", "goals",
+                                   "goal_switches", "stop_reason", "collisions", "vehicles",
+                                   "goals_within_claim_radius",
                                    "peak_memory_mib", "map_file", "wall_s", "resolution", "camera")}
     summary.update(sim_time_s=float(times[-1]) if len(times) else 0.0,
                    final_coverage=float(coverage[-1]) if len(coverage) else 0.0,
                    time_to=milestones, stages=stages, per_update=per_update)
     with open(os.path.join(output_dir, "report.json"), "w") as f:
         json.dump(summary, f, indent=2)
-    _plot(os.path.join(output_dir, "coverage.png"), times, coverage, run["world"], run["strategy"], milestones)
+    _plot(os.path.join(output_dir, "coverage.png"), times, coverage, run["world"],
+          run["strategy"] + ("" if robots == 1 else ", %d vehicles" % robots), milestones)
     lines = ["fbet exploration: %s, strategy %s" % (run["world"], run["strategy"]),
              "  stopped            %s after %.1f s simulated (%.1f s wall)" % (
                  run["stop_reason"], summary["sim_time_s"], run["wall_s"]),
@@ -60,6 +70,14 @@ def write(output_dir, run):
              "  time to 90/95/99 %% %s" % " / ".join("-" if t is None else "%.1f s" % t for t in milestones.values()),
              "  path length        %.1f m, %d goals (%d moves of more than 1 m), %d collisions" % (
                  run["path_length_m"], run["goals"], run["goal_switches"], run["collisions"])]
+    for v in run["vehicles"] if robots > 1 else ():
+        lines.append("  %-18s path %.1f m, %d goals (%d moves of more than 1 m), %d collisions (%d with vehicles), "
+                     "idle %.1f s (%.1f s waiting for others), sends %.0f kB/s" % (
+                         v["name"], v["path_length_m"], v["goals"], v["goal_switches"], v["collisions"],
+                         v["vehicle_collisions"], v["idle_s"], v["waited_s"], v["sent_bytes_per_s"] / 1e3))
+    if robots > 1:
+        lines.append("  claims             two goals within the claim radius in %.1f %% of the steps with two or more" % (
+            100 * run["goals_within_claim_radius"]))
     for node, per in stages.items():
         parts = ["%s %s/%s" % (name, _ms(s["median"]), _ms(s["p95"])) for name, s in per.items()]
         lines.append("  %-18s %s (ms, median/p95); peak memory %.1f MiB" % (

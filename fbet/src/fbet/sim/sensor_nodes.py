@@ -62,12 +62,15 @@ class FramePublisher:
         return start + rospy.Duration.from_sec(index / rate_hz) if self.sim_time else rospy.Time.now()
 
     def publish(self, stamp, transforms, points, frame_id, width, height):
+        """Publishes the clock, the transforms and the cloud (and in lockstep waits for it to be
+        inserted); returns the cloud's size on the wire, bytes."""
         if self.clock_pub is not None:
             self.clock_pub.publish(Clock(clock=stamp))
         self.tf_pub.sendTransform(transforms)
         time.sleep(0.002)  # tf first, as from a driver: the server's tf filter then never waits
         header = Header(stamp=stamp, frame_id=frame_id)
-        self.cloud_pub.publish(conversions.xyz_to_cloud(points, header, width, height))
+        cloud = conversions.xyz_to_cloud(points, header, width, height)
+        self.cloud_pub.publish(cloud)
         if self.lockstep:
             with self._inserted:
                 ok = self._inserted.wait_for(lambda: self._last_stamp == stamp or rospy.is_shutdown(),
@@ -75,6 +78,7 @@ class FramePublisher:
             if not ok:
                 rospy.logwarn("No map update for the frame at t = %.3f within %.1f s; going on",
                               stamp.to_sec(), self.lockstep_timeout_s)
+        return conversions.serialized_size(cloud)
 
     def finish(self):
         self.done_pub.publish(Bool(True))

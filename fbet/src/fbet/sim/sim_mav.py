@@ -30,6 +30,9 @@ from fbet.sim.vehicle import Vehicle
 from fbet.sim.sensor_nodes import FramePublisher
 
 
+MAX_ROBOTS = 4
+
+
 def load_params(get=rospy.get_param):
     p = {name: get("~" + name, default) for name, default in (
         ("world", "office"), ("width", 160), ("height", 120), ("hfov_deg", 58.0), ("vfov_deg", 45.0),
@@ -38,18 +41,20 @@ def load_params(get=rospy.get_param):
         ("max_speed_mps", 0.5), ("yaw_rate_radps", 0.75), ("radius_m", 0.2), ("clearance_margin_m", 0.1), ("time_limit_s", 300.0),
         ("goal_tolerance_m", 1.0), ("replan_distance_m", 0.5), ("no_goal_timeout_s", 10.0),
         ("blacklist_radius_m", 0.5), ("view_dwell_s", 1.0), ("view_min_m", 0.8), ("view_max_m", 2.0),
-        ("plan_resolution_m", 0.1), ("output_dir", "fbet_output"),
+        ("plan_resolution_m", 0.1), ("output_dir", "fbet_output"), ("robots", 1), ("claim_radius_m", 1.5),
         ("strategy", "fbet"), ("interface", "action"), ("move_base_action", "move_base"),
         ("map_frame", "map"), ("base_frame", "base_link"),
         ("optical_frame", "camera_depth_optical_frame"), ("server", "fbet_server"), ("frontier", "fbet_frontier"))}
     if p["interface"] not in ("action", "topic"):
         raise ValueError("~interface must be action or topic, not %r" % p["interface"])
+    if not (type(p["robots"]) is int and 1 <= p["robots"] <= MAX_ROBOTS):
+        raise ValueError("~robots must be an integer from 1 to %d, not %r" % (MAX_ROBOTS, p["robots"]))
     p["clearance_margin_m"] = float(p["clearance_margin_m"])
     if p["clearance_margin_m"] < 0.0:
         raise ValueError("~clearance_margin_m must be >= 0")
     for name in ("rate_hz", "max_speed_mps", "yaw_rate_radps", "radius_m", "time_limit_s", "goal_tolerance_m",
                  "replan_distance_m", "no_goal_timeout_s", "blacklist_radius_m", "view_dwell_s", "view_min_m",
-                 "view_max_m", "plan_resolution_m"):
+                 "view_max_m", "plan_resolution_m", "claim_radius_m"):
         p[name] = float(p[name])
         if not p[name] > 0.0:
             raise ValueError("~%s must be > 0" % name)
@@ -143,43 +148,43 @@ class NavigationServer:
             self.active = None
 
 
-class SimMav:
-    def __init__(self, p):
-        self.p = p
-        self.world = world_mod.load_world(p["world"])
+class Member:
+    """One vehicle of the team: its camera, its flight, its fbet_frontier (in the vehicle's
+    namespace with several vehicles) and what came of its goals. Frames, nodes and the action
+    are prefixed with the vehicle's name (mav0, mav1, ...) when there are several."""
+
+    def __init__(self, p, name, k, world, lockstep):
+        self.p, self.name, self.lockstep = p, name, lockstep
+        prefix = name + "/" if name else ""
+        self.label = name or "the MAV"
+        self.base_frame, self.optical_frame = prefix + p["base_frame"], prefix + p["optical_frame"]
+        self.frontier = prefix + p["frontier"]
+        self.action = prefix + p["move_base_action"]
         self.camera = camera.DepthCamera(width=p["width"], height=p["height"], hfov_deg=p["hfov_deg"],
                                          vfov_deg=p["vfov_deg"], min_range=p["min_range_m"], max_range=p["max_range_m"],
-                                         noise_stddev=p["noise_stddev_m"], seed=p["seed"])
-        self.out = FramePublisher(p["map_frame"])
-        srv, front = p["server"].rstrip("/") + "/", p["frontier"].rstrip("/") + "/"
+                                         noise_stddev=p["noise_stddev_m"], seed=p["seed"] + k)
+        front = self.frontier.rstrip("/") + "/"
         self.goal, self.state = Latest(), Latest()  # the goal on ~goal (topic interface); fbet_frontier's state
-        if not self.out.lockstep:  # in lockstep, each frame's FrontierStats carries its decision
+        if not lockstep:  # in lockstep, each frame's FrontierStats carries its decision
             if p["interface"] == "topic":
                 rospy.Subscriber(front + "goal", PoseStamped, self.goal, queue_size=1)
             rospy.Subscriber(front + "state", ExplorationState, lambda m: self.state(m.state), queue_size=1)
-        self.nav = NavigationServer(p["move_base_action"], p["map_frame"]) if p["interface"] == "action" else None
+        self.nav = NavigationServer(self.action, p["map_frame"]) if p["interface"] == "action" else None
         self.stats_cond = threading.Condition()
-        self.frontier_stats, self.server_ms = {}, []
-        self.stats_received, self.stats_seen = 0, 0
+        self.frontier_stats, self.stats_received, self.stats_seen = {}, 0, 0
         self.stats_sub = rospy.Subscriber(front + "stats", FrontierStats, self.on_stats, queue_size=50)
-        rospy.Subscriber(srv + "map_updates", MapUpdate, lambda m: self.server_ms.append(m.insert_ms), queue_size=50)
-        for name in ("get_changes", "save_map"):
-            rospy.wait_for_service(srv + name, 60.0)
-        self.changes_service, self.get_changes = srv + "get_changes", None
-        self.save_map = rospy.ServiceProxy(srv + "save_map", SaveMap)
         if self.nav is None:  # with the action, failures go back as its results
             rospy.wait_for_service(front + "blacklist", 60.0)
             self.blacklist = rospy.ServiceProxy(front + "blacklist", BlacklistRegion)
         self.frontier_alive = True
-        self.path_pub = rospy.Publisher("~path", Marker, queue_size=1, latch=True)
-        self.local = None
-        # The map is built from the vehicle's pose estimate; the camera sees from the truth.
-        self.vehicle = Vehicle(self.world, p, PoseError(p["pose_drift_m"], p["pose_drift_yaw_rad"], p["pose_noise_m"],
-                                                        p["pose_noise_yaw_rad"], p["seed"]))
-        if self.bubble_m(self.vehicle.pose[:3]) < p["radius_m"]:
-            raise ValueError("the world's start is within ~radius of a box")
-        self.stage_ms = {"render": [], "plan": self.vehicle.plan_ms}
         self.stages_frontier = {k: [] for k in ("fetch", "frontier", "clustering", "evaluation", "publish")}
+        # The map is built from the vehicle's pose estimate; the camera sees from the truth.
+        self.vehicle = Vehicle(world, p, PoseError(p["pose_drift_m"], p["pose_drift_yaw_rad"], p["pose_noise_m"],
+                                                   p["pose_noise_yaw_rad"], p["seed"] + k), world.starts[k])
+        self.path_pub = rospy.Publisher("~%spath" % (name + "_" if name else ""), Marker, queue_size=1, latch=True)
+        self.path_length, self.collisions, self.goals, self.switches, self.last_goal = 0.0, 0, 0, 0, None
+        self.vehicle_collisions, self.idle_steps, self.waited_steps, self.bytes_sent = 0, 0, 0, 0
+        self.target_now = None
 
     def on_stats(self, msg):
         with self.stats_cond:
@@ -187,92 +192,214 @@ class SimMav:
             self.stats_received += 1
             self.stats_cond.notify_all()
 
-    def wait_for_frontier_node(self, timeout_s=60.0):
-        """In lockstep, until fbet_frontier listens to the map updates and its stats reach this
-        node: a first frame it missed would stall the run for lockstep_timeout_s and make it
-        unrepeatable."""
-        if not self.out.lockstep:
-            return
-        topic = rospy.resolve_name(self.p["server"].rstrip("/") + "/map_updates")
-        node = rospy.resolve_name(self.p["frontier"])
-        master = rosgraph.Master(rospy.get_name())
-        deadline = time.monotonic() + timeout_s
-        while not rospy.is_shutdown() and time.monotonic() < deadline:
-            _, subscribers, _ = master.getSystemState()
-            if node in next((nodes for t, nodes in subscribers if t == topic), []) and \
-                    self.stats_sub.get_num_connections() and (self.nav is None or self.nav.connected()):
-                return
-            time.sleep(0.05)  # wall time: the simulated clock stands still
-        rospy.logwarn("sim_mav: %s does not listen to %s%s: going on without waiting" % (
-            node, topic, "" if self.nav is None else " or to the %s action" % self.p["move_base_action"]))
+    def listening(self, master, topic):
+        """Whether its fbet_frontier listens to the map updates, its stats reach this node, and it
+        is connected to the action."""
+        _, subscribers, _ = master.getSystemState()
+        return rospy.resolve_name(self.frontier) in next((nodes for t, nodes in subscribers if t == topic), []) and \
+            self.stats_sub.get_num_connections() > 0 and (self.nav is None or self.nav.connected())
 
-    def wait_for_frontier(self, stamp):
-        """Lockstep with fbet_frontier too (its goal for this frame comes before its stats), while it
-        answers: once it has answered nothing for a frame, only a moment per frame, so that a dead
-        node stalls nothing; any answer makes it alive again."""
-        if not self.out.lockstep:
-            return
+    def wait_for_frontier(self, stamp, timeout_s):
+        """Lockstep with its fbet_frontier too (its goal for this frame comes before its stats),
+        while it answers: once it has answered nothing for a frame, only a moment per frame, so that
+        a dead node stalls nothing; any answer makes it alive again."""
         with self.stats_cond:
             self.stats_cond.wait_for(lambda: stamp in self.frontier_stats or rospy.is_shutdown(),
-                                     timeout=self.out.lockstep_timeout_s if self.frontier_alive else 0.05)
+                                     timeout=timeout_s if self.frontier_alive else 0.05)
             msg = self.frontier_stats.pop(stamp, None)
             self.frontier_stats = {k: v for k, v in self.frontier_stats.items() if k > stamp}  # not asked again
             answered, self.stats_seen = self.stats_received != self.stats_seen, self.stats_received
         if self.frontier_alive and msg is None:
-            rospy.logwarn("sim_mav: no answer from fbet_frontier for the frame at t = %.2f" % stamp.to_sec())
+            rospy.logwarn("sim_mav: no answer from %s for the frame at t = %.2f" % (self.frontier, stamp.to_sec()))
         self.frontier_alive = msg is not None or answered
-        if msg is not None:
-            # This frame's decision, rather than whatever came last on the goal and state topics.
-            self.goal.msg = PoseStamped(header=msg.header, pose=msg.goal) if msg.has_goal else self.goal.msg
-            self.state(msg.state)
-            for name in self.stages_frontier:
-                self.stages_frontier[name].append(getattr(msg, name + "_ms"))
-            # The action's goal (or cancel) travels beside the stats: wait for it to match them.
-            if self.nav is not None:
-                position = np.array([msg.goal.position.x, msg.goal.position.y, msg.goal.position.z]) \
-                    if msg.has_goal else None
-                if not self.nav.wait_for(position, 1.0):
-                    rospy.logwarn("sim_mav: the %s action's goal does not match fbet_frontier's decision for the frame "
-                                  "at t = %.2f: the run may not repeat" % (self.p["move_base_action"], stamp.to_sec()))
+        if msg is None:
+            return
+        # This frame's decision, rather than whatever came last on the goal and state topics.
+        self.goal.msg = PoseStamped(header=msg.header, pose=msg.goal) if msg.has_goal else self.goal.msg
+        self.state(msg.state)
+        for name in self.stages_frontier:
+            self.stages_frontier[name].append(getattr(msg, name + "_ms"))
+        # The action's goal (or cancel) travels beside the stats: wait for it to match them.
+        if self.nav is not None:
+            position = np.array([msg.goal.position.x, msg.goal.position.y, msg.goal.position.z]) \
+                if msg.has_goal else None
+            if not self.nav.wait_for(position, 1.0):
+                rospy.logwarn("sim_mav: the %s action's goal does not match %s's decision for the frame at t = %.2f: "
+                              "the run may not repeat" % (self.action, self.frontier, stamp.to_sec()))
+
+    def target(self, stamp):
+        """What to fly to: (position, yaw, to_point) of the goal, to_point when fbet_frontier
+        returns to the start (the pose itself, not a view of a frontier); None without a goal."""
+        to_point = self.state.msg == ExplorationState.RETURNING
+        if self.nav is not None:
+            if not self.lockstep:
+                self.nav.take()
+            goal = self.nav.goal()
+            return None if goal is None else (goal[0], goal[1], to_point)
+        goal = self.goal.msg
+        if goal is None:
+            return None
+        age = (stamp - goal.header.stamp).to_sec()
+        if age > self.p["no_goal_timeout_s"]:
+            rospy.logwarn_throttle(10.0, "sim_mav: no goal for %s for %.0f s: holding position" % (self.label, age))
+            return None
+        q = goal.pose.orientation
+        return np.array([goal.pose.position.x, goal.pose.position.y, goal.pose.position.z]), \
+            math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z)), to_point
+
+    def decide(self, stamp):
+        """Takes this step's target and counts goal changes and switches (moves of over 1 m)."""
+        target = self.target_now = self.target(stamp)
+        if target is not None and (self.last_goal is None or np.linalg.norm(target[0] - self.last_goal) > 1e-6):
+            self.goals += 1
+            self.switches += int(self.last_goal is not None and np.linalg.norm(target[0] - self.last_goal) > 1.0)
+            self.last_goal = target[0]
+
+    def step(self, t, dt, others, others_true):
+        """Flies one time step towards the target, or holds without one, and reports what came of
+        the goal."""
+        if self.target_now is None:
+            # No goal yet, or goals stopped coming: hold position, turning in place to look around.
+            self.vehicle.hold(dt)
+            self.idle_steps += 1
+            return
+        step = self.vehicle.fly(self.target_now, t, dt, others, others_true)
+        self.path_length += step.moved
+        self.waited_steps += int(step.waited)
+        self.idle_steps += int(step.waited)
+        if step.replanned:
+            self.publish_path()
+        if step.arrived and self.nav is not None:  # on the topic, fbet_frontier sees the MAV there
+            self.nav.finish(True, "at the goal")
+        if step.collided:
+            self.collisions += 1
+            self.vehicle_collisions += int(step.collided == "another vehicle")
+            rospy.logerr("sim_mav: collision with %s: the step of %s from (%.2f, %.2f, %.2f) is refused" % (
+                (step.collided, self.label) + tuple(self.vehicle.true_pose()[:3])))
+        for why in step.failures:
+            self.unreachable(self.target_now[0], why, self.target_now[2])
+
+    def publish_path(self):
+        m = Marker(header=Header(stamp=rospy.Time.now(), frame_id=self.p["map_frame"]), ns="sim_mav_path",
+                   type=Marker.LINE_STRIP, action=Marker.ADD, color=ColorRGBA(0.0, 1.0, 1.0, 1.0))
+        m.pose.orientation.w = 1.0
+        m.scale.x = 0.03
+        m.points = [Point(*q) for q in np.vstack([self.vehicle.pose[:3], self.vehicle.path]).tolist()]
+        self.path_pub.publish(m)
+
+    def unreachable(self, goal, why, to_point):
+        """A goal the MAV cannot reach or see: the action aborts it (fbet_frontier blacklists
+        it), or, on the topic interface, ~blacklist is called (not for the start)."""
+        what = "%s (%.2f, %.2f, %.2f)" % (why, goal[0], goal[1], goal[2])
+        if self.nav is not None:
+            rospy.logwarn("sim_mav: %s: aborting the goal of %s" % (what, self.label))
+            self.nav.finish(False, what)
+            return
+        if to_point:
+            rospy.logwarn_throttle(10.0, "sim_mav: %s" % what)
+            return
+        rospy.logwarn("sim_mav: %s: blacklisting %.2f m around it" % (what, self.p["blacklist_radius_m"]))
+        try:
+            self.blacklist(center=Point(*goal), radius=self.p["blacklist_radius_m"])
+        except (rospy.ServiceException, rospy.ROSException) as e:
+            rospy.logwarn("sim_mav: blacklist failed: %s" % e)
+
+    def summary(self, dt, sim_time_s):
+        return {"name": self.name or "mav", "path_length_m": self.path_length, "goals": self.goals,
+                "goal_switches": self.switches, "collisions": self.collisions,
+                "vehicle_collisions": self.vehicle_collisions, "idle_s": self.idle_steps * dt,
+                "waited_s": self.waited_steps * dt,
+                "sent_bytes_per_s": self.bytes_sent / sim_time_s if sim_time_s > 0 else 0.0}
+
+
+class SimMav:
+    def __init__(self, p):
+        self.p = p
+        self.world = world_mod.load_world(p["world"])
+        if p["robots"] > len(self.world.starts):
+            raise ValueError("~robots is %d, but world %s has %d start%s (its starts: list)" % (
+                p["robots"], p["world"], len(self.world.starts), "" if len(self.world.starts) == 1 else "s"))
+        self.out = FramePublisher(p["map_frame"])
+        srv = p["server"].rstrip("/") + "/"
+        self.server_ms = []
+        rospy.Subscriber(srv + "map_updates", MapUpdate, lambda m: self.server_ms.append(m.insert_ms), queue_size=50)
+        for name in ("get_changes", "save_map"):
+            rospy.wait_for_service(srv + name, 60.0)
+        self.changes_service, self.get_changes = srv + "get_changes", None
+        self.save_map = rospy.ServiceProxy(srv + "save_map", SaveMap)
+        names = [""] if p["robots"] == 1 else ["mav%d" % k for k in range(p["robots"])]
+        self.team = [Member(p, name, k, self.world, self.out.lockstep) for k, name in enumerate(names)]
+        self.local = None
+        for m in self.team:
+            if self.bubble_m(m.vehicle.pose[:3]) < p["radius_m"]:
+                raise ValueError("%s's start is within ~radius_m of a box" % m.label)
+        self.stage_ms = {"render": [], "plan": []}
+
+    def wait_for_frontier_node(self, timeout_s=60.0):
+        """In lockstep, until every fbet_frontier listens to the map updates and its stats reach
+        this node: a first frame one missed would stall the run for lockstep_timeout_s and make it
+        unrepeatable."""
+        if not self.out.lockstep:
+            return
+        topic = rospy.resolve_name(self.p["server"].rstrip("/") + "/map_updates")
+        master = rosgraph.Master(rospy.get_name())
+        deadline = time.monotonic() + timeout_s
+        waiting = list(self.team)
+        while waiting and not rospy.is_shutdown() and time.monotonic() < deadline:
+            waiting = [m for m in waiting if not m.listening(master, topic)]
+            time.sleep(0.05)  # wall time: the simulated clock stands still
+        for m in waiting:
+            rospy.logwarn("sim_mav: %s does not listen to %s%s: going on without waiting" % (
+                rospy.resolve_name(m.frontier), topic, "" if m.nav is None else " or to the %s action" % m.action))
 
     def run(self):
-        p, world = self.p, self.world
+        p, world, n = self.p, self.world, len(self.team)
         dt = 1.0 / p["rate_hz"]
         stamp0 = rospy.Time(1.0) if self.out.sim_time else rospy.Time.now()
-        self.out.static_tf_pub.sendTransform(conversions.transform(
-            p["base_frame"], p["optical_frame"], stamp0, (0.0, 0.0, 0.0), camera.Q_BODY_OPTICAL))
+        self.out.static_tf_pub.sendTransform([conversions.transform(
+            m.base_frame, m.optical_frame, stamp0, (0.0, 0.0, 0.0), camera.Q_BODY_OPTICAL) for m in self.team])
         self.out.wait_for_server()
         self.wait_for_frontier_node()
         rate = None if self.out.lockstep else rospy.Rate(p["rate_hz"])
-        times, coverage, trajectory = [], [], []
-        path_length, collisions, goals, switches, last_goal = 0.0, 0, 0, 0, None
+        times, coverage, trajectory, claimed_steps, shared_steps = [], [], [], 0, 0
         wall_start = time.time()
         stop_reason = "shutdown"
         for i in range(int(p["time_limit_s"] * p["rate_hz"]) + 1):
             if rospy.is_shutdown():
                 break
             t = i * dt
-            stamp = self.out.stamp(stamp0, i, p["rate_hz"])
-            start = time.perf_counter()
-            true_pose = self.vehicle.true_pose()
-            points = self.camera.render(world, true_pose[:3], true_pose[3])
-            self.stage_ms["render"].append(1e3 * (time.perf_counter() - start))
-            reported = self.vehicle.pose_error.published(self.vehicle.pose)
-            tf = conversions.transform(p["map_frame"], p["base_frame"], stamp, reported[:3],
-                                       conversions.yaw_quaternion(reported[3]))
-            self.out.publish(stamp, [tf], points, p["optical_frame"], self.camera.width, self.camera.height)
-            self.wait_for_frontier(stamp)
+            # The vehicles' cameras take turns within the step, each frame with its own stamp, so
+            # that every fbet_frontier answers each one (one vehicle: the frames of the step).
+            for k, m in enumerate(self.team):
+                stamp = self.out.stamp(stamp0, i * n + k, p["rate_hz"] * n)
+                start = time.perf_counter()
+                true_pose = m.vehicle.true_pose()
+                points = m.camera.render(world, true_pose[:3], true_pose[3])
+                self.stage_ms["render"].append(1e3 * (time.perf_counter() - start))
+                tfs = []
+                for other in self.team:
+                    reported = other.vehicle.pose_error.published(other.vehicle.pose)
+                    tfs.append(conversions.transform(p["map_frame"], other.base_frame, stamp, reported[:3],
+                                                     conversions.yaw_quaternion(reported[3])))
+                m.bytes_sent += self.out.publish(stamp, tfs, points, m.optical_frame, m.camera.width,
+                                                 m.camera.height) + conversions.serialized_size(tfs[k])
+                if self.out.lockstep:
+                    for member in self.team:
+                        member.wait_for_frontier(stamp, self.out.lockstep_timeout_s)
             answer = self.fetch_changes()  # None while fbet_server is away: fly on with the map as it was
             if answer is None and self.local is None:
                 time.sleep(0.1)
                 continue
             if self.local is None:
                 self.local = planner.LocalMap(world.bounds, answer.resolution)
-                # Plan with a margin: thin things seen edge-on may be missing from the map.
-                self.vehicle.planner = planner.Planner(self.local, p["radius_m"] + p["clearance_margin_m"],
-                                               max(1, int(round(p["plan_resolution_m"] / answer.resolution))))
                 idx, inside = self.local.index(world.free_cell_centers(answer.resolution))
                 self.local.track(idx[inside])
+                for m in self.team:
+                    # Plan with a margin: thin things seen edge-on may be missing from the map.
+                    margin = p["radius_m"] + p["clearance_margin_m"]
+                    m.vehicle.planner = planner.Planner(self.local, margin,
+                                                        max(1, int(round(p["plan_resolution_m"] / answer.resolution))),
+                                                        keep_out_m=2.0 * margin)
             if answer is not None:
                 self.local.apply(answer.points.reshape(-1, 3), np.frombuffer(answer.states, np.uint8), answer.full,
                                  answer.sizes)
@@ -282,39 +409,42 @@ class SimMav:
             # free space that the camera saw from further back. A new map (a restarted fbet_server)
             # starts like the first: the MAV is in free space, in a bubble it cannot see.
             new_map = i == 0 or (answer is not None and answer.full)
-            self.local.sweep(self.vehicle.pose[:3], self.bubble_m(self.vehicle.pose[:3]) if new_map else p["radius_m"])
+            for m in self.team:
+                position = m.vehicle.pose[:3]
+                self.local.sweep(position, self.bubble_m(position) if new_map else p["radius_m"])
             times.append(t)
             coverage.append(self.local.coverage())
-            trajectory.append(true_pose)
+            trajectory.append([m.vehicle.true_pose() for m in self.team])
             if i % int(max(1, 5 * p["rate_hz"])) == 0:
-                rospy.loginfo("t = %6.1f s  coverage %5.1f %%  at (%.2f, %.2f, %.2f)  goals %3d  goal %s", t,
-                              100 * coverage[-1], self.vehicle.pose[0], self.vehicle.pose[1], self.vehicle.pose[2], goals,
-                              "-" if last_goal is None else "(%.2f, %.2f, %.2f)" % tuple(last_goal))
-            if self.state.msg == ExplorationState.COMPLETE:
+                for m in self.team:
+                    rospy.loginfo("t = %6.1f s  coverage %5.1f %%  %s at (%.2f, %.2f, %.2f)  goals %3d  goal %s", t,
+                                  100 * coverage[-1], m.label, m.vehicle.pose[0], m.vehicle.pose[1], m.vehicle.pose[2],
+                                  m.goals, "-" if m.last_goal is None else "(%.2f, %.2f, %.2f)" % tuple(m.last_goal))
+            # A vehicle whose fbet_frontier stopped answering has dropped out: the others finish.
+            if all(m.state.msg == ExplorationState.COMPLETE for m in self.team if m.frontier_alive or n == 1) and \
+                    any(m.frontier_alive for m in self.team):
                 stop_reason = "exploration complete"
                 break
-            target = self.target(stamp)
-            if target is not None and (last_goal is None or np.linalg.norm(target[0] - last_goal) > 1e-6):
-                goals += 1
-                switches += int(last_goal is not None and np.linalg.norm(target[0] - last_goal) > 1.0)
-                last_goal = target[0]
-            if target is None:
-                # No goal yet, or goals stopped coming: hold position, turning in place to look around.
-                self.vehicle.hold(dt)
-            else:
-                moved, collided = self.step(target, t, dt)
-                path_length += moved
-                collisions += collided
-            self.vehicle.pose_error.step(dt)
+            for m in self.team:
+                m.decide(stamp)
+            goals = [m.target_now[0] for m in self.team if m.target_now is not None and not m.target_now[2]]
+            if len(goals) > 1:
+                shared_steps += 1
+                gaps = np.linalg.norm(np.array(goals)[:, None] - np.array(goals)[None], axis=2)
+                claimed_steps += int(np.any(gaps[np.triu_indices(len(goals), 1)] < p["claim_radius_m"]))
+            for m in self.team:
+                others = [o for o in self.team if o is not m]
+                m.step(t, dt, [o.vehicle.pose[:3] for o in others], [o.vehicle.true_pose()[:3] for o in others])
+                m.vehicle.pose_error.step(dt)
             if rate is not None:
                 rate.sleep()
         else:
             stop_reason = "time limit"
-        self.finish(times, coverage, trajectory, path_length, goals, switches, stop_reason, collisions,
-                    time.time() - wall_start)
+        self.finish(times, coverage, trajectory, stop_reason, time.time() - wall_start,
+                    claimed_steps / shared_steps if shared_steps else 0.0)
 
     def bubble_m(self, position):
-        """Radius of the free bubble assumed around the MAV on a new map: min_range + radius +
+        """Radius of the free bubble assumed around a MAV on a new map: min_range + radius +
         clearance margin, or up to the nearest box if that is nearer."""
         p = self.p
         return min(p["min_range_m"] + p["radius_m"] + p["clearance_margin_m"], self.world.distance(position) - 1e-3)
@@ -334,67 +464,8 @@ class SimMav:
             self.get_changes = None
             return None
 
-    def target(self, stamp):
-        """What to fly to: (position, yaw, to_point) of the goal, to_point when fbet_frontier
-        returns to the start (the pose itself, not a view of a frontier); None without a goal."""
-        to_point = self.state.msg == ExplorationState.RETURNING
-        if self.nav is not None:
-            if not self.out.lockstep:
-                self.nav.take()
-            goal = self.nav.goal()
-            return None if goal is None else (goal[0], goal[1], to_point)
-        goal = self.goal.msg
-        if goal is None:
-            return None
-        age = (stamp - goal.header.stamp).to_sec()
-        if age > self.p["no_goal_timeout_s"]:
-            rospy.logwarn_throttle(10.0, "sim_mav: no goal for %.0f s: holding position" % age)
-            return None
-        q = goal.pose.orientation
-        return np.array([goal.pose.position.x, goal.pose.position.y, goal.pose.position.z]), \
-            math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z)), to_point
-
-    def step(self, target, t, dt):
-        """Flies one time step (the vehicle model's); reports what came of the goal. Returns
-        (distance moved, 1 if a collision was stopped)."""
-        step = self.vehicle.fly(target, t, dt)
-        if step.replanned:
-            self.publish_path()
-        if step.arrived and self.nav is not None:  # on the topic, fbet_frontier sees the MAV there
-            self.nav.finish(True, "at the goal")
-        if step.collided:
-            rospy.logerr("sim_mav: collision: the step from (%.2f, %.2f, %.2f) is refused", *self.vehicle.true_pose()[:3])
-        for why in step.failures:
-            self.unreachable(target[0], why, target[2])
-        return step.moved, int(step.collided)
-
-    def publish_path(self):
-        m = Marker(header=Header(stamp=rospy.Time.now(), frame_id=self.p["map_frame"]), ns="sim_mav_path",
-                   type=Marker.LINE_STRIP, action=Marker.ADD, color=ColorRGBA(0.0, 1.0, 1.0, 1.0))
-        m.pose.orientation.w = 1.0
-        m.scale.x = 0.03
-        m.points = [Point(*q) for q in np.vstack([self.vehicle.pose[:3], self.vehicle.path]).tolist()]
-        self.path_pub.publish(m)
-
-    def unreachable(self, goal, why, to_point):
-        """A goal the MAV cannot reach or see: the action aborts it (fbet_frontier blacklists
-        it), or, on the topic interface, ~blacklist is called (not for the start)."""
-        what = "%s (%.2f, %.2f, %.2f)" % (why, goal[0], goal[1], goal[2])
-        if self.nav is not None:
-            rospy.logwarn("sim_mav: %s: aborting the goal" % what)
-            self.nav.finish(False, what)
-            return
-        if to_point:
-            rospy.logwarn_throttle(10.0, "sim_mav: %s" % what)
-            return
-        rospy.logwarn("sim_mav: %s: blacklisting %.2f m around it" % (what, self.p["blacklist_radius_m"]))
-        try:
-            self.blacklist(center=Point(*goal), radius=self.p["blacklist_radius_m"])
-        except (rospy.ServiceException, rospy.ROSException) as e:
-            rospy.logwarn("sim_mav: blacklist failed: %s" % e)
-
-    def finish(self, times, coverage, trajectory, path_length, goals, switches, stop_reason, collisions, wall_s):
-        p = self.p
+    def finish(self, times, coverage, trajectory, stop_reason, wall_s, claim_overlap):
+        p, dt = self.p, 1.0 / self.p["rate_hz"]
         output_dir = os.path.abspath(os.path.expanduser(p["output_dir"]))
         os.makedirs(output_dir, exist_ok=True)
         map_file = os.path.join(output_dir, "map.bt")
@@ -402,15 +473,21 @@ class SimMav:
             saved = self.save_map(path=map_file, overwrite=True).success  # its own output folder
         except (rospy.ServiceException, rospy.ROSException):
             saved = False
+        sim_time_s = times[-1] if times else 0.0
+        vehicles = [m.summary(dt, sim_time_s) for m in self.team]
+        frontiers = {rospy.resolve_name(m.frontier).lstrip("/"): m.stages_frontier for m in self.team}
+        self.stage_ms["plan"] = [ms for m in self.team for ms in m.vehicle.plan_ms]
         run = {"world": os.path.splitext(os.path.basename(world_mod.world_path(p["world"])))[0],
-               "strategy": p["strategy"], "interface": p["interface"], "times": times, "coverage": coverage, "trajectory": trajectory,
-               "path_length_m": path_length,
-               "goals": goals, "goal_switches": switches, "stop_reason": stop_reason, "collisions": collisions, "wall_s": wall_s,
+               "strategy": p["strategy"], "interface": p["interface"], "times": times, "coverage": coverage,
+               "trajectory": trajectory, "robots": len(self.team), "vehicles": vehicles,
+               "goals_within_claim_radius": claim_overlap,
+               "path_length_m": sum(v["path_length_m"] for v in vehicles),
+               "goals": sum(v["goals"] for v in vehicles), "goal_switches": sum(v["goal_switches"] for v in vehicles),
+               "stop_reason": stop_reason, "collisions": sum(v["collisions"] for v in vehicles), "wall_s": wall_s,
                "map_file": map_file if saved else None, "resolution": self.local.resolution if self.local else None,
-               "camera": "%d x %d at %.0f Hz" % (self.camera.width, self.camera.height, p["rate_hz"]),
-               "stages": {"fbet_server": {"insert": self.server_ms}, "fbet_frontier": self.stages_frontier,
-                          "sim_mav": self.stage_ms},
-               "peak_memory_mib": {n: peak_memory_mib("/" + n) for n in ("fbet_server", "fbet_frontier", "sim_mav")}}
+               "camera": "%d x %d at %.0f Hz" % (p["width"], p["height"], p["rate_hz"]),
+               "stages": dict({"fbet_server": {"insert": self.server_ms}}, **frontiers, sim_mav=self.stage_ms),
+               "peak_memory_mib": {n: peak_memory_mib("/" + n) for n in ["fbet_server"] + list(frontiers) + ["sim_mav"]}}
         summary = report.write(output_dir, run)
         print(summary, flush=True)
         self.out.finish()

@@ -12,17 +12,19 @@ from fbet.sim.pose_error import PoseError
 
 # moved: distance flown (m); replanned: a new path was planned (path); arrived: at the goal pose
 # itself; failures: why the goal failed, if it did (no path, cannot see it, a collision);
-# collided: the step was refused for a collision.
-Step = collections.namedtuple("Step", "moved replanned arrived failures collided")
+# collided: the step was refused for a collision: with "a box" or "another vehicle" ("" if none);
+# waited: held back, another vehicle in the way.
+Step = collections.namedtuple("Step", "moved replanned arrived failures collided waited")
+LOOKAHEAD_M = 1.0  # how far along its path a vehicle looks for others in the way
 
 
 class Vehicle:
     """p: max_speed, yaw_rate, radius, vfov_deg, view_min_m, view_max_m, view_dwell_s,
     replan_distance_m, goal_tolerance_m (as sim_mav's parameters)."""
 
-    def __init__(self, world, p, pose_error=None):
+    def __init__(self, world, p, pose_error=None, start=None):
         self.world, self.p = world, p
-        self.pose = np.array(world.start, dtype=float)  # the estimate: x, y, z, yaw
+        self.pose = np.array(world.start if start is None else start, dtype=float)  # the estimate: x, y, z, yaw
         self.pose_error = pose_error if pose_error is not None else PoseError()
         self.planner = None  # set once the map's resolution is known
         self.path, self.planned_goal, self.arrived = None, None, None  # planned_goal: (position, to_point)
@@ -36,27 +38,51 @@ class Vehicle:
         self.path = None
         self.pose[3] += self.p["yaw_rate_radps"] * dt
 
-    def fly(self, target, t, dt):
+    def plan(self, goal, to_point):
+        start = time.perf_counter()
+        if to_point:
+            path = self.planner.plan_to(self.pose[:3], goal, self.p["goal_tolerance_m"])
+        else:
+            # A view of the goal within the camera's depth range and (with a margin) its vertical field.
+            path = self.planner.plan(self.pose[:3], goal, self.p["view_min_m"], self.p["view_max_m"],
+                                     math.radians(self.p["vfov_deg"]) / 2.0 * 0.8, self.p["goal_tolerance_m"])
+        self.plan_ms.append(1e3 * (time.perf_counter() - start))
+        return path
+
+    def in_the_way(self, others):
+        """Whether another vehicle is within the planner's keep-out of the path's next LOOKAHEAD_M."""
+        if self.path is None or not len(others):
+            return False
+        points = np.vstack([self.pose[:3], self.path])
+        along = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0), axis=1))])
+        ahead = points[along <= LOOKAHEAD_M]
+        # Sampled at a tenth of the keep-out (waypoints can be far apart), from the first step on.
+        samples = [q for a, b in zip(ahead[:-1], ahead[1:]) for q in np.linspace(
+            a, b, max(2, int(np.ceil(np.linalg.norm(b - a) / (0.1 * self.planner.keep_out_m + 1e-9)))))[1:]]
+        return self.planner.blocked_by_others(np.array(samples).reshape(-1, 3))
+
+    def fly(self, target, t, dt, others=(), others_true=()):
         """One time step towards target (position, yaw, to_point): a view of the goal, or the goal
-        itself with to_point. Returns a Step."""
+        itself with to_point, around the other vehicles at others (their estimated positions, N x 3):
+        when one is in the way, a path around it, or if there is none but one through it, waiting
+        for it to go. others_true: where they truly are, which is where they collide (closer than
+        two radii). Returns a Step."""
         p = self.p
         goal, goal_yaw, to_point = target
         replanned, failures = False, []
+        self.planner.set_others(others, self.pose[:3])
         if self.path is None or self.planned_goal[1] != to_point or \
-                np.linalg.norm(goal - self.planned_goal[0]) > p["replan_distance_m"]:
+                np.linalg.norm(goal - self.planned_goal[0]) > p["replan_distance_m"] or self.in_the_way(others):
             self.arrived = None
-            start = time.perf_counter()
-            if to_point:
-                self.path = self.planner.plan_to(self.pose[:3], goal, p["goal_tolerance_m"])
-            else:
-                # A view of the goal within the camera's depth range and (with a margin) its vertical field.
-                self.path = self.planner.plan(self.pose[:3], goal, p["view_min_m"], p["view_max_m"],
-                                              math.radians(p["vfov_deg"]) / 2.0 * 0.8, p["goal_tolerance_m"])
-            self.plan_ms.append(1e3 * (time.perf_counter() - start))
+            self.path = self.plan(goal, to_point)
             self.planned_goal = goal, to_point
+            if self.path is None and len(self.planner.others):
+                self.planner.set_others(())
+                if self.plan(goal, to_point) is not None:
+                    return Step(0.0, False, False, [], "", True)
             if self.path is None:
                 return Step(0.0, False, False, ["no path to the start at" if to_point else "no path to a view of"],
-                            False)
+                            "", False)
             self.path = self.path[1:] if len(self.path) > 1 else self.path
             replanned = True
         budget, position = p["max_speed_mps"] * dt, self.pose[:3].copy()
@@ -93,10 +119,15 @@ class Vehicle:
                     failures.append("cannot see")
                     self.path, self.arrived = None, None
         truth = position - self.pose_error.offset[:3]
+        others_true = np.asarray(others_true, dtype=float).reshape(-1, 3)
         if self.world.collides(truth, p["radius_m"]) or not self.world.inside_bounds(truth):
-            failures.append("collided on the way to")
-            self.path = None
-            return Step(0.0, replanned, arrived, failures, True)
-        moved = float(np.linalg.norm(position - self.pose[:3]))
-        self.pose[:3] = position
-        return Step(moved, replanned, arrived, failures, False)
+            collided = "a box"
+        elif np.any(np.linalg.norm(others_true - truth, axis=1) < 2.0 * p["radius_m"]):
+            collided = "another vehicle"
+        else:
+            moved = float(np.linalg.norm(position - self.pose[:3]))
+            self.pose[:3] = position
+            return Step(moved, replanned, arrived, failures, "", False)
+        failures.append("collided on the way to")
+        self.path = None
+        return Step(0.0, replanned, arrived, failures, collided, False)

@@ -2,6 +2,8 @@
 
     bounds: [xmin, ymin, zmin, xmax, ymax, zmax]   # the volume to explore, metres, map frame
     start: [x, y, z, yaw]                          # where the sensor platform starts
+    starts:                                        # optional, for several MAVs: each one's start
+      - [x, y, z, yaw]                             #   (the first is start, which may then be left out)
     boxes:                                         # solid axis-aligned boxes
       - [xmin, ymin, zmin, xmax, ymax, zmax]
 """
@@ -10,13 +12,15 @@ import os
 import numpy as np
 import yaml
 
+MIN_START_GAP_M = 1.0  # between two MAVs' starts
 WORLDS_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "..", "worlds")
 
 
 class World:
-    """Boxes (N x 6 array of min/max corners), exploration bounds and start pose."""
+    """Boxes (N x 6 array of min/max corners), exploration bounds and start poses (start: the
+    first MAV's; starts: one per MAV, start first)."""
 
-    def __init__(self, bounds, start, boxes):
+    def __init__(self, bounds, start, boxes, starts=None):
         self.bounds = _floats(bounds, 6, "bounds")
         if np.any(self.bounds[:3] >= self.bounds[3:]):
             raise ValueError("bounds: each min must be < its max, got %s" % list(self.bounds))
@@ -30,6 +34,16 @@ class World:
             raise ValueError("start %s is outside bounds" % list(self.start[:3]))
         if self.collides(self.start[:3]):
             raise ValueError("start %s is inside a box" % list(self.start[:3]))
+        self.starts = np.array([_floats(s, 4, "starts[%d]" % i) for i, s in enumerate(starts or [start])])
+        if not np.array_equal(self.starts[0], self.start):
+            raise ValueError("starts[0] %s must be start %s" % (list(self.starts[0]), list(self.start)))
+        for i, s in enumerate(self.starts[1:], 1):
+            if not self.inside_bounds(s[:3]) or self.collides(s[:3]):
+                raise ValueError("starts[%d] %s is outside bounds or inside a box" % (i, list(s[:3])))
+            gap = np.linalg.norm(self.starts[:i, :3] - s[:3], axis=1).min()
+            if gap < MIN_START_GAP_M:
+                raise ValueError("starts[%d] %s is %.2f m from another start (at least %.1f m)" % (
+                    i, list(s[:3]), gap, MIN_START_GAP_M))
 
     def inside_bounds(self, p):
         p = np.asarray(p, dtype=float)
@@ -119,6 +133,9 @@ def load_world(name_or_path):
             data = yaml.safe_load(f)
     except OSError as e:
         raise ValueError("cannot read world %s: %s" % (path, e))
-    if not isinstance(data, dict) or "bounds" not in data or "start" not in data:
-        raise ValueError("world %s: needs 'bounds' and 'start' (and 'boxes')" % path)
-    return World(data["bounds"], data["start"], data.get("boxes"))
+    if not isinstance(data, dict) or "bounds" not in data or not ("start" in data or data.get("starts")):
+        raise ValueError("world %s: needs 'bounds' and 'start' or 'starts' (and 'boxes')" % path)
+    starts = data.get("starts")
+    if starts is not None and not isinstance(starts, list):
+        raise ValueError("world %s: 'starts' must be a list of [x, y, z, yaw]" % path)
+    return World(data["bounds"], data["start"] if "start" in data else starts[0], data.get("boxes"), starts)

@@ -14,6 +14,7 @@ WALL_M = 0.15  # interior wall thickness
 DOOR_WIDTH_M = (1.0, 1.4)
 DOOR_HEIGHT_M = 2.1
 CLEARANCE_M = 0.9  # free space kept around free-standing furniture and in front of doors
+MAX_STARTS = 4  # starts written for several MAVs
 
 
 def generate(seed, kind=None):
@@ -28,16 +29,20 @@ def generate(seed, kind=None):
     description = {"rooms": builder.rooms, "corridor": builder.corridor, "hall": builder.hall,
                    "racks": builder.racks}[kind]()
     sx, sy = builder.size
+    start = builder.start()
+    # Drawn last, so that the rest of a seed's world is as it was before several MAVs.
+    starts = builder.starts(start, MAX_STARTS)
     return {"description": "generated %s world, seed %d: %s, %.0f x %.0f x %.1f m" % (kind, seed, description, sx, sy,
                                                                                      height),
-            "bounds": [0.0, 0.0, 0.0, sx, sy, height], "start": builder.start(), "boxes": builder.boxes}
+            "bounds": [0.0, 0.0, 0.0, sx, sy, height], "start": start, "starts": starts, "boxes": builder.boxes}
 
 
 def write(path, world):
     """Writes a generated world as a world file."""
     with open(path, "w") as f:
         f.write("# %s\n" % world["description"])
-        yaml.safe_dump({k: world[k] for k in ("bounds", "start", "boxes")}, f, default_flow_style=None)
+        yaml.safe_dump({k: world[k] for k in ("bounds", "start", "starts", "boxes")}, f, default_flow_style=None,
+                       sort_keys=False)
 
 
 class _Builder:
@@ -250,6 +255,23 @@ class _Builder:
             if np.min(np.linalg.norm(np.clip(p, boxes[:, :3], boxes[:, 3:]) - p, axis=1)) >= 0.8:
                 return [float(v) for v in p] + [float(np.round(self.rng.uniform(-np.pi, np.pi), 2))]
         raise RuntimeError("no free start in %s" % area)
+
+    def starts(self, start, n):
+        """start and up to n - 1 more starts in the start area, nearest to it first, each 0.7 m or
+        more from every box and 1.2 m or more from the others (a team taking off together)."""
+        area, boxes = self.start_area, np.array(self.boxes).reshape(-1, 6)
+        xs, ys = np.meshgrid(np.arange(area[0] + 0.4, area[2] - 0.35, 0.1), np.arange(area[1] + 0.4, area[3] - 0.35, 0.1))
+        cells = np.round(np.column_stack([xs.ravel(), ys.ravel(), np.full(xs.size, start[2])]), 2)
+        clear = np.array([np.min(np.linalg.norm(np.clip(c, boxes[:, :3], boxes[:, 3:]) - c, axis=1)) >= 0.7
+                          for c in cells])
+        cells = cells[clear]
+        chosen = [np.array(start[:3])]
+        for c in cells[np.argsort(np.linalg.norm(cells[:, :2] - chosen[0][:2], axis=1), kind="stable")]:
+            if len(chosen) == n:
+                break
+            if min(np.linalg.norm(c - q) for q in chosen) >= 1.2:
+                chosen.append(c)
+        return [list(start)] + [[float(v) for v in c] + [start[3]] for c in chosen[1:]]
 
 
 def _overlap(a, b):
