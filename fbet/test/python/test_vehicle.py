@@ -91,3 +91,15 @@ def test_a_step_into_another_vehicle_is_refused_as_a_collision():
     hit = fly_until_arrived(v, (np.array([2.0, 0.8, 1.2]), 0.0, True), [], [[1.4, 0.8, 1.2]])[-1]
     assert hit.collided == "another vehicle" and hit.failures == ["collided on the way to"] and hit.moved == 0.0
     assert np.linalg.norm(v.true_pose()[:3] - [1.4, 0.8, 1.2]) >= 2 * P["radius_m"]
+
+
+def test_a_vehicle_already_too_close_never_comes_closer():
+    other = np.array([1.3, 0.8, 1.2])  # 0.5 m away, inside the 0.6 m keep-out, and towards the goal
+    v = vehicle(keep_out_m=0.6)
+    steps = []
+    for i in range(400):
+        steps.append(v.fly((np.array([1.8, 0.6, 1.2]), 0.0, True), 0.1 * i, 0.1, [other], [other]))
+        assert np.linalg.norm(v.pose[:3] - other) >= 0.5 - 0.01 - 1e-9
+        if steps[-1].arrived:
+            break
+    assert steps[-1].arrived and not any(s.collided for s in steps)

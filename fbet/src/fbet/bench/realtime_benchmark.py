@@ -4,6 +4,9 @@
 wall clock (from this process, on the same machine as the nodes) into fbet_server, with
 fbet_frontier running (or not: --server-only), for --seconds. The frames are rendered before the
 run (--frames of them, replayed forwards and backwards), so that rendering costs the run nothing.
+With --vehicles N, N vehicles (frames mavk/base and mavk/optical, each at a different point of
+the path) publish at --rate each, taking turns, into one fbet_server, each with its own
+fbet_frontier (namespace mavk, sharing goals on /team_goals).
 
 Printed per run: clouds sent, received by fbet_server, inserted and skipped by reason (its own
 counters in ~map_updates), the latency from a cloud's stamp to its map update and to the
@@ -41,12 +44,20 @@ def _subscribed(topic, node):
     return any(t == topic and node in nodes for t, nodes in subscribers)
 
 
-def run(world, poses, clouds, resolution, seconds, rate_hz, frontier):
-    launch = subprocess.Popen(
+def run(world, poses, clouds, resolution, seconds, rate_hz, frontier, vehicles=1):
+    bounds = "[%s]" % ", ".join("%g" % v for v in world.bounds)
+    frames = [("bench_base", "bench_optical")] if vehicles == 1 else \
+        [("mav%d/base" % k, "mav%d/optical" % k) for k in range(vehicles)]
+    nodes = ["/fbet_frontier"] if vehicles == 1 else ["/mav%d/fbet_frontier" % k for k in range(vehicles)]
+    launch = [subprocess.Popen(
         ["roslaunch", "fbet", "fbet.launch", "cloud_in:=/bench/points", "resolution:=%s" % resolution,
-         "robot_frame:=bench_base", "frontier:=%s" % str(frontier).lower(),
-         "bounds:=[%s]" % ", ".join("%g" % v for v in world.bounds)],
-        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+         "robot_frame:=bench_base", "frontier:=%s" % str(frontier and vehicles == 1).lower(), "bounds:=" + bounds],
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+    if frontier and vehicles > 1:
+        launch += [subprocess.Popen(
+            ["rosrun", "fbet", "fbet_frontier", "__ns:=" + node.rsplit("/", 1)[0], "_server:=/fbet_server",
+             "_robot_frame:=" + base, "_team_goals_topic:=/team_goals", "_bounds:=" + bounds],
+            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL) for node, (base, _) in zip(nodes, frames)]
     pub = rospy.Publisher("/bench/points", conversions.PointCloud2, queue_size=10)
     tf = tf2_ros.TransformBroadcaster()
     map_lat, decision_lat, insert_ms, last = [], [], [], {}
@@ -56,41 +67,47 @@ def run(world, poses, clouds, resolution, seconds, rate_hz, frontier):
         insert_ms.append(msg.insert_ms)
         last["update"] = msg
 
-    def on_stats(msg):
-        if msg.header.stamp.to_sec() > last.get("decided", 0.0):  # idle updates repeat a stamp
-            last["decided"] = msg.header.stamp.to_sec()
+    def on_stats(msg, node):
+        if msg.header.stamp.to_sec() > last.get(node, 0.0):  # idle updates repeat a stamp
+            last[node] = msg.header.stamp.to_sec()
             decision_lat.append((rospy.Time.now() - msg.header.stamp).to_sec())
 
-    subs = [rospy.Subscriber("/fbet_server/map_updates", MapUpdate, on_update, queue_size=100),
-            rospy.Subscriber("/fbet_frontier/stats", FrontierStats, on_stats, queue_size=100)]
+    subs = [rospy.Subscriber("/fbet_server/map_updates", MapUpdate, on_update, queue_size=100)] + \
+        [rospy.Subscriber(node + "/stats", FrontierStats, on_stats, node, queue_size=100) for node in nodes]
+    # Forwards and backwards along the rendered frames; vehicle k starts k / vehicles of the way along.
+    order = np.concatenate([np.arange(len(clouds)), np.arange(len(clouds) - 2, 0, -1)])
+    offsets = [k * len(order) // vehicles for k in range(vehicles)]
     try:
-        while pub.get_num_connections() == 0 or (frontier and not _subscribed("/fbet_server/map_updates",
-                                                                                 "/fbet_frontier")):
-            tf.sendTransform(conversions.transform("map", "bench_base", rospy.Time.now(), poses[0][:3],
-                                                   conversions.yaw_quaternion(poses[0][3])))
+        while pub.get_num_connections() == 0 or (frontier and not all(
+                _subscribed("/fbet_server/map_updates", node) for node in nodes)):
+            tf.sendTransform([conversions.transform("map", base, rospy.Time.now(), poses[order[o]][:3],
+                                                    conversions.yaw_quaternion(poses[order[o]][3]))
+                              for (base, _), o in zip(frames, offsets)])
             time.sleep(0.1)
         time.sleep(1.0)
-        # Forwards and backwards along the rendered frames, one every 1 / rate_hz s of wall time.
-        order = np.concatenate([np.arange(len(clouds)), np.arange(len(clouds) - 2, 0, -1)])
+        # The vehicles take turns, one cloud every 1 / (vehicles * rate_hz) s of wall time.
         start, sent = time.perf_counter(), 0
         while time.perf_counter() - start < seconds:
-            i = order[sent % len(order)]
-            stamp = rospy.Time.now()
+            k = sent % vehicles
+            i = order[(sent // vehicles + offsets[k]) % len(order)]
+            (base, optical), stamp = frames[k], rospy.Time.now()
             tf.sendTransform([
-                conversions.transform("map", "bench_base", stamp, poses[i][:3], conversions.yaw_quaternion(poses[i][3])),
-                conversions.transform("bench_base", "bench_optical", stamp, (0, 0, 0), camera.Q_BODY_OPTICAL)])
+                conversions.transform("map", base, stamp, poses[i][:3], conversions.yaw_quaternion(poses[i][3])),
+                conversions.transform(base, optical, stamp, (0, 0, 0), camera.Q_BODY_OPTICAL)])
             cloud = clouds[i]
-            cloud.header.stamp = stamp
+            cloud.header.stamp, cloud.header.frame_id = stamp, optical
             pub.publish(cloud)
             sent += 1
-            time.sleep(max(0.0, start + sent / rate_hz - time.perf_counter()))
+            time.sleep(max(0.0, start + sent / (vehicles * rate_hz) - time.perf_counter()))
         time.sleep(2.0)  # the last clouds' updates
         u = last.get("update")
     finally:
         for s in subs:
             s.unregister()
-        launch.terminate()
-        launch.wait()
+        for p in launch:
+            p.terminate()
+        for p in launch:
+            p.wait()
     return {"sent": sent, "received": u.clouds_received, "inserted": u.clouds_inserted,
             "bad_layout": u.clouds_bad_layout, "no_transform": u.clouds_no_transform, "overtaken": u.clouds_overtaken,
             "failed": u.clouds_failed, "map_ms": stats(1e3 * np.array(map_lat)), "insert_ms": stats(insert_ms),
@@ -102,11 +119,14 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--resolution", type=float, nargs="+", default=[0.05, 0.1])
     parser.add_argument("--seconds", type=float, default=60.0)
-    parser.add_argument("--rate", type=float, default=30.0, help="clouds per second")
+    parser.add_argument("--rate", type=float, default=30.0, help="clouds per second (per vehicle)")
+    parser.add_argument("--vehicles", type=int, default=1, help="vehicles publishing, taking turns")
     parser.add_argument("--frames", type=int, default=300, help="distinct frames rendered (10 s at 30 Hz)")
     parser.add_argument("--runs", type=int, default=3)
     parser.add_argument("--server-only", action="store_true", help="without fbet_frontier")
     args = parser.parse_args(rospy.myargv()[1:])
+    if args.vehicles < 1:
+        parser.error("--vehicles must be >= 1")
     world = world_mod.load_world("office")
     print("Rendering %d frames of 640 x 480..." % args.frames, flush=True)
     poses, clouds = render_frames(world, args.frames, 640, 480)
@@ -117,7 +137,7 @@ def main():
         rospy.init_node("realtime_benchmark", disable_signals=True)
         for resolution in args.resolution:
             for k in range(args.runs):
-                r = run(world, poses, clouds, resolution, args.seconds, args.rate, not args.server_only)
+                r = run(world, poses, clouds, resolution, args.seconds, args.rate, not args.server_only, args.vehicles)
                 r["resolution"] = resolution
                 results.append(r)
                 print("  %.2f m run %d: %d sent, %d received, %d inserted (%.1f %%), overtaken %d, no transform %d, "
@@ -129,9 +149,11 @@ def main():
     finally:
         master.terminate()
         master.wait()
-    print("\nfbet real-time benchmark (%s, %d cores): 640 x 480 at %.0f Hz for %.0f s, %s" % (
-        os.uname().machine, os.cpu_count(), args.rate, args.seconds,
-        "fbet_server only" if args.server_only else "fbet_server and fbet_frontier"))
+    print("\nfbet real-time benchmark (%s, %d cores): 640 x 480 at %.0f Hz%s for %.0f s, %s" % (
+        os.uname().machine, os.cpu_count(), args.rate,
+        "" if args.vehicles == 1 else " from each of %d vehicles" % args.vehicles, args.seconds,
+        "fbet_server only" if args.server_only else "fbet_server and fbet_frontier" + (
+            "" if args.vehicles == 1 else " per vehicle")))
     print("   res     inserted (median, worst run)   cloud to map p50 / p95 (median of runs)   "
           "cloud to decision p50 / p95")
     for resolution in args.resolution:

@@ -108,11 +108,12 @@ class Planner:
 
     def set_others(self, positions, start=None):
         """The other vehicles to keep keep_out_m from (N x 3 positions); a vehicle already closer
-        to start than that is kept from coming closer still, so that it can always move away."""
+        to start than that is kept from coming closer still (but for a centimetre), so that it can
+        always move away, and only away."""
         self.others = np.asarray(positions, dtype=float).reshape(-1, 3)
         self.others_keep_out = np.full(len(self.others), self.keep_out_m)
         if start is not None and len(self.others):
-            near = np.linalg.norm(self.others - np.asarray(start, dtype=float), axis=1) - self.resolution
+            near = np.linalg.norm(self.others - np.asarray(start, dtype=float), axis=1) - 0.01
             self.others_keep_out = np.minimum(self.others_keep_out, near)
 
     def grid_shape(self):
