@@ -5,9 +5,8 @@ neither, both fly and share their goals on /team_goals, their goals are rarely w
 radius of each other; and when one vehicle's fbet_frontier dies, the other explores the room on
 its own."""
 import collections
-import json
 import os
-import subprocess
+import sys
 import tempfile
 import threading
 import time
@@ -20,17 +19,10 @@ import rostest
 from fbet.msg import TeamGoal
 from rosgraph_msgs.msg import Clock
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from test_explore_sim import explore  # noqa: E402
+
 RADIUS_M = 0.2  # explore_sim.launch's radius_m
-
-
-def explore(output_dir, *args):
-    cmd = ["roslaunch", "fbet", "explore_sim.launch", "world:=small_room", "robots:=2", "time_limit_s:=150",
-           "output_dir:=" + output_dir] + list(args)
-    with open(os.path.join(output_dir, "roslaunch.log"), "w") as log:
-        subprocess.run(cmd, stdout=log, stderr=subprocess.STDOUT, timeout=600, check=False)
-    with open(os.path.join(output_dir, "report.json")) as f:
-        report = json.load(f)
-    return report, np.loadtxt(os.path.join(output_dir, "coverage.csv"), delimiter=",", skiprows=1)
 
 
 class TeamSim(unittest.TestCase):
@@ -40,7 +32,7 @@ class TeamSim(unittest.TestCase):
         cls.heard = collections.Counter()  # messages on /team_goals per vehicle (its robot_frame)
         sub = rospy.Subscriber("/team_goals", TeamGoal, lambda m: cls.heard.update([m.vehicle]))
         cls.dirs = [tempfile.mkdtemp(prefix="fbet_team_") for _ in range(2)]
-        cls.team = explore(cls.dirs[0])
+        cls.team = explore(cls.dirs[0], "robots:=2", "time_limit_s:=150")
         sub.unregister()
         clock, cls.killed = {"t": 0.0}, {}
         clock_sub = rospy.Subscriber("/clock", Clock, lambda m: clock.update(t=m.clock.to_sec()))
@@ -52,7 +44,7 @@ class TeamSim(unittest.TestCase):
             rosnode.kill_nodes(["/mav1/fbet_frontier"])
 
         threading.Thread(target=kill_one, daemon=True).start()
-        cls.dropout = explore(cls.dirs[1])
+        cls.dropout = explore(cls.dirs[1], "robots:=2", "time_limit_s:=150")
         clock_sub.unregister()
 
     def test_the_team_covers_the_room_without_collisions(self):

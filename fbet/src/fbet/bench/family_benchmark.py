@@ -154,8 +154,10 @@ def table(family, args, runs):
     return text
 
 
-def plot(path, curves, limit):
-    """Median coverage over time and its 20-80 % band across worlds, per strategy."""
+def plot(path, curves, limit, label=lambda s, n: "%s (%d worlds)" % (s, n),
+         title="generated worlds: median and 20-80 % band"):
+    """Median coverage over time and its 20-80 % band across worlds, per key of curves (a
+    strategy, or a team size), each line labelled label(key, worlds)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -166,13 +168,13 @@ def plot(path, curves, limit):
             continue
         # A run that ended (complete) keeps its last coverage.
         c = np.array([np.interp(grid, r[:, 0], r[:, 1]) for r in runs])
-        line, = ax.plot(grid, 100 * np.median(c, axis=0), label="%s (%d worlds)" % (s, len(runs)))
+        line, = ax.plot(grid, 100 * np.median(c, axis=0), label=label(s, len(runs)))
         ax.fill_between(grid, 100 * np.percentile(c, 20, axis=0), 100 * np.percentile(c, 80, axis=0),
                         color=line.get_color(), alpha=0.2)
     ax.set_xlabel("simulated time (s)")
     ax.set_ylabel("coverage of free space (%)")
     ax.set_ylim(0, 100)
-    ax.set_title("generated worlds: median and 20-80 % band")
+    ax.set_title(title)
     ax.grid(alpha=0.3)
     ax.legend(loc="lower right")
     fig.tight_layout()

@@ -4,7 +4,9 @@ explore_sim.launch's defaults (strategy fbet, lockstep), --jobs runs at a time. 
 report.json exists in --out is not run again; a world with fewer starts than a team size is
 left out for it. Printed: one row per world and team size (time to 95 %, its ratio to one
 vehicle's on that world, final coverage, collisions, the share of the steps with two goals
-within the claim radius, idle time per vehicle, what each vehicle sends), then per team size
+within the claim radius, idle time per vehicle, what each vehicle sends, the per-update time of
+the vehicles' fbet_frontier in the first and last tenth of the run, of the vehicle whose last
+tenth is slowest), then per team size
 the distribution of the ratio over the generated worlds (median, 80th percentile, worst; a
 run short of 95 % counts as the time limit: ">" or "<"). The coverage over time, median and
 20-80 % band across the generated worlds per team size, goes to team_coverage.png.
@@ -15,7 +17,7 @@ import os
 
 import numpy as np
 
-from fbet.bench.family_benchmark import distribution, run_one, t95, worlds
+from fbet.bench.family_benchmark import distribution, plot, run_one, t95, worlds
 from fbet.sim import world as world_mod
 
 
@@ -49,8 +51,8 @@ def main():
 
 def table(family, args, runs):
     lines = ["| world | vehicles | coverage | to 95 % | / one vehicle | path (total) | collisions (with vehicles) | "
-             "goals within claim radius | idle per vehicle | sent per vehicle |",
-             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+             "goals within claim radius | idle per vehicle | sent per vehicle | fbet_frontier per update |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     ratios = {n: [] for n in args.robots if n > 1}
     curves = {n: [] for n in args.robots}
     failed = []
@@ -76,11 +78,14 @@ def table(family, args, runs):
             if name.startswith("gen"):
                 curves[n].append(r["curve"])
             vehicles = r["vehicles"]
-            lines.append("| %s | %d | %.1f %% | %s%.0f s | %s | %.0f m | %d (%d) | %.1f %% | %.0f s | %.0f kB/s |" % (
+            tenths = [v for node, v in r["per_update"].items() if node.endswith("fbet_frontier") and v]
+            slowest = max(tenths, key=lambda v: v["last_tenth_ms"]) if tenths else None
+            lines.append("| %s | %d | %.1f %% | %s%.0f s | %s | %.0f m | %d (%d) | %.1f %% | %.0f s | %.0f kB/s | %s |" % (
                 name, n, 100 * r["final_coverage"], "" if reached else "> ", t, shown if n > 1 else "1",
                 r["path_length_m"], r["collisions"], sum(v["vehicle_collisions"] for v in vehicles),
                 100 * r["goals_within_claim_radius"], np.mean([v["idle_s"] for v in vehicles]),
-                np.mean([v["sent_bytes_per_s"] for v in vehicles]) / 1e3))
+                np.mean([v["sent_bytes_per_s"] for v in vehicles]) / 1e3,
+                "-" if slowest is None else "%.1f -> %.1f ms" % (slowest["first_tenth_ms"], slowest["last_tenth_ms"])))
     lines += ["", "Time to 95 % as a ratio to one vehicle's on the same generated world (median / 80th percentile / "
               "worst):", "", "| vehicles | worlds | ratio |", "| --- | --- | --- |"]
     for n, v in ratios.items():
@@ -89,31 +94,7 @@ def table(family, args, runs):
             lines.append("| %d | %d | %.2f / %.2f / %.2f |" % (n, len(v), d[0], d[1], d[2]))
     if failed:
         lines += ["", "runs without a report: %s" % ", ".join(failed)]
-    plot(os.path.join(args.out, "team_coverage.png"), curves, args.time_limit_s)
+    plot(os.path.join(args.out, "team_coverage.png"), curves, args.time_limit_s,
+         lambda n, worlds: "%d vehicle%s (%d worlds)" % (n, "" if n == 1 else "s", worlds),
+         "teams on generated worlds: median and 20-80 % band")
     return "\n".join(lines)
-
-
-def plot(path, curves, limit):
-    """Median coverage over time and its 20-80 % band across the generated worlds, per team size."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    grid = np.linspace(0.0, limit, 301)
-    fig, ax = plt.subplots(figsize=(7, 4), dpi=100)
-    for n, runs in curves.items():
-        if not runs:
-            continue
-        c = np.array([np.interp(grid, r[:, 0], r[:, 1]) for r in runs])  # a finished run keeps its coverage
-        line, = ax.plot(grid, 100 * np.median(c, axis=0), label="%d vehicle%s (%d worlds)" % (
-            n, "" if n == 1 else "s", len(runs)))
-        ax.fill_between(grid, 100 * np.percentile(c, 20, axis=0), 100 * np.percentile(c, 80, axis=0),
-                        color=line.get_color(), alpha=0.2)
-    ax.set_xlabel("simulated time (s)")
-    ax.set_ylabel("coverage of free space (%)")
-    ax.set_ylim(0, 100)
-    ax.set_title("teams on generated worlds: median and 20-80 % band")
-    ax.grid(alpha=0.3)
-    ax.legend(loc="lower right")
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
