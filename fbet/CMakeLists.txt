@@ -85,7 +85,8 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(test/navigation_action.test)
   add_rostest(test/explore_control.test)
 
-  # Each launch file here; launch/examples name driver and SLAM packages fbet does not depend on,
+  # Each launch file here (launch/include through the files that include it); launch/examples name
+  # driver and SLAM packages fbet does not depend on,
   # test/python/test_example_launch_files.py checks those.
   find_package(roslaunch REQUIRED)
   file(GLOB launch_files launch/*.launch)

@@ -49,27 +49,27 @@
     <arg name="rviz" value="$(arg rviz)"/>
   </include>
   <!-- roslaunch has no loops: one include per possible vehicle. -->
-  <include if="$(eval robots == 1)" file="$(find fbet)/launch/explore_sim_vehicle.launch" pass_all_args="true">
+  <include if="$(eval robots == 1)" file="$(find fbet)/launch/include/explore_sim_vehicle.launch" pass_all_args="true">
     <arg name="ns" value="/"/>
     <arg name="robot_frame" value="base_link"/>
     <arg name="team_goals_topic" value=""/>
   </include>
-  <include if="$(eval robots >= 2)" file="$(find fbet)/launch/explore_sim_vehicle.launch" pass_all_args="true">
+  <include if="$(eval robots >= 2)" file="$(find fbet)/launch/include/explore_sim_vehicle.launch" pass_all_args="true">
     <arg name="ns" value="mav0"/>
     <arg name="robot_frame" value="mav0/base_link"/>
     <arg name="team_goals_topic" value="/team_goals"/>
   </include>
-  <include if="$(eval robots >= 2)" file="$(find fbet)/launch/explore_sim_vehicle.launch" pass_all_args="true">
+  <include if="$(eval robots >= 2)" file="$(find fbet)/launch/include/explore_sim_vehicle.launch" pass_all_args="true">
     <arg name="ns" value="mav1"/>
     <arg name="robot_frame" value="mav1/base_link"/>
     <arg name="team_goals_topic" value="/team_goals"/>
   </include>
-  <include if="$(eval robots >= 3)" file="$(find fbet)/launch/explore_sim_vehicle.launch" pass_all_args="true">
+  <include if="$(eval robots >= 3)" file="$(find fbet)/launch/include/explore_sim_vehicle.launch" pass_all_args="true">
     <arg name="ns" value="mav2"/>
     <arg name="robot_frame" value="mav2/base_link"/>
     <arg name="team_goals_topic" value="/team_goals"/>
   </include>
-  <include if="$(eval robots >= 4)" file="$(find fbet)/launch/explore_sim_vehicle.launch" pass_all_args="true">
+  <include if="$(eval robots >= 4)" file="$(find fbet)/launch/include/explore_sim_vehicle.launch" pass_all_args="true">
     <arg name="ns" value="mav3"/>
     <arg name="robot_frame" value="mav3/base_link"/>
     <arg name="team_goals_topic" value="/team_goals"/>
