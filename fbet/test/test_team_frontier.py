@@ -2,7 +2,8 @@
 """Two vehicles' fbet_frontier nodes on one map (with keep_goal, as the README advises for several
 vehicles): from the same pose and map each would choose the other's goal; sharing goals on
 /team_goals, mav_b (whose id sorts after mav_a's) gives up a goal within claim_radius_m of mav_a's
-at its next update, and one that a vehicle sorting first claims."""
+at its next update, and one that a vehicle sorting first claims; a region another vehicle
+blacklisted on /team_blacklist is left too, and a bad one is refused."""
 import threading
 import time
 import unittest
@@ -12,7 +13,7 @@ import rospy
 import rostest
 import tf2_ros
 from diagnostic_msgs.msg import DiagnosticArray
-from fbet.msg import TeamGoal
+from fbet.msg import TeamBlacklist, TeamGoal
 from geometry_msgs.msg import PoseStamped
 
 from fbet.nodes import conversions
@@ -78,8 +79,38 @@ class TeamFrontier(unittest.TestCase):
         while "mav_0" not in status.get("other vehicles' claims", "") and time.time() < deadline:
             pub.publish(msg)  # mav_0's claim stands
             time.sleep(0.5)
-        sub.unregister()
         self.assertIn("mav_0", status.get("other vehicles' claims", ""), status)
+
+        # mav_0 blacklists the region around mav_b's goal: mav_b leaves it. Regions that cannot be
+        # (not finite, too large, another frame) are refused and not counted.
+        blacklist_pub = rospy.Publisher("/team_blacklist", TeamBlacklist, queue_size=10)
+        while blacklist_pub.get_num_connections() < 2 and time.time() < deadline + 10.0:
+            time.sleep(0.1)
+        heard = "blacklisted regions heard from other vehicles"
+
+        def region(centre, radius, frame="map"):
+            m = TeamBlacklist(vehicle="mav_0", radius=radius, retries=0)
+            m.header.frame_id = frame
+            m.center.x, m.center.y, m.center.z = centre
+            return m
+        for bad in (region((np.nan, 0, 0), 1.0), region((1, 1, 1), 1e9), region((1, 1, 1), 0.5, "odom")):
+            blacklist_pub.publish(bad)
+        with lock:
+            blacklisted = latest["mav_b"]
+        blacklist_pub.publish(region(blacklisted, 1.0))
+        left = False
+        deadline = time.time() + 30.0
+        while not left and time.time() < deadline:
+            time.sleep(0.2)
+            with lock:
+                left = np.linalg.norm(latest["mav_b"] - blacklisted) > 1.0
+        self.assertTrue(left, "mav_b kept a goal in a region that mav_0 blacklisted")
+        status.clear()
+        deadline = time.time() + 10.0
+        while heard not in status and time.time() < deadline:
+            time.sleep(0.2)
+        sub.unregister()
+        self.assertEqual(status.get(heard), "1", status)
 
 
 if __name__ == "__main__":

@@ -44,7 +44,7 @@ class TeamSim(unittest.TestCase):
             rosnode.kill_nodes(["/mav1/fbet_frontier"])
 
         threading.Thread(target=kill_one, daemon=True).start()
-        cls.dropout = explore(cls.dirs[1], "robots:=2", "time_limit_s:=150")
+        cls.dropout = explore(cls.dirs[1], "robots:=2", "time_limit_s:=250")
         clock_sub.unregister()
 
     def test_the_team_covers_the_room_without_collisions(self):

@@ -1,6 +1,7 @@
 <!-- One simulated vehicle's fbet_frontier, for explore_sim.launch: in the namespace ns (/ for a
      single vehicle), flying the frame robot_frame, with the world's bounds as its exploration box.
-     With several vehicles it shares its goal on team_goals_topic. -->
+     With several vehicles it shares its goal on team_goals_topic, and its blacklisted regions on
+     /team_blacklist. -->
 <launch>
   <arg name="ns"/>
   <arg name="robot_frame"/>
@@ -22,6 +23,7 @@
       <param name="server" value="/fbet_server"/>
       <param name="robot_frame" value="$(arg robot_frame)"/>
       <param name="team_goals_topic" value="$(arg team_goals_topic)"/>
+      <param name="team_blacklist_topic" value="$(eval '/team_blacklist' if team_goals_topic else '')"/>
       <param name="claim_radius_m" value="$(arg claim_radius_m)"/>
       <param name="strategy" value="$(arg strategy)"/>
       <param name="sphere_radius_m" value="$(arg sphere_radius_m)"/>

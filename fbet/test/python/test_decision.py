@@ -118,7 +118,7 @@ def test_a_goal_without_progress_is_blacklisted_after_the_timeout():
     for now in (1.0, 6.0, 11.0):
         assert s.decide(frontiers(a, b), [], RES, position, now, gain_of({})).blacklisted is None
     d = s.decide(frontiers(a, b), [], RES, position, 11.5, gain_of({}))
-    assert np.allclose(d.blacklisted, center(a[1]))
+    assert np.allclose(d.blacklisted[0], center(a[1])) and d.blacklisted[1:] == (0.5, 0)
     assert d.goal == b[1]  # chosen anew, away from the blacklisted region
     # Coming 0.2 m closer a second is progress: no timeout for as long as it goes on.
     s = decision.GoalSelector(params(goal_timeout_s=10.0))

@@ -11,8 +11,9 @@ from fbet.core import clustering, coordination, evaluation, frontier, grid
 
 # goal: code of the goal cell or None; score: its Eq. (1) (or strategy) score, NaN if not scored;
 # reason: why this goal; complete: exploration complete (None: not decided, an empty map);
-# candidates, scores: what was evaluated; blacklisted: centre of a region blacklisted by a goal
-# timeout in this decision, or None; clustering_s, evaluation_s: time of those stages.
+# candidates, scores: what was evaluated; blacklisted: the region (centre (3,), radius, retries)
+# blacklisted by a goal timeout in this decision, or None; clustering_s, evaluation_s: time of
+# those stages.
 Decision = collections.namedtuple("Decision", "goal score reason complete candidates scores blacklisted "
                                               "clustering_s evaluation_s")
 
@@ -42,8 +43,9 @@ class GoalSelector:
 
     With other vehicles (fbet.core.coordination), a cell within claim_radius_m of another's goal
     is not selectable, a candidate's unknown count is reduced by the share of its sphere that the
-    others' goals' spheres cover, and a goal within claim_radius_m of the goal of a vehicle whose
-    id sorts first is given up."""
+    others' goals' spheres cover, a goal within claim_radius_m of the goal of a vehicle whose id
+    sorts first is given up, and a new candidate nearer to another vehicle than to this one is
+    left to that one (this one may still take it from the history)."""
 
     def __init__(self, params):
         self.p = params
@@ -69,12 +71,13 @@ class GoalSelector:
             keep &= coordination.unclaimed(centers, self.others, self.p["claim_radius_m"])
         return keep
 
-    def decide(self, frontiers, new, resolution, position, now, gain, map_seen=True, others=None):
+    def decide(self, frontiers, new, resolution, position, now, gain, map_seen=True, others=None, others_at=None):
         """One update's decision. frontiers: {code: unknown-neighbour mask} of every frontier
         cell; new: codes that became frontiers in this update; position: the robot's (m); now:
         the goal timeouts' time (s); gain(codes) -> (unknown, total) cell counts of the spheres
         around them, or None if they cannot be had; map_seen: whether the map knows any cell (an
-        empty map is not explored yet); others: (ids, goals (k, 3)) of the other vehicles' claims."""
+        empty map is not explored yet); others: (ids, goals (k, 3)) of the other vehicles' claims;
+        others_at: (k, 3) the other vehicles' positions (m), as far as they are known."""
         p, min_size = self.p, self.p["min_cluster_size"]
         start = time.perf_counter()
         previous = self.goal
@@ -97,6 +100,8 @@ class GoalSelector:
         if depth_first:  # the frontiers new in this update first
             new = np.asarray(new, dtype=np.int64)
             cands, _ = clustering.candidates(new, resolution, min_size, self.selectable_mask(new, resolution, position))
+            if others_at is not None and len(cands):
+                cands = cands[coordination.own(_centers(cands, resolution), position, others_at)]
             reason = "best new frontier (Eq. 1)"
         nearest = None
         if len(cands) == 0:
@@ -162,15 +167,15 @@ class GoalSelector:
 
     def _check_progress(self, resolution, position, now):
         """Blacklists a goal that the robot has not come 0.1 m closer to for goal_timeout_s, however
-        often it changed to other goals and back; returns the region's centre if so."""
+        often it changed to other goals and back; returns the region (centre, radius, retries) if so."""
         if self.goal is None:
             return None
         c = _centers(np.array([self.goal]), resolution)[0]
         if not self.progress.failed(self.goal, c, float(np.linalg.norm(c - position)), now):
             return None
-        self.blacklist.add(c, self.p["blacklist_radius_m"], self.p["goal_retries"])
+        retries = self.blacklist.add(c, self.p["blacklist_radius_m"], self.p["goal_retries"])
         self.goal = None
-        return c
+        return c, self.p["blacklist_radius_m"], retries
 
 
 def _centers(codes, resolution):

@@ -49,21 +49,30 @@ class Blacklist:
         self.trees = None  # per radius, a k-d tree of the centres: regions accumulate over a run
 
     def add(self, center, radius, retries=0):
+        """Blacklists a region; returns its retries (fewer than asked for a region that failed
+        again after a retry)."""
         center = np.asarray(center, dtype=float).reshape(1, 3)
         if not np.all(np.isfinite(center)):
             raise ValueError("the centre must be finite")
         if not 0.0 < radius <= self.max_radius:
             raise ValueError("the radius must be in (0, %g] m, not %r" % (self.max_radius, radius))
-        if len(self.radii) >= self.max_regions:
-            raise ValueError("%d regions are blacklisted already, the most there may be" % self.max_regions)
         lifted_centers, lifted_radii, lifted_retries = self.lifted
         again = np.sum((lifted_centers - center) ** 2, axis=1) <= lifted_radii ** 2
         if np.any(again):  # a lifted region that failed again
             retries = min(int(retries), int(lifted_retries[again].min()))
+        retries = max(0, int(retries))
+        # The same region again (another vehicle's, heard twice): one entry, the fewer retries.
+        same = np.flatnonzero(np.all(self.centers == center, axis=1) & (self.radii == float(radius)))
+        if len(same):
+            self.retries[same[0]] = min(retries, int(self.retries[same[0]]))
+            return int(self.retries[same[0]])
+        if len(self.radii) >= self.max_regions:
+            raise ValueError("%d regions are blacklisted already, the most there may be" % self.max_regions)
         self.centers = np.vstack([self.centers, center])
         self.radii = np.append(self.radii, float(radius))
-        self.retries = np.append(self.retries, max(0, int(retries)))
+        self.retries = np.append(self.retries, retries)
         self.trees = None
+        return retries
 
     def retry(self):
         """Lifts every region that has retries left, each with one fewer; returns how many."""

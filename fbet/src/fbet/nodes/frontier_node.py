@@ -16,7 +16,7 @@ from actionlib_msgs.msg import GoalStatus, GoalStatusArray
 from diagnostic_msgs.msg import DiagnosticStatus
 from dynamic_reconfigure.server import Server as ReconfigureServer
 from fbet.cfg import FrontierConfig
-from fbet.msg import ExplorationState, FrontierStats, MapUpdate, TeamGoal
+from fbet.msg import ExplorationState, FrontierStats, MapUpdate, TeamBlacklist, TeamGoal
 from fbet.srv import BlacklistRegion, BlacklistRegionResponse
 from geometry_msgs.msg import Point, PoseStamped
 from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
@@ -62,6 +62,7 @@ def load_params(get=rospy.get_param):
         "team_goals_topic": get("~team_goals_topic", ""),
         "claim_radius_m": float(get("~claim_radius_m", 1.5)),
         "claim_timeout_s": float(get("~claim_timeout_s", 5.0)),
+        "team_blacklist_topic": get("~team_blacklist_topic", ""),
     }
     for name in ("frame_id", "robot_frame"):
         if not p[name].lstrip("/"):
@@ -167,6 +168,11 @@ class FrontierNode:
             self.claims = coordination.Claims(self.p["robot_frame"], self.p["claim_timeout_s"])
             self.team_pub = rospy.Publisher(self.p["team_goals_topic"], TeamGoal, queue_size=10)
             rospy.Subscriber(self.p["team_goals_topic"], TeamGoal, self.on_team_goal, queue_size=100)
+        # and the regions each blacklists, so that every region is tried by one vehicle, not each.
+        self.team_blacklist_pub, self.blacklist_heard = None, 0
+        if self.p["team_blacklist_topic"]:
+            self.team_blacklist_pub = rospy.Publisher(self.p["team_blacklist_topic"], TeamBlacklist, queue_size=100)
+            rospy.Subscriber(self.p["team_blacklist_topic"], TeamBlacklist, self.on_team_blacklist, queue_size=100)
         rospy.Service("~blacklist", BlacklistRegion, self.on_blacklist)
         rospy.Service("~clear_blacklist", Empty, self.on_clear_blacklist)
         rospy.Service("~pause", Trigger, self.on_pause)
@@ -237,6 +243,53 @@ class FrontierNode:
             return None
         with self.claims_lock:
             return self.claims.active(rospy.get_time())
+
+    def others_at(self):
+        """The positions (m) of the other vehicles heard on the team topic, from tf (a vehicle's id
+        is its robot_frame); one without a transform, or with one older than the map by more than
+        max_pose_age_s, is left out. None without a team."""
+        if self.claims is None:
+            return None
+        with self.claims_lock:
+            ids = self.claims.members(rospy.get_time())
+        at = []
+        for vehicle in ids:
+            try:
+                tf = self.tf_buffer.lookup_transform(self.p["frame_id"], vehicle, rospy.Time(0))
+            except tf2_ros.TransformException:
+                continue
+            if (self.map_stamp - tf.header.stamp).to_sec() <= self.p["max_pose_age_s"]:
+                v = tf.transform.translation
+                at.append((v.x, v.y, v.z))
+        return np.array(at, dtype=float).reshape(-1, 3)
+
+    def on_team_blacklist(self, msg):
+        """A region another vehicle blacklisted: blacklisted here too, with its retries (at most
+        this node's goal_retries: a region retried for ever would keep exploration from ending)."""
+        if msg.vehicle == self.p["robot_frame"]:
+            return
+        c = (msg.center.x, msg.center.y, msg.center.z)
+        if msg.header.frame_id.lstrip("/") != self.p["frame_id"]:
+            rospy.logwarn_throttle(10.0, "fbet_frontier: ignoring %s's blacklisted region in frame '%s', not '%s'" % (
+                msg.vehicle, msg.header.frame_id, self.p["frame_id"]))
+            return
+        try:
+            with self.lock:
+                s = self.selector
+                s.blacklist.add(c, msg.radius, min(msg.retries, self.p["goal_retries"]))
+                self.blacklist_heard += 1
+                if s.goal is not None and self.tracker is not None and not s.blacklist.allowed(self.center(s.goal))[0]:
+                    s.goal = None
+        except ValueError as e:
+            rospy.logwarn_throttle(10.0, "fbet_frontier: ignoring %s's blacklisted region, %r m around %r: %s" % (
+                msg.vehicle, msg.radius, c, e))
+
+    def share_blacklisted(self, centre, radius, retries):
+        """A region this vehicle blacklisted, on the team topic."""
+        if self.team_blacklist_pub is not None:
+            self.team_blacklist_pub.publish(TeamBlacklist(
+                header=Header(stamp=rospy.Time.now(), frame_id=self.p["frame_id"]), vehicle=self.p["robot_frame"],
+                center=Point(*centre), radius=radius, retries=retries))
 
     def share_goal(self, position):
         """This vehicle's goal on the team topic, when it changes and every claim_timeout_s / 2."""
@@ -331,6 +384,8 @@ class FrontierNode:
             self.center(self.selector.goal)[0]))
         status.add("goal age (s)", "%.1f" % (now - self.goal_since))
         status.add("blacklisted regions", len(self.selector.blacklist))
+        if self.team_blacklist_pub is not None:
+            status.add("blacklisted regions heard from other vehicles", self.blacklist_heard)
         others = self.others()
         if others is not None:
             status.add("other vehicles' claims", ", ".join(others[0]) or "none")
@@ -505,10 +560,11 @@ class FrontierNode:
             t += [time.perf_counter()] * 2
             return np.zeros(0, dtype=np.int64), np.zeros(0)
         d = self.selector.decide(self.tracker.frontiers, new, self.tracker.resolution, position, self.clock,
-                                 self.sphere_gain, self.map_seen, self.others())
+                                 self.sphere_gain, self.map_seen, self.others(), self.others_at())
         if d.blacklisted is not None:
             rospy.logwarn("fbet_frontier: no progress towards (%.2f, %.2f, %.2f) for %.0f s: blacklisted" % (
-                tuple(d.blacklisted) + (self.p["goal_timeout_s"],)))
+                tuple(d.blacklisted[0]) + (self.p["goal_timeout_s"],)))
+            self.share_blacklisted(*d.blacklisted)
         if d.complete is not None:
             self.set_complete(d.complete, len(self.tracker.frontiers))
             self.set_state(*self.exploration_state(d, position))
@@ -549,7 +605,8 @@ class FrontierNode:
                 rospy.logwarn("fbet_frontier: %s %s the goal (%.2f, %.2f, %.2f): %s; blacklisting %.2f m around it" % (
                     self.p["move_base_action"], "aborted" if state == GoalStatus.ABORTED else "rejected",
                     centre[0], centre[1], centre[2], text or "no reason given", self.p["blacklist_radius_m"]))
-                self.selector.blacklist.add(centre, self.p["blacklist_radius_m"], self.p["goal_retries"])
+                retries = self.selector.blacklist.add(centre, self.p["blacklist_radius_m"], self.p["goal_retries"])
+                self.share_blacklisted(centre, self.p["blacklist_radius_m"], retries)
                 if self.selector.goal == code:
                     self.selector.goal = None
 
