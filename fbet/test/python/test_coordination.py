@@ -72,33 +72,6 @@ def test_the_gain_others_will_see_does_not_count():
     assert sorted(d.scores.tolist()) == pytest.approx(sorted([0.8 * (1 - share), 0.6]))
 
 
-def test_new_frontiers_nearer_another_vehicle_are_left_to_it():
-    points = np.array([[0.0, 0, 0], [1.0, 0, 0], [3.0, 0, 0]])
-    others_at = np.array([[4.0, 0, 0]])
-    assert coordination.own(points, [0, 0, 0], others_at).tolist() == [True, True, False]
-    assert coordination.own(points, [2, 0, 0], others_at).tolist() == [True, True, True]  # a tie is its own
-    assert coordination.own(points, [0, 0, 0], np.zeros((0, 3))).all()
-
-
-def test_a_vehicle_follows_its_own_new_frontiers_and_takes_the_others_from_the_history():
-    mine, theirs = cluster(0), cluster(40)  # 4 m apart
-    position = center(mine[1]) + [0, 0, 1.0]
-    other_at = center(theirs[1]) + [0, 0, 1.0]  # another vehicle next to the other new cluster
-    gain = gain_of({mine[1]: 0.2, theirs[1]: 0.9})
-    # Alone, it would go for the better new cluster, 4 m away.
-    assert decision.GoalSelector(params(w2=0.0)).decide(frontiers(mine, theirs), mine + theirs, RES, position, 0.0,
-                                                        gain).goal == theirs[1]
-    s = decision.GoalSelector(params(w2=0.0))
-    d = s.decide(frontiers(mine, theirs), mine + theirs, RES, position, 0.0, gain, others=([], np.zeros((0, 3))),
-                 others_at=other_at[None, :])
-    assert d.goal == mine[1] and d.candidates.tolist() == [mine[1]]
-    # Only the other vehicle's new frontiers: this one takes the nearest history cell, its own
-    # goal's cluster being gone.
-    s = decision.GoalSelector(params(w2=0.0))
-    d = s.decide(frontiers(theirs), theirs, RES, position, 0.0, gain, others_at=other_at[None, :])
-    assert d.reason == "nearest history frontier" and d.goal in theirs
-
-
 def test_a_region_heard_twice_is_blacklisted_once_with_the_fewer_retries():
     s = decision.GoalSelector(params())
     assert s.blacklist.add([1, 2, 3], 0.5, 2) == 2

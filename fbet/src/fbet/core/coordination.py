@@ -1,30 +1,30 @@
 """Coordination of several vehicles exploring one map, without a central planner: each vehicle
-shares its goal; a vehicle takes no goal within claim_radius_m of another's, a candidate's gain
-is reduced by what another vehicle's goal will already see (the utility reduction of coordinated
-multi-robot exploration, Burgard et al. 2005), and of the frontiers new in an update a vehicle
-follows depth-first only those nearer to it than to any other vehicle (the others' sensors made
-the rest; they stay in everybody's history). A claim lapses when its vehicle stops confirming
-it. numpy in, numpy out."""
+shares its goal; a vehicle takes no goal within claim_radius_m of another's, and a candidate's
+gain is reduced by what another vehicle's goal will already see (the utility reduction of
+coordinated multi-robot exploration, Burgard et al. 2005). A claim lapses when its vehicle stops
+confirming it. numpy in, numpy out."""
 import numpy as np
 
 
 class Claims:
-    """The other vehicles' goals, as they were last heard, each for timeout_s (s) after that, and
-    which vehicles were heard. At most max_vehicles are kept: the ids come from the network."""
+    """The other vehicles' goals, as they were last heard, each for timeout_s (s) after that. At
+    most max_vehicles are kept: the ids come from the network."""
 
     def __init__(self, own_id, timeout_s, max_vehicles=64):
         self.own_id, self.timeout_s, self.max_vehicles = own_id, float(timeout_s), int(max_vehicles)
-        self.goals = {}  # vehicle id -> (goal (3,) or None: it has none, time heard)
+        self.goals = {}  # vehicle id -> (goal (3,), time heard)
 
     def heard(self, vehicle, goal, now):
         """A vehicle's goal (None: it has none) heard at `now`. False if it was not taken: the
         vehicle's own, not finite, or one vehicle too many."""
         if vehicle == self.own_id:
             return False
-        if goal is not None:
-            goal = np.asarray(goal, dtype=float).reshape(3)
-            if not np.all(np.isfinite(goal)):
-                return False
+        if goal is None:
+            self.goals.pop(vehicle, None)
+            return True
+        goal = np.asarray(goal, dtype=float).reshape(3)
+        if not np.all(np.isfinite(goal)):
+            return False
         self.expire(now)
         if vehicle not in self.goals and len(self.goals) >= self.max_vehicles:
             return False
@@ -40,13 +40,8 @@ class Claims:
     def active(self, now):
         """(ids, goals (k, 3)) of the claims that have not lapsed, sorted by id."""
         self.expire(now)
-        ids = sorted(v for v, g in self.goals.items() if g[0] is not None)
+        ids = sorted(self.goals)
         return ids, np.array([self.goals[v][0] for v in ids]).reshape(-1, 3)
-
-    def members(self, now):
-        """The ids of the other vehicles heard within timeout_s, with a goal or without, sorted."""
-        self.expire(now)
-        return sorted(self.goals)
 
 
 def unclaimed(points, goals, claim_radius_m):
@@ -56,17 +51,6 @@ def unclaimed(points, goals, claim_radius_m):
         return np.ones(len(points), dtype=bool)
     d2 = np.sum((points[:, None, :] - np.asarray(goals)[None, :, :]) ** 2, axis=2)
     return np.all(d2 > claim_radius_m ** 2, axis=1)
-
-
-def own(points, position, others_at):
-    """Which points lie no farther from this vehicle's position than from every other vehicle's
-    (others_at, (k, 3)): the part of the new frontiers that this vehicle follows depth-first."""
-    points = np.asarray(points, dtype=float).reshape(-1, 3)
-    if len(others_at) == 0:
-        return np.ones(len(points), dtype=bool)
-    mine = np.sum((points - np.asarray(position, dtype=float)) ** 2, axis=1)
-    d2 = np.sum((points[:, None, :] - np.asarray(others_at, dtype=float)[None, :, :]) ** 2, axis=2)
-    return np.all(mine[:, None] <= d2, axis=1)
 
 
 def seen_by_others(points, goals, radius_m):

@@ -43,9 +43,8 @@ class GoalSelector:
 
     With other vehicles (fbet.core.coordination), a cell within claim_radius_m of another's goal
     is not selectable, a candidate's unknown count is reduced by the share of its sphere that the
-    others' goals' spheres cover, a goal within claim_radius_m of the goal of a vehicle whose id
-    sorts first is given up, and a new candidate nearer to another vehicle than to this one is
-    left to that one (this one may still take it from the history)."""
+    others' goals' spheres cover, and a goal within claim_radius_m of the goal of a vehicle whose
+    id sorts first is given up."""
 
     def __init__(self, params):
         self.p = params
@@ -71,13 +70,12 @@ class GoalSelector:
             keep &= coordination.unclaimed(centers, self.others, self.p["claim_radius_m"])
         return keep
 
-    def decide(self, frontiers, new, resolution, position, now, gain, map_seen=True, others=None, others_at=None):
+    def decide(self, frontiers, new, resolution, position, now, gain, map_seen=True, others=None):
         """One update's decision. frontiers: {code: unknown-neighbour mask} of every frontier
         cell; new: codes that became frontiers in this update; position: the robot's (m); now:
         the goal timeouts' time (s); gain(codes) -> (unknown, total) cell counts of the spheres
         around them, or None if they cannot be had; map_seen: whether the map knows any cell (an
-        empty map is not explored yet); others: (ids, goals (k, 3)) of the other vehicles' claims;
-        others_at: (k, 3) the other vehicles' positions (m), as far as they are known."""
+        empty map is not explored yet); others: (ids, goals (k, 3)) of the other vehicles' claims."""
         p, min_size = self.p, self.p["min_cluster_size"]
         start = time.perf_counter()
         previous = self.goal
@@ -100,8 +98,6 @@ class GoalSelector:
         if depth_first:  # the frontiers new in this update first
             new = np.asarray(new, dtype=np.int64)
             cands, _ = clustering.candidates(new, resolution, min_size, self.selectable_mask(new, resolution, position))
-            if others_at is not None and len(cands):
-                cands = cands[coordination.own(_centers(cands, resolution), position, others_at)]
             reason = "best new frontier (Eq. 1)"
         nearest = None
         if len(cands) == 0:

@@ -244,25 +244,6 @@ class FrontierNode:
         with self.claims_lock:
             return self.claims.active(rospy.get_time())
 
-    def others_at(self):
-        """The positions (m) of the other vehicles heard on the team topic, from tf (a vehicle's id
-        is its robot_frame); one without a transform, or with one older than the map by more than
-        max_pose_age_s, is left out. None without a team."""
-        if self.claims is None:
-            return None
-        with self.claims_lock:
-            ids = self.claims.members(rospy.get_time())
-        at = []
-        for vehicle in ids:
-            try:
-                tf = self.tf_buffer.lookup_transform(self.p["frame_id"], vehicle, rospy.Time(0))
-            except tf2_ros.TransformException:
-                continue
-            if (self.map_stamp - tf.header.stamp).to_sec() <= self.p["max_pose_age_s"]:
-                v = tf.transform.translation
-                at.append((v.x, v.y, v.z))
-        return np.array(at, dtype=float).reshape(-1, 3)
-
     def on_team_blacklist(self, msg):
         """A region another vehicle blacklisted: blacklisted here too, with its retries (at most
         this node's goal_retries: a region retried for ever would keep exploration from ending)."""
@@ -560,7 +541,7 @@ class FrontierNode:
             t += [time.perf_counter()] * 2
             return np.zeros(0, dtype=np.int64), np.zeros(0)
         d = self.selector.decide(self.tracker.frontiers, new, self.tracker.resolution, position, self.clock,
-                                 self.sphere_gain, self.map_seen, self.others(), self.others_at())
+                                 self.sphere_gain, self.map_seen, self.others())
         if d.blacklisted is not None:
             rospy.logwarn("fbet_frontier: no progress towards (%.2f, %.2f, %.2f) for %.0f s: blacklisted" % (
                 tuple(d.blacklisted[0]) + (self.p["goal_timeout_s"],)))
