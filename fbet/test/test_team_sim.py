@@ -1,9 +1,9 @@
 #!/usr/bin/python3
 """Two simulated MAVs explore the small room together through the real launch file and nodes
 (explore_sim.launch robots:=2): the team covers it with no collision, between the vehicles
-neither, both fly and share their goals on /team_goals, their goals are rarely within the claim
-radius of each other; and when one vehicle's fbet_frontier dies, the other explores the room on
-its own."""
+neither, both fly and share their goals on /team_goals and the regions they blacklist on
+/team_blacklist, their goals are rarely within the claim radius of each other; and when one
+vehicle's fbet_frontier dies, the other explores the room on its own."""
 import collections
 import os
 import sys
@@ -16,7 +16,7 @@ import numpy as np
 import rosnode
 import rospy
 import rostest
-from fbet.msg import TeamGoal
+from fbet.msg import TeamBlacklist, TeamGoal
 from rosgraph_msgs.msg import Clock
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -30,10 +30,13 @@ class TeamSim(unittest.TestCase):
     def setUpClass(cls):
         rospy.init_node("test_team_sim")
         cls.heard = collections.Counter()  # messages on /team_goals per vehicle (its robot_frame)
-        sub = rospy.Subscriber("/team_goals", TeamGoal, lambda m: cls.heard.update([m.vehicle]))
+        cls.blacklisted = collections.Counter()  # regions shared on /team_blacklist per vehicle
+        subs = [rospy.Subscriber("/team_goals", TeamGoal, lambda m: cls.heard.update([m.vehicle])),
+                rospy.Subscriber("/team_blacklist", TeamBlacklist, lambda m: cls.blacklisted.update([m.vehicle]))]
         cls.dirs = [tempfile.mkdtemp(prefix="fbet_team_") for _ in range(2)]
         cls.team = explore(cls.dirs[0], "robots:=2", "time_limit_s:=150")
-        sub.unregister()
+        for sub in subs:
+            sub.unregister()
         clock, cls.killed = {"t": 0.0}, {}
         clock_sub = rospy.Subscriber("/clock", Clock, lambda m: clock.update(t=m.clock.to_sec()))
 
@@ -71,6 +74,9 @@ class TeamSim(unittest.TestCase):
             self.assertIsNotNone(report["per_update"][node], node)
         self.assertEqual(sorted(self.heard), ["mav0/base_link", "mav1/base_link"])
         self.assertTrue(all(n > 3 for n in self.heard.values()), self.heard)
+        # The goals sim_mav aborts (it cannot see them) are shared: the small room has some.
+        self.assertGreater(sum(self.blacklisted.values()), 0)
+        self.assertLessEqual(set(self.blacklisted), {"mav0/base_link", "mav1/base_link"})
 
     def test_goals_are_rarely_within_the_claim_radius_of_each_other(self):
         report, _ = self.team
