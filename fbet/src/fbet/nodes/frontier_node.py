@@ -266,8 +266,11 @@ class FrontierNode:
                 msg.vehicle, msg.radius, c, e))
 
     def share_blacklisted(self, centre, radius, retries):
-        """A region this vehicle blacklisted, on the team topic."""
-        if self.team_blacklist_pub is not None:
+        """A region this vehicle blacklisted for good (no retry left), on the team topic. One that
+        may be retried stays with this vehicle: a single failure is weak evidence (the map that
+        offered no path or view then may offer one later), and on the floor with two vehicles,
+        sharing those left whole rooms untried by either until the end."""
+        if self.team_blacklist_pub is not None and retries == 0:
             self.team_blacklist_pub.publish(TeamBlacklist(
                 header=Header(stamp=rospy.Time.now(), frame_id=self.p["frame_id"]), vehicle=self.p["robot_frame"],
                 center=Point(*centre), radius=radius, retries=retries))
