@@ -245,8 +245,7 @@ class FrontierNode:
             return self.claims.active(rospy.get_time())
 
     def on_team_blacklist(self, msg):
-        """A region another vehicle blacklisted: blacklisted here too, with its retries (at most
-        this node's goal_retries: a region retried for ever would keep exploration from ending)."""
+        """A region another vehicle blacklisted for good: blacklisted here too, for good."""
         if msg.vehicle == self.p["robot_frame"]:
             return
         c = (msg.center.x, msg.center.y, msg.center.z)
@@ -257,7 +256,7 @@ class FrontierNode:
         try:
             with self.lock:
                 s = self.selector
-                s.blacklist.add(c, msg.radius, min(msg.retries, self.p["goal_retries"]))
+                s.blacklist.add(c, msg.radius)
                 self.blacklist_heard += 1
                 if s.goal is not None and self.tracker is not None and not s.blacklist.allowed(self.center(s.goal))[0]:
                     s.goal = None
@@ -273,7 +272,7 @@ class FrontierNode:
         if self.team_blacklist_pub is not None and retries == 0:
             self.team_blacklist_pub.publish(TeamBlacklist(
                 header=Header(stamp=rospy.Time.now(), frame_id=self.p["frame_id"]), vehicle=self.p["robot_frame"],
-                center=Point(*centre), radius=radius, retries=retries))
+                center=Point(*centre), radius=radius))
 
     def share_goal(self, position):
         """This vehicle's goal on the team topic, when it changes and every claim_timeout_s / 2."""
