@@ -89,7 +89,7 @@ class TeamFrontier(unittest.TestCase):
         heard = "blacklisted regions heard from other vehicles"
 
         def region(centre, radius, frame="map"):
-            m = TeamBlacklist(vehicle="mav_0", radius=radius)
+            m = TeamBlacklist(vehicle="mav_0", radius=radius, retries=0)
             m.header.frame_id = frame
             m.center.x, m.center.y, m.center.z = centre
             return m

@@ -245,7 +245,8 @@ class FrontierNode:
             return self.claims.active(rospy.get_time())
 
     def on_team_blacklist(self, msg):
-        """A region another vehicle blacklisted for good: blacklisted here too, for good."""
+        """A region another vehicle blacklisted: blacklisted here too, with its retries (at most
+        this node's goal_retries: a region retried for ever would keep exploration from ending)."""
         if msg.vehicle == self.p["robot_frame"]:
             return
         c = (msg.center.x, msg.center.y, msg.center.z)
@@ -256,7 +257,7 @@ class FrontierNode:
         try:
             with self.lock:
                 s = self.selector
-                s.blacklist.add(c, msg.radius)
+                s.blacklist.add(c, msg.radius, min(msg.retries, self.p["goal_retries"]))
                 self.blacklist_heard += 1
                 if s.goal is not None and self.tracker is not None and not s.blacklist.allowed(self.center(s.goal))[0]:
                     s.goal = None
@@ -265,14 +266,11 @@ class FrontierNode:
                 msg.vehicle, msg.radius, c, e))
 
     def share_blacklisted(self, centre, radius, retries):
-        """A region this vehicle blacklisted for good (no retry left), on the team topic. One that
-        may be retried stays with this vehicle: a single failure is weak evidence (the map that
-        offered no path or view then may offer one later), and on the floor with two vehicles,
-        sharing those left whole rooms untried by either until the end."""
-        if self.team_blacklist_pub is not None and retries == 0:
+        """A region this vehicle blacklisted, on the team topic."""
+        if self.team_blacklist_pub is not None:
             self.team_blacklist_pub.publish(TeamBlacklist(
                 header=Header(stamp=rospy.Time.now(), frame_id=self.p["frame_id"]), vehicle=self.p["robot_frame"],
-                center=Point(*centre), radius=radius))
+                center=Point(*centre), radius=radius, retries=retries))
 
     def share_goal(self, position):
         """This vehicle's goal on the team topic, when it changes and every claim_timeout_s / 2."""
