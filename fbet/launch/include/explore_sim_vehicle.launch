@@ -11,6 +11,7 @@
   <arg name="sphere_radius_m"/>
   <arg name="min_cluster_size"/>
   <arg name="keep_goal"/>
+  <arg name="min_goal_hold_s"/>
   <arg name="goal_retries"/>
   <arg name="claim_radius_m"/>
   <arg name="autostart"/>
@@ -30,6 +31,7 @@
       <param name="goal_timeout_s" value="20.0"/>
       <param name="min_cluster_size" value="$(arg min_cluster_size)"/>
       <param name="keep_goal" value="$(arg keep_goal)"/>
+      <param name="min_goal_hold_s" value="$(arg min_goal_hold_s)"/>
       <param name="goal_retries" value="$(arg goal_retries)"/>
       <param name="autostart" value="$(arg autostart)"/>
       <param name="return_home" value="$(arg return_home)"/>

@@ -13,6 +13,7 @@ FAR = np.array([100.0, 100.0, 100.0])  # a robot far from every cell: every cell
 def params(**changes):
     p = {"strategy": "fbet", "w1": 1.0, "w2": 0.1, "min_cluster_size": 3, "min_goal_distance_m": 0.5,
          "blacklist_radius_m": 0.5, "goal_timeout_s": 10.0, "max_blacklist_radius_m": 5.0, "keep_goal": False, "goal_retries": 0,
+         "min_goal_hold_s": 0.0,
          "robot_frame": "mav_b", "claim_radius_m": 1.0, "sphere_radius_m": 1.5}
     p.update(changes)
     return p
@@ -219,6 +220,23 @@ def test_without_keep_goal_a_better_new_candidate_replaces_the_goal():
     assert d.goal == b[1] and d.score == pytest.approx(0.6)
     d = s.decide(frontiers(a, b), [], RES, FAR, 2.0, gain_of({}))
     assert d.goal == b[1] and d.reason == "goal kept"
+
+
+def test_a_goal_is_held_for_min_goal_hold_s_and_what_came_meanwhile_competes_then():
+    a, b, c = cluster(0), cluster(30), cluster(60)
+    s = decision.GoalSelector(params(w2=0.0, min_goal_hold_s=2.0))
+    s.decide(frontiers(a), a, RES, FAR, 0.0, gain_of({a[1]: 0.5}))
+    gains = gain_of({a[1]: 0.5, b[1]: 0.9, c[1]: 0.6})
+    # b is better, but new while the goal is held: the goal stays.
+    d = s.decide(frontiers(a, b), b, RES, FAR, 1.0, gains)
+    assert d.goal == a[1] and d.reason == "goal kept: still a frontier"
+    # The hold over, b (new one update ago) competes with the goal and c (new now) and wins.
+    d = s.decide(frontiers(a, b, c), c, RES, FAR, 2.5, gains)
+    assert d.goal == b[1] and set(d.candidates) == {a[1], b[1], c[1]}
+    # A new goal is held in its turn; one that stops being a frontier is not.
+    assert s.decide(frontiers(a, b, c), [], RES, FAR, 3.0, gains).goal == b[1]
+    d = s.decide(frontiers(a, c), c, RES, FAR, 3.5, gains)
+    assert d.goal == c[1] and d.reason == "best new frontier (Eq. 1)"
 
 
 def test_when_nothing_else_is_left_blacklisted_regions_are_tried_again_then_for_good():

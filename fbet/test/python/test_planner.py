@@ -64,6 +64,20 @@ def test_a_window_sees_the_blocked_cells_around_it():
     assert np.array_equal(p.safe_cells(lo, hi), whole[10:30, 2:9, 2:8])
 
 
+def test_a_mav_that_the_map_shows_too_near_an_obstacle_can_still_leave():
+    m = hall()
+    start = np.array([2.05, 0.25, 0.45])
+    # Specks just above and below it: every neighbouring cell is nearer one than the radius.
+    m.apply(np.array([start + [0, 0, RES], start - [0, 0, RES]]), np.full(2, frontier.OCCUPIED, np.uint8), False)
+    p = planner.Planner(m, 0.15)
+    path = p.plan_to(start, [1.0, 0.25, 0.45], 0.05)
+    assert path is not None and np.linalg.norm(path[-1] - [1.0, 0.25, 0.45]) <= 0.05 + 1e-9
+    # Only the way out of there is nearer an obstacle than the radius; the rest keeps it.
+    away = np.linalg.norm(path - start, axis=1) > 0.15 + RES
+    safe = p.safe_cells(np.zeros(3, int), np.array(p.grid_shape()))
+    assert away.any() and safe[tuple(np.floor(path[away] / RES).astype(int).T)].all()
+
+
 def test_the_search_grows_until_it_finds_the_way_round():
     m = hall()
     path = planner.Planner(m, 0.15).plan([0.5, 0.25, 0.5], [0.5, 0.85, 0.5], 0.0, 0.2, 1.5, 0.05)

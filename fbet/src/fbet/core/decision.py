@@ -23,8 +23,8 @@ NO_CODES = np.zeros(0, dtype=np.int64)
 class GoalSelector:
     """Chooses goals update after update. Parameters (a dict, replaced on reconfiguration):
     strategy, w1, w2, min_cluster_size, min_goal_distance_m, blacklist_radius_m, goal_timeout_s,
-    max_blacklist_radius_m, goal_retries, keep_goal, robot_frame (this vehicle's id among others),
-    claim_radius_m, sphere_radius_m.
+    max_blacklist_radius_m, goal_retries, keep_goal, min_goal_hold_s, robot_frame (this vehicle's id
+    among others), claim_radius_m, sphere_radius_m.
 
     Depth-first (strategies fbet and paper): the clusters of the frontier cells new in this
     update are evaluated with Eq. (1). paper is the paper as published: the best new candidate,
@@ -32,7 +32,9 @@ class GoalSelector:
     with keep_goal keeps its goal while it is a selectable frontier cell of a cluster of
     min_cluster_size cells (until it is seen, blacklisted or next to the robot), and only then
     takes the best new candidate or the nearest such history cell; without keep_goal, the goal
-    competes with the new candidates by Eq. (1) at every update. nearest and gain choose among
+    competes with the new candidates by Eq. (1) at every update once it has been held for
+    min_goal_hold_s, the candidates then being those of every frontier cell that came in the
+    meantime. nearest and gain choose among
     the centres of all clusters, anew only once their goal is gone. Clusters are formed before cells are filtered: a cluster
     keeps its size and centre whatever part of it is blacklisted or next to the robot, and its
     candidate is its selectable cell nearest the centre. Exploration is complete when no cluster
@@ -51,11 +53,13 @@ class GoalSelector:
         self.blacklist = evaluation.Blacklist(params["max_blacklist_radius_m"])
         self.goal = None
         self.others = np.zeros((0, 3))  # the other vehicles' goals in this decision
+        self.unevaluated = NO_CODES  # frontiers new while the goal was held
         self.restart_timeouts()
 
     def restart_timeouts(self):
         """Forgets the goal progress records (time went back)."""
         self.progress = evaluation.GoalProgress(self.p["blacklist_radius_m"], self.p["goal_timeout_s"])
+        self.goal_since = -np.inf  # when the goal was taken
 
     def selectable_mask(self, codes, resolution, position):
         """Which frontier cells may become goals: not blacklisted, not within
@@ -85,18 +89,25 @@ class GoalSelector:
                                                          ids, self.others, p["claim_radius_m"]):
             self.goal = None
         cands, reason, complete = NO_CODES, None, False
-        if p["strategy"] == "fbet" and p["keep_goal"] and self.goal is not None:
+        new = np.asarray(new, dtype=np.int64)
+        held = p["keep_goal"] or now - self.goal_since < p["min_goal_hold_s"]
+        if p["strategy"] == "fbet" and held and self.goal is not None:
             # A goal that moves at every update makes a planner re-plan at every update; the
             # goal still borders unknown space, so flying on to it still explores.
             history = clustering.BigClusters(frontiers, min_size,
                                              lambda codes: self.selectable_mask(codes, resolution, position))
             if history.holds(self.goal):
+                if not p["keep_goal"]:  # evaluated when the hold ends
+                    self.unevaluated = np.union1d(self.unevaluated, new)
                 clustered = time.perf_counter()
                 return Decision(self.goal, float("nan"), "goal kept: still a frontier", False, NO_CODES,
                                 np.zeros(0), blacklisted, clustered - start, 0.0)
         depth_first = p["strategy"] in ("fbet", "paper")
-        if depth_first:  # the frontiers new in this update first
-            new = np.asarray(new, dtype=np.int64)
+        if depth_first:  # the frontiers new in this update (or since the goal was taken) first
+            pending, self.unevaluated = self.unevaluated, NO_CODES
+            pending = pending[np.fromiter((c in frontiers for c in pending.tolist()), dtype=bool, count=len(pending))]
+            if len(pending):
+                new = np.union1d(pending, new)
             cands, _ = clustering.candidates(new, resolution, min_size, self.selectable_mask(new, resolution, position))
             reason = "best new frontier (Eq. 1)"
         nearest = None
@@ -158,6 +169,8 @@ class GoalSelector:
                     reason = "goal kept: it scores best"
         elif nearest is not None:
             self.goal = nearest
+        if self.goal != previous:
+            self.goal_since = now
         return Decision(self.goal, score, reason, complete, cands, scores, blacklisted, clustered - start,
                         time.perf_counter() - clustered)
 

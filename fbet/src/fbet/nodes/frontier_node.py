@@ -47,6 +47,7 @@ def load_params(get=rospy.get_param):
         "blacklist_radius_m": float(get("~blacklist_radius_m", 0.5)),
         "min_goal_distance_m": float(get("~min_goal_distance_m", 0.5)),
         "keep_goal": bool(get("~keep_goal", False)),
+        "min_goal_hold_s": float(get("~min_goal_hold_s", 0.0)),
         "goal_retries": int(get("~goal_retries", 1)),
         "marker_rate_hz": float(get("~marker_rate_hz", 2.0)),
         "idle_update_period_s": float(get("~idle_update_period_s", 1.0)),
@@ -88,8 +89,9 @@ def load_params(get=rospy.get_param):
         raise ValueError("~blacklist_radius_m must be <= ~max_blacklist_radius_m")
     if p["max_map_cells"] < 1:
         raise ValueError("~max_map_cells must be >= 1")
-    if p["min_goal_distance_m"] < 0.0:
-        raise ValueError("~min_goal_distance_m must be >= 0")
+    for name in ("min_goal_distance_m", "min_goal_hold_s"):
+        if not 0.0 <= p[name] < float("inf"):
+            raise ValueError("~%s must be >= 0 and finite" % name)
     if p["goal_retries"] < 0:
         raise ValueError("~goal_retries must be >= 0")
     if not 0.0 <= p["claim_radius_m"] < float("inf"):

@@ -120,8 +120,14 @@ class Planner:
         return tuple(int(np.ceil(n / self.stride)) for n in self.map.shape)
 
     def safe_cells(self, lo, hi):
-        """Which planning cells of the window [lo, hi) (planning-grid indices) are safe. The
-        clearance also counts the blocked cells around the window; outside the map is blocked."""
+        """Which planning cells of the window [lo, hi) (planning-grid indices) are safe: at least
+        the MAV's radius from a blocked cell, and outside another vehicle's keep-out."""
+        return self.clearance(lo, hi) >= self.radius
+
+    def clearance(self, lo, hi):
+        """Per planning cell of the window [lo, hi) (planning-grid indices), its distance to the
+        nearest blocked cell (m; 0 where it is blocked, -inf inside another vehicle's keep-out).
+        The clearance also counts the blocked cells around the window; outside the map is blocked."""
         m, s = self.map, self.stride
         pad = int(np.ceil(self.radius / self.resolution)) + 1
         plo, phi = np.asarray(lo) - pad, np.asarray(hi) + pad
@@ -138,17 +144,18 @@ class Planner:
         coarse[[0, -1], :, :] = coarse[:, [0, -1], :] = coarse[:, :, [0, -1]] = False
         clearance = ndimage.distance_transform_edt(coarse) * self.resolution
         # The distance is to the nearest blocked cell's centre; the wall is half a cell nearer.
-        safe = (clearance - 0.5 * self.resolution >= self.radius)[pad:-pad, pad:-pad, pad:-pad]
+        clearance = np.maximum(clearance - 0.5 * self.resolution, 0.0)[pad:-pad, pad:-pad, pad:-pad]
         origin, lo = self.map.center(np.zeros(3)) - 0.5 * self.map.resolution, np.asarray(lo)
         for q, r in zip(self.others, self.others_keep_out):
             a = np.maximum(np.floor((q - r - origin) / self.resolution).astype(int) - lo, 0)
-            b = np.minimum(np.floor((q + r - origin) / self.resolution).astype(int) - lo + 1, safe.shape)
+            b = np.minimum(np.floor((q + r - origin) / self.resolution).astype(int) - lo + 1, clearance.shape)
             if r <= 0.0 or np.any(a >= b):
                 continue
             axes = [origin[k] + (lo[k] + np.arange(a[k], b[k]) + 0.5) * self.resolution - q[k] for k in range(3)]
             d2 = axes[0][:, None, None] ** 2 + axes[1][None, :, None] ** 2 + axes[2][None, None, :] ** 2
-            safe[tuple(slice(i, j) for i, j in zip(a, b))] &= d2 > r * r
-        return safe
+            window = clearance[tuple(slice(i, j) for i, j in zip(a, b))]
+            window[d2 <= r * r] = -np.inf
+        return clearance
 
     def blocked_by_others(self, points):
         """Whether any of points (N x 3) lies in the sphere kept around another vehicle."""
@@ -230,8 +237,17 @@ class Planner:
     def search(self, lo, hi, start_idx, origin, goal, targets, tolerance):
         """_plan() in the window [lo, hi) whose corner is at origin (m); start_idx is relative to
         it. With tolerance None, no fallback: None unless a target is found."""
-        safe = self.safe_cells(lo, hi)
-        safe[tuple(start_idx)] = True  # wherever the MAV is, it can leave
+        clearance = self.clearance(lo, hi)
+        safe = clearance >= self.radius
+        # Wherever the MAV is, it can leave. Where the map shows it nearer a blocked cell than its
+        # radius (a speck of depth noise, a wall seen only now), it leaves through the passable
+        # cells around it that are no nearer to one than itself: held to its full radius there,
+        # it could never plan again.
+        own = min(self.radius, max(float(clearance[tuple(start_idx)]), 1e-9))
+        around = np.ogrid[tuple(slice(0, n) for n in safe.shape)]
+        d2 = sum((a - i) ** 2 for a, i in zip(around, start_idx)) * self.resolution ** 2
+        safe |= (d2 <= (self.radius + self.resolution) ** 2) & (clearance >= own)
+        safe[tuple(start_idx)] = True
         flat = np.flatnonzero(safe)
         index_of = -np.ones(safe.size, dtype=np.int64)
         index_of[flat] = np.arange(len(flat))
