@@ -1,4 +1,5 @@
 import numpy as np
+import pytest
 
 from fbet.core import frontier
 from fbet.sim import planner
@@ -6,9 +7,9 @@ from fbet.sim import planner
 RES = 0.1
 
 
-def room():
+def room(obstacle_sightings=1):
     """A 2 m x 1 m x 1 m box, all known free, and the centres of its cells."""
-    m = planner.LocalMap([0.0, 0.0, 0.0, 2.0, 1.0, 1.0], RES)
+    m = planner.LocalMap([0.0, 0.0, 0.0, 2.0, 1.0, 1.0], RES, obstacle_sightings)
     g = np.arange(RES / 2, 2.0, RES)
     centers = np.stack(np.meshgrid(g, g[g < 1.0], g[g < 1.0], indexing="ij"), axis=-1).reshape(-1, 3)
     m.apply(centers, np.full(len(centers), frontier.FREE, np.uint8), True)
@@ -41,6 +42,29 @@ def test_a_slab_once_seen_occupied_stays_an_obstacle():
         for z in np.arange(0.1, 1.0, 0.1):
             m.sweep([1.05, y, z], 0.1)
     assert plan(m) is not None
+
+
+def test_with_two_obstacle_sightings_a_slab_seen_occupied_once_is_passable_again():
+    m, centers = room(obstacle_sightings=2)
+    slab = centers[np.abs(centers[:, 0] - 1.05) < 1e-6]
+    occupied, free = np.full(len(slab), frontier.OCCUPIED, np.uint8), np.full(len(slab), frontier.FREE, np.uint8)
+    m.apply(slab, occupied, False)
+    assert plan(m) is None
+    # Cleared after one sighting: it may have been a speck of depth noise.
+    m.apply(slab, free, False)
+    assert plan(m) is not None
+    # Seen occupied a second time, it stays an obstacle when rays clear it again.
+    m.apply(slab, occupied, False)
+    m.apply(slab, free, False)
+    assert plan(m) is None
+
+
+def test_obstacle_sightings_must_be_an_integer_from_1():
+    from fbet.sim.sim_mav import load_params
+    assert load_params(lambda n, default: default)["obstacle_sightings"] == 1
+    for value in (0, -1, 1.5, "2", True, 256):
+        with pytest.raises(ValueError, match="obstacle_sightings"):
+            load_params(lambda n, default: value if n == "~obstacle_sightings" else default)
 
 
 def hall():

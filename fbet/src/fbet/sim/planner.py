@@ -12,11 +12,15 @@ from fbet.core import frontier, grid
 class LocalMap:
     """A dense copy of the map's cell states over a box, kept from fbet_server's change sets, plus
     the space the MAV's body has swept (free by construction, though no camera saw it: the
-    camera sees nothing closer than its minimum range), and the cells ever seen occupied (rays
-    that graze a thin desk top clear the cell it lies in, seen from elsewhere)."""
+    camera sees nothing closer than its minimum range), and how often each cell became occupied:
+    one that did `obstacle_sightings` times stays an obstacle once the map clears it (rays that
+    graze a thin desk top clear the cell it lies in, seen from elsewhere), one that did fewer
+    times is passable again (with depth noise, a speck in free space becomes occupied once and
+    the next rays through it clear it)."""
 
-    def __init__(self, bounds, resolution):
+    def __init__(self, bounds, resolution, obstacle_sightings=1):
         self.resolution = resolution
+        self.obstacle_sightings = obstacle_sightings
         self.bounds = np.asarray(bounds, dtype=float)
         lo = grid.keys_of(np.asarray(bounds[:3], dtype=float), resolution)[0] - 1
         hi = grid.keys_of(np.asarray(bounds[3:], dtype=float), resolution)[0] + 1
@@ -24,7 +28,7 @@ class LocalMap:
         self.shape = tuple(int(v) for v in hi - lo + 1)
         self.states = np.zeros(self.shape, dtype=np.uint8)
         self.swept = np.zeros(self.shape, dtype=bool)
-        self.ever_occupied = np.zeros(self.shape, dtype=bool)
+        self.occupied_sightings = np.zeros(self.shape, dtype=np.uint8)
         self.tracked, self.tracked_total, self.tracked_known = np.zeros(self.shape, dtype=bool), 0, 0
 
     def track(self, idx):
@@ -51,7 +55,7 @@ class LocalMap:
             self.states[:] = frontier.UNKNOWN
             keys, sizes = grid.leaves_of(points, sizes, self.resolution)
             grid.paint_leaves(self.states, self.lo, keys, sizes, np.asarray(states, dtype=np.uint8))
-            self.ever_occupied = self.states == frontier.OCCUPIED
+            self.occupied_sightings = (self.states == frontier.OCCUPIED).astype(np.uint8)
             self.tracked_known = int(np.count_nonzero(self.tracked & (self.states != frontier.UNKNOWN)))
             return
         idx, inside = self.index(points)
@@ -63,7 +67,8 @@ class LocalMap:
             int(np.count_nonzero(tracked & was_known & ~known))
         self.states[cells] = states
         hit = idx[states == frontier.OCCUPIED]
-        self.ever_occupied[hit[:, 0], hit[:, 1], hit[:, 2]] = True
+        hit = hit[:, 0], hit[:, 1], hit[:, 2]
+        self.occupied_sightings[hit] = np.minimum(self.occupied_sightings[hit], self.obstacle_sightings - 1) + 1
 
     def sweep(self, position, radius):
         """Marks the cells within radius of the MAV's position as free space it has been in."""
@@ -74,6 +79,12 @@ class LocalMap:
         idx = self.index(np.asarray(position, dtype=float))[0] + offsets  # integers: no rounding holes
         idx = idx[np.all((idx >= 0) & (idx < np.array(self.shape)), axis=1)]
         self.swept[idx[:, 0], idx[:, 1], idx[:, 2]] = True
+
+    def passable(self, window):
+        """Which cells of window (a tuple of slices) the MAV may pass: swept, or known free and
+        not become occupied obstacle_sightings times."""
+        return ((self.states[window] == frontier.FREE) & (self.occupied_sightings[window] < self.obstacle_sightings)) | \
+            self.swept[window]
 
     def center(self, idx):
         return grid.centers_of(np.asarray(idx) + self.lo, self.resolution)
@@ -95,7 +106,7 @@ class LocalMap:
 
 class Planner:
     """Shortest paths over the cells of a planning grid (the map's cells pooled by `stride`) that
-    are swept, or known free and never seen occupied, and at least `radius` away from any other
+    are passable (LocalMap.passable), and at least `radius` away from any other
     cell, and outside the spheres around other vehicles (set_others)."""
 
     def __init__(self, local_map, radius, stride=1, keep_out_m=0.0):
@@ -134,8 +145,7 @@ class Planner:
         fine = np.zeros(tuple((phi - plo) * s), dtype=bool)
         a, b = np.maximum(plo * s, 0), np.minimum(phi * s, m.shape)
         window = tuple(slice(i, j) for i, j in zip(a, b))
-        fine[tuple(slice(i, j) for i, j in zip(a - plo * s, b - plo * s))] = \
-            ((m.states[window] == frontier.FREE) & ~m.ever_occupied[window]) | m.swept[window]
+        fine[tuple(slice(i, j) for i, j in zip(a - plo * s, b - plo * s))] = m.passable(window)
         shape = tuple(int(n) for n in phi - plo)
         # A planning cell is passable when all the map cells in it are.
         coarse = fine.reshape(shape[0], s, shape[1], s, shape[2], s).all(axis=(1, 3, 5))
