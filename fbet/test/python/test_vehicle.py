@@ -66,6 +66,15 @@ def test_it_collides_where_it_truly_is():
     assert not v.world.collides(v.true_pose()[:3], P["radius_m"])  # the step was refused
 
 
+def test_a_collision_in_a_step_that_planned_drops_the_path_and_reports_no_new_one():
+    error = PoseError()
+    error.offset[:] = [-0.79, -0.7, 0.0, 0.0]  # truly 0.21 m west of the pillar, which it does not know
+    v = vehicle(error)
+    step = v.fly((np.array([1.0, 1.5, 1.2]), 0.0, True), 0.0, 0.1)  # the first step plans
+    assert step.collided == "a box" and step.failures == ["collided on the way to"]
+    assert v.path is None and not step.replanned and not step.arrived
+
+
 def test_it_flies_around_another_vehicle_in_its_way():
     other = np.array([1.4, 0.8, 1.2])  # on the straight line to the goal
     v = vehicle(keep_out_m=0.6)

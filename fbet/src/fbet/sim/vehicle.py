@@ -129,5 +129,6 @@ class Vehicle:
             self.pose[:3] = position
             return Step(moved, replanned, arrived, failures, "", False)
         failures.append("collided on the way to")
+        # The path is dropped, so the step leaves no plan to follow (sim_mav draws the plan of a step that made one).
         self.path = None
-        return Step(0.0, replanned, arrived, failures, collided, False)
+        return Step(0.0, False, False, failures, collided, False)
