@@ -12,6 +12,7 @@
   <arg name="min_cluster_size"/>
   <arg name="keep_goal"/>
   <arg name="min_goal_hold_s"/>
+  <arg name="path_distance"/>
   <arg name="goal_retries"/>
   <arg name="claim_radius_m"/>
   <arg name="autostart"/>
@@ -32,6 +33,7 @@
       <param name="min_cluster_size" value="$(arg min_cluster_size)"/>
       <param name="keep_goal" value="$(arg keep_goal)"/>
       <param name="min_goal_hold_s" value="$(arg min_goal_hold_s)"/>
+      <param name="path_distance" value="$(arg path_distance)"/>
       <param name="goal_retries" value="$(arg goal_retries)"/>
       <param name="autostart" value="$(arg autostart)"/>
       <param name="return_home" value="$(arg return_home)"/>

@@ -74,12 +74,15 @@ class GoalSelector:
             keep &= coordination.unclaimed(centers, self.others, self.p["claim_radius_m"])
         return keep
 
-    def decide(self, frontiers, new, resolution, position, now, gain, map_seen=True, others=None):
+    def decide(self, frontiers, new, resolution, position, now, gain, map_seen=True, others=None, distances=None):
         """One update's decision. frontiers: {code: unknown-neighbour mask} of every frontier
         cell; new: codes that became frontiers in this update; position: the robot's (m); now:
         the goal timeouts' time (s); gain(codes) -> (unknown, total) cell counts of the spheres
         around them, or None if they cannot be had; map_seen: whether the map knows any cell (an
-        empty map is not explored yet); others: (ids, goals (k, 3)) of the other vehicles' claims."""
+        empty map is not explored yet); others: (ids, goals (k, 3)) of the other vehicles' claims;
+        distances(points) -> the distance term's lengths (m) from the robot (None: straight lines)."""
+        if distances is None:
+            distances = lambda points: np.linalg.norm(points - position, axis=1)
         p, min_size = self.p, self.p["min_cluster_size"]
         start = time.perf_counter()
         previous = self.goal
@@ -127,8 +130,7 @@ class GoalSelector:
                     cands, _ = clustering.candidates(codes, resolution, min_size, mask)
                     reason = "best cluster centre (%s)" % p["strategy"]
                 if len(cands) == 0 and len(allowed):
-                    distances = np.linalg.norm(_centers(allowed, resolution) - position, axis=1)
-                    nearest = history.nearest(allowed, distances)
+                    nearest = history.nearest(allowed, distances(_centers(allowed, resolution)))
                     reason = "nearest history frontier"
             left = goal_kept or len(cands) > 0 or nearest is not None
             claimed = len(self.others) > 0 and not left and not np.all(
@@ -158,11 +160,11 @@ class GoalSelector:
                 reason = "goal kept: no information gain to be had"
             else:
                 centers = _centers(cands, resolution)
-                distances = np.linalg.norm(centers - position, axis=1)
                 # What another vehicle's goal will see is no gain of this one's.
                 unknown = np.asarray(counts[0], dtype=float) * (
                     1.0 - coordination.seen_by_others(centers, self.others, p["sphere_radius_m"]))
-                scores = evaluation.strategy_scores(p["strategy"], unknown, counts[1], distances, p["w1"], p["w2"])
+                scores = evaluation.strategy_scores(p["strategy"], unknown, counts[1], distances(centers),
+                                                    p["w1"], p["w2"])
                 best = int(np.argmax(scores))
                 self.goal, score = int(cands[best]), float(scores[best])
                 if self.goal == previous:

@@ -24,7 +24,7 @@ from std_msgs.msg import Bool, Header
 from std_srvs.srv import Empty, EmptyResponse, Trigger, TriggerResponse
 from visualization_msgs.msg import Marker, MarkerArray
 
-from fbet.core import coordination, decision, evaluation, frontier, grid
+from fbet.core import coordination, decision, evaluation, frontier, grid, paths
 from fbet.nodes import conversions, markers
 from fbet.nodes.map_client import MapClient, merge
 
@@ -64,6 +64,8 @@ def load_params(get=rospy.get_param):
         "claim_radius_m": float(get("~claim_radius_m", 1.5)),
         "claim_timeout_s": float(get("~claim_timeout_s", 5.0)),
         "team_blacklist_topic": get("~team_blacklist_topic", ""),
+        "path_distance": bool(get("~path_distance", False)),
+        "path_resolution_m": float(get("~path_resolution_m", 0.4)),
     }
     for name in ("frame_id", "robot_frame"):
         if not p[name].lstrip("/"):
@@ -82,11 +84,13 @@ def load_params(get=rospy.get_param):
         p["bounds"] = b
     for name in ("goal_timeout_s", "blacklist_radius_m", "marker_rate_hz", "idle_update_period_s",
                  "max_pose_age_s", "goal_republish_period_s", "max_blacklist_radius_m", "home_tolerance_m",
-                 "claim_timeout_s"):
+                 "claim_timeout_s", "path_resolution_m"):
         if not 0.0 < p[name] < float("inf"):
             raise ValueError("~%s must be > 0 and finite" % name)
     if p["blacklist_radius_m"] > p["max_blacklist_radius_m"]:
         raise ValueError("~blacklist_radius_m must be <= ~max_blacklist_radius_m")
+    if p["path_distance"] and p["bounds"] is None:
+        raise ValueError("~path_distance needs ~bounds: the free space is kept on a grid over them")
     if p["max_map_cells"] < 1:
         raise ValueError("~max_map_cells must be >= 1")
     for name in ("min_goal_distance_m", "min_goal_hold_s"):
@@ -113,6 +117,7 @@ class FrontierNode:
         self.p = params
         self.lock = threading.Lock()
         self.tracker = None
+        self.free_space = None  # with ~path_distance: the known free space, for path lengths
         self.pending = None  # changes fetched but not applied yet (a later call failed)
         self.selector = decision.GoalSelector(self.p)  # the goal, the blacklist, the goal timeouts
         self.goal_pose = None  # this update's goal pose (in FrontierStats)
@@ -179,6 +184,9 @@ class FrontierNode:
         rospy.Service("~clear_blacklist", Empty, self.on_clear_blacklist)
         rospy.Service("~pause", Trigger, self.on_pause)
         rospy.Service("~resume", Trigger, self.on_resume)
+        if self.p["path_distance"]:
+            rospy.loginfo("fbet_frontier: distances are path lengths through the known free space (%g m cells)" %
+                          self.p["path_resolution_m"])
         self.reconfigure = ReconfigureServer(FrontierConfig, self.on_reconfigure)
         self.diagnostics = diagnostic_updater.Updater()
         self.diagnostics.setHardwareID("fbet_frontier")
@@ -445,6 +453,11 @@ class FrontierNode:
             check = codes
             try:
                 new = self.tracker.rebuild(codes, states, sizes)
+                if self.p["path_distance"]:
+                    if self.free_space is None or self.free_space.resolution != answer.resolution:
+                        self.free_space = paths.FreeSpace(answer.resolution, self.p["bounds"],
+                                                          self.p["path_resolution_m"], self.p["max_map_cells"])
+                    self.free_space.paint(keys, sizes, states, full=True)
             except ValueError as e:
                 self.tracker = None  # the next update asks for the whole map again
                 rospy.logerr_throttle(10.0, "fbet_frontier: cannot rebuild the frontiers: %s (~max_map_cells = %d)" % (
@@ -468,6 +481,9 @@ class FrontierNode:
                 return False
             self.pending = None
             new = self.tracker.apply(codes, states, check, neighbor_states)
+            if self.free_space is not None:
+                self.free_space.paint(frontier.keys_from_codes(codes), np.ones(len(codes), dtype=np.int64), states,
+                                      full=False)
         t.append(time.perf_counter())
         candidates = self.select_goal(new, t, at_map_stamp=not idle)
         self.publish(candidates)
@@ -543,7 +559,9 @@ class FrontierNode:
             t += [time.perf_counter()] * 2
             return np.zeros(0, dtype=np.int64), np.zeros(0)
         d = self.selector.decide(self.tracker.frontiers, new, self.tracker.resolution, position, self.clock,
-                                 self.sphere_gain, self.map_seen, self.others())
+                                 self.sphere_gain, self.map_seen, self.others(),
+                                 None if self.free_space is None else
+                                 lambda points: self.free_space.distances(position, points))
         if d.blacklisted is not None:
             rospy.logwarn("fbet_frontier: no progress towards (%.2f, %.2f, %.2f) for %.0f s: blacklisted" % (
                 tuple(d.blacklisted[0]) + (self.p["goal_timeout_s"],)))

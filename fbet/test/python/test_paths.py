@@ -1,0 +1,90 @@
+"""Path lengths through the known free space (option path_distance) on hand-built maps: around a
+wall through its door, into cells next to walls, to places no path reaches, and as the distance
+term of the decision."""
+import numpy as np
+import pytest
+
+from fbet.core import decision, frontier, grid, paths
+
+RES = 0.1
+BOUNDS = [0.0, 0.0, 0.0, 8.0, 4.0, 1.2]
+
+
+def room_with_wall(door=True):
+    """Free space over the bounds split at x 4.0-4.2 m by a wall, with a door at y 0.4-1.2 m."""
+    space = paths.FreeSpace(RES, BOUNDS, 0.4)
+    lo, hi = frontier.box_keys(BOUNDS, RES)
+    keys = np.argwhere(np.ones(tuple(hi - lo + 1), dtype=bool)) + lo
+    x, y = grid.centers_of(keys, RES)[:, 0], grid.centers_of(keys, RES)[:, 1]
+    wall = (x > 4.0) & (x < 4.2) & ~(door & (y > 0.4) & (y < 1.2))
+    states = np.where(wall, frontier.OCCUPIED, frontier.FREE).astype(np.uint8)
+    space.paint(keys, np.ones(len(keys), dtype=np.int64), states, full=True)
+    return space, keys, states
+
+
+def test_the_path_goes_round_the_wall_through_the_door():
+    space, _, _ = room_with_wall()
+    origin = [3.0, 3.0, 0.6]
+    behind, beside = [5.2, 3.0, 0.6], [3.0, 1.0, 0.6]
+    d = space.distances(origin, [behind, beside])
+    # Behind the wall: down to the door (about 2.2 m), through it and back up: far more than 2.2 m.
+    via_door = np.hypot(1.1, 2.2) + np.hypot(1.1, 2.2)
+    assert d[0] == pytest.approx(via_door, abs=0.8)
+    assert d[0] > 2.0 * np.linalg.norm(np.subtract(behind, origin))
+    # In the same room, the straight line, to within the coarse step.
+    assert d[1] == pytest.approx(2.0, abs=0.5)
+
+
+def test_a_point_next_to_the_wall_is_reached_through_its_free_neighbours():
+    space, _, _ = room_with_wall()
+    d = space.distances([3.0, 3.0, 0.6], [[3.98, 3.0, 0.6]])  # its coarse cell holds wall cells
+    assert np.isfinite(d[0]) and d[0] == pytest.approx(1.0, abs=0.5)
+
+
+def test_without_the_door_the_other_side_ranks_behind_every_reachable_point():
+    space, _, _ = room_with_wall(door=False)
+    origin = [3.0, 3.0, 0.6]
+    d = space.distances(origin, [[5.2, 3.0, 0.6], [0.2, 0.2, 0.2]])
+    assert d[1] < d[0]  # the far corner of its own room comes first
+    assert d[0] >= np.linalg.norm(np.subtract([5.2, 3.0, 0.6], origin)) + d[1] - 1e-9
+
+
+def test_changes_give_what_a_whole_map_gives():
+    space, keys, states = room_with_wall()
+    whole, _, _ = room_with_wall(door=False)
+    door = states != whole.cells[tuple((keys - whole.lo).T)]
+    # The door opens in one batch that has each of its cells twice: the last state counts.
+    batch = np.concatenate([keys[door], keys[door]])
+    twice = np.concatenate([np.full(int(door.sum()), frontier.UNKNOWN, dtype=np.uint8), states[door]])
+    whole.paint(batch, np.ones(len(batch), dtype=np.int64), twice, full=False)
+    points = [[5.2, 3.0, 0.6], [7.5, 0.3, 1.0], [1.0, 1.0, 0.2]]
+    np.testing.assert_allclose(whole.distances([3.0, 3.0, 0.6], points), space.distances([3.0, 3.0, 0.6], points))
+
+
+def test_an_origin_far_from_the_free_space_gives_straight_lines():
+    space = paths.FreeSpace(RES, BOUNDS, 0.4)  # nothing known
+    points = np.array([[1.0, 1.0, 0.5], [6.0, 3.0, 0.5]])
+    np.testing.assert_allclose(space.distances([0.5, 0.5, 0.5], points), np.linalg.norm(points - 0.5, axis=1))
+
+
+def test_bounds_larger_than_max_cells_are_refused():
+    with pytest.raises(ValueError, match="more than"):
+        paths.FreeSpace(RES, BOUNDS, 0.4, max_cells=1000)
+
+
+def test_the_nearest_history_frontier_is_the_nearest_by_path():
+    space, _, _ = room_with_wall()
+    position = np.array([3.0, 3.0, 0.6])
+    through_wall = grid.codes_of(grid.keys_of([[4.55 + 0.1 * i, 3.05, 0.65] for i in range(3)], RES))
+    same_room = grid.codes_of(grid.keys_of([[0.55, 0.55 + 0.1 * i, 0.65] for i in range(3)], RES))
+    cells = {int(c): 1 for c in np.concatenate([through_wall, same_room])}
+    p = {"strategy": "fbet", "w1": 1.0, "w2": 0.1, "min_cluster_size": 3, "min_goal_distance_m": 0.5,
+         "blacklist_radius_m": 0.5, "goal_timeout_s": 10.0, "max_blacklist_radius_m": 5.0, "keep_goal": False,
+         "goal_retries": 0, "min_goal_hold_s": 0.0, "robot_frame": "a", "claim_radius_m": 1.0,
+         "sphere_radius_m": 1.5}
+    no_gain = lambda codes: None
+    straight = decision.GoalSelector(p).decide(cells, [], RES, position, 0.0, no_gain)
+    assert straight.goal in through_wall.tolist() and straight.reason == "nearest history frontier"
+    by_path = decision.GoalSelector(p).decide(cells, [], RES, position, 0.0, no_gain,
+                                              distances=lambda points: space.distances(position, points))
+    assert by_path.goal in same_room.tolist()
