@@ -34,6 +34,8 @@
   <arg name="keep_goal" default="false" doc="strategy fbet: keep the goal while it is a frontier (false: new candidates compete with it at every update)"/>
   <arg name="min_goal_hold_s" default="0.0" doc="strategy fbet: new candidates compete with the goal only once it is held this long, s"/>
   <arg name="path_distance" default="false" doc="the distance term of Eq. (1) and the nearest frontier by path length through the known free space (false: straight line)"/>
+  <arg name="visible_gain" default="false" doc="Eq. (1) counts only the unknown cells seen from the candidate (false: every unknown cell of the sphere)"/>
+  <arg name="cannot_see_cluster_radius_m" default="0.0" doc="a goal aborted as cannot be seen also blacklists its frontier cluster within this distance, m (0: off)"/>
   <arg name="realtime" default="false" doc="run in wall-clock time instead of lockstep simulated time"/>
   <arg name="output_dir" default="$(optenv PWD /tmp)/fbet_output" doc="where the report goes"/>
   <arg name="marker_max_z" default="2.9" doc="cells above are left out of the map markers (the ceiling), m"/>

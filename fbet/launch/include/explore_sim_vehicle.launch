@@ -13,6 +13,8 @@
   <arg name="keep_goal"/>
   <arg name="min_goal_hold_s"/>
   <arg name="path_distance"/>
+  <arg name="visible_gain"/>
+  <arg name="cannot_see_cluster_radius_m"/>
   <arg name="goal_retries"/>
   <arg name="claim_radius_m"/>
   <arg name="autostart"/>
@@ -34,6 +36,8 @@
       <param name="keep_goal" value="$(arg keep_goal)"/>
       <param name="min_goal_hold_s" value="$(arg min_goal_hold_s)"/>
       <param name="path_distance" value="$(arg path_distance)"/>
+      <param name="visible_gain" value="$(arg visible_gain)"/>
+      <param name="cannot_see_cluster_radius_m" value="$(arg cannot_see_cluster_radius_m)"/>
       <param name="goal_retries" value="$(arg goal_retries)"/>
       <param name="autostart" value="$(arg autostart)"/>
       <param name="return_home" value="$(arg return_home)"/>

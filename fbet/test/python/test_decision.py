@@ -254,3 +254,40 @@ def test_when_nothing_else_is_left_blacklisted_regions_are_tried_again_then_for_
     s = decision.GoalSelector(params(goal_retries=1))
     s.blacklist.add(center(a[1]), 0.5)
     assert s.decide(frontiers(a), [], RES, FAR, 0.0, gain_of({})).complete is True
+
+
+def strip(x, y0, n, z=0):
+    """n frontier cells in a row along y from cell (x, y0, z), as codes."""
+    return [int(grid.codes_of(np.array([[x, y, z]]) + BASE)[0]) for y in range(y0, y0 + n)]
+
+
+def test_a_search_within_reach_stays_in_the_cluster_and_the_ball():
+    from fbet.core import clustering
+    line = strip(0, 0, 40)  # 4 m along y
+    hook = strip(2, 0, 40)  # 0.2 m beside it, joined to it only at its far end, 4 m away
+    joint = [int(grid.codes_of(np.array([[1, 39, 0]]) + BASE)[0])]
+    members = set(line + hook + joint)
+    got = clustering.connected_within(members, line[20], RES, 1.45)
+    np.testing.assert_array_equal(got, sorted(line[6:35]))  # 14 cells either way, not the hook
+    assert set(clustering.connected_within(members, line[20], RES, 10.0)) == members
+    assert list(clustering.connected_within(members, line[20], RES, 0.0)) == [line[20]]
+
+
+def test_a_goal_the_camera_cannot_see_blacklists_its_cluster_nearby():
+    gap = strip(0, 0, 60)  # a strip along a wall, 6 m
+    beside = strip(15, 25, 10)  # another frontier 1.5 m away, not joined to it
+    s = decision.GoalSelector(params(goal_retries=2))
+    regions = s.blacklist_cluster(frontiers(gap, beside), gap[30], RES, 1.45)
+    assert len(regions) >= 3 and all(r == 0.5 and retries == 2 for _, r, retries in regions)
+    assert not s.selectable_mask(np.array(gap[16:45]), RES, FAR).any()
+    # Beyond the reach and a region's radius, the strip stays goals, and so does the other frontier.
+    assert s.selectable_mask(np.array(gap[:10] + gap[51:] + beside), RES, FAR).all()
+
+
+def test_a_full_blacklist_takes_no_cluster():
+    gap = strip(0, 0, 40)
+    s = decision.GoalSelector(params())
+    s.blacklist.max_regions = 1
+    s.blacklist.add(FAR, 0.5)
+    assert s.blacklist_cluster(frontiers(gap), gap[20], RES, 1.5) == []
+    assert len(s.blacklist) == 1

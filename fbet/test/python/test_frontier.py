@@ -268,7 +268,8 @@ def test_goal_faces_the_unknown():
                                          ("~goal_timeout_s", 0.0), ("~claim_radius_m", -1.0),
                                          ("~claim_timeout_s", float("inf")), ("~goal_retries", -1),
                                          ("~min_goal_hold_s", -1.0), ("~min_goal_hold_s", float("nan")),
-                                         ("~path_distance", True), ("~path_resolution_m", 0.0)])
+                                         ("~path_distance", True), ("~path_resolution_m", 0.0),
+                                         ("~visible_gain", True), ("~cannot_see_cluster_radius_m", -1.0)])
 def test_invalid_frontier_parameters_are_refused_by_name(name, value):
     from fbet.nodes.frontier_node import load_params
     with pytest.raises(ValueError, match=name.lstrip("~").split("_")[0]):

@@ -62,6 +62,21 @@ def candidates(codes, resolution, min_size=1, allowed=None):
 _OFFSETS = frontier.CODE_OFFSETS.tolist()
 
 
+def connected_within(members, code, resolution, reach_m):
+    """The cells of code's cluster (26-connected among members, anything with `in`) that a search
+    from code reaches without leaving the ball of reach_m around code's centre, code included."""
+    origin = grid.centers_of(frontier.keys_from_codes(np.array([code])), resolution)[0]
+    seen, layer = {int(code)}, [int(code)]
+    while layer:
+        layer = [n for n in {n for c in layer for n in (c + o for o in _OFFSETS)} if n not in seen and n in members]
+        if layer:
+            near = np.sum((grid.centers_of(frontier.keys_from_codes(np.array(layer)), resolution) - origin) ** 2,
+                          axis=1) <= reach_m ** 2
+            layer = [n for n, ok in zip(layer, near.tolist()) if ok]
+        seen.update(layer)
+    return np.array(sorted(seen), dtype=np.int64)
+
+
 class BigClusters:
     """Which cells are allowed and belong to clusters of at least min_size cells, answered cell
     by cell: a breadth-first search from a cell stops once it has met min_size cells, so asking

@@ -176,6 +176,20 @@ class GoalSelector:
         return Decision(self.goal, score, reason, complete, cands, scores, blacklisted, clustered - start,
                         time.perf_counter() - clustered)
 
+    def blacklist_cluster(self, frontiers, code, resolution, reach_m):
+        """Blacklists the cells of code's frontier cluster within reach_m of it, in regions of
+        blacklist_radius_m, each with goal_retries: a frontier the camera could not see from a
+        view facing it lies most often in a gap between furniture and a wall, and so do the cells
+        of its cluster next to it. Returns the regions added ((centre, radius, retries) each);
+        none once the blacklist is full."""
+        radius, regions = self.p["blacklist_radius_m"], []
+        points = _centers(clustering.connected_within(frontiers, code, resolution, reach_m), resolution)
+        while len(points) and len(self.blacklist) < self.blacklist.max_regions:
+            centre = points[0]
+            regions.append((centre, radius, self.blacklist.add(centre, radius, self.p["goal_retries"])))
+            points = points[np.sum((points - centre) ** 2, axis=1) > radius ** 2]
+        return regions
+
     def _check_progress(self, resolution, position, now):
         """Blacklists a goal that the robot has not come 0.1 m closer to for goal_timeout_s, however
         often it changed to other goals and back; returns the region (centre, radius, retries) if so."""

@@ -21,6 +21,7 @@ class FreeSpace:
     def __init__(self, resolution, bounds, step_m, max_cells=frontier.MAX_MAP_CELLS):
         self.resolution = resolution
         self.lo, hi = frontier.box_keys(bounds, resolution)
+        self.inside = hi - self.lo + 1  # the grid's part within bounds; the rest pads it to whole coarse cells
         self.factor = max(1, int(round(step_m / resolution)))
         shape = -(-(hi - self.lo + 1) // self.factor) * self.factor
         if np.prod(shape.astype(float)) > max_cells:

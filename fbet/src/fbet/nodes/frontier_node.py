@@ -24,7 +24,7 @@ from std_msgs.msg import Bool, Header
 from std_srvs.srv import Empty, EmptyResponse, Trigger, TriggerResponse
 from visualization_msgs.msg import Marker, MarkerArray
 
-from fbet.core import coordination, decision, evaluation, frontier, grid, paths
+from fbet.core import coordination, decision, evaluation, frontier, grid, paths, visibility
 from fbet.nodes import conversions, markers
 from fbet.nodes.map_client import MapClient, merge
 
@@ -66,6 +66,8 @@ def load_params(get=rospy.get_param):
         "team_blacklist_topic": get("~team_blacklist_topic", ""),
         "path_distance": bool(get("~path_distance", False)),
         "path_resolution_m": float(get("~path_resolution_m", 0.4)),
+        "visible_gain": bool(get("~visible_gain", False)),
+        "cannot_see_cluster_radius_m": float(get("~cannot_see_cluster_radius_m", 0.0)),
     }
     for name in ("frame_id", "robot_frame"):
         if not p[name].lstrip("/"):
@@ -89,8 +91,9 @@ def load_params(get=rospy.get_param):
             raise ValueError("~%s must be > 0 and finite" % name)
     if p["blacklist_radius_m"] > p["max_blacklist_radius_m"]:
         raise ValueError("~blacklist_radius_m must be <= ~max_blacklist_radius_m")
-    if p["path_distance"] and p["bounds"] is None:
-        raise ValueError("~path_distance needs ~bounds: the free space is kept on a grid over them")
+    for name in ("path_distance", "visible_gain"):
+        if p[name] and p["bounds"] is None:
+            raise ValueError("~%s needs ~bounds: the map is kept on a grid over them" % name)
     if p["max_map_cells"] < 1:
         raise ValueError("~max_map_cells must be >= 1")
     for name in ("min_goal_distance_m", "min_goal_hold_s"):
@@ -98,8 +101,9 @@ def load_params(get=rospy.get_param):
             raise ValueError("~%s must be >= 0 and finite" % name)
     if p["goal_retries"] < 0:
         raise ValueError("~goal_retries must be >= 0")
-    if not 0.0 <= p["claim_radius_m"] < float("inf"):
-        raise ValueError("~claim_radius_m must be >= 0 and finite")
+    for name in ("claim_radius_m", "cannot_see_cluster_radius_m"):
+        if not 0.0 <= p[name] < float("inf"):
+            raise ValueError("~%s must be >= 0 and finite" % name)
     return p
 
 
@@ -117,7 +121,8 @@ class FrontierNode:
         self.p = params
         self.lock = threading.Lock()
         self.tracker = None
-        self.free_space = None  # with ~path_distance: the known free space, for path lengths
+        self.free_space = None  # with ~path_distance or ~visible_gain: the map inside the bounds
+        self.sphere = None  # with ~visible_gain: Eq. (1)'s sphere in cells
         self.pending = None  # changes fetched but not applied yet (a later call failed)
         self.selector = decision.GoalSelector(self.p)  # the goal, the blacklist, the goal timeouts
         self.goal_pose = None  # this update's goal pose (in FrontierStats)
@@ -187,6 +192,8 @@ class FrontierNode:
         if self.p["path_distance"]:
             rospy.loginfo("fbet_frontier: distances are path lengths through the known free space (%g m cells)" %
                           self.p["path_resolution_m"])
+        if self.p["visible_gain"]:
+            rospy.loginfo("fbet_frontier: Eq. (1) counts the unknown cells seen from the candidate")
         self.reconfigure = ReconfigureServer(FrontierConfig, self.on_reconfigure)
         self.diagnostics = diagnostic_updater.Updater()
         self.diagnostics.setHardwareID("fbet_frontier")
@@ -453,7 +460,7 @@ class FrontierNode:
             check = codes
             try:
                 new = self.tracker.rebuild(codes, states, sizes)
-                if self.p["path_distance"]:
+                if self.p["path_distance"] or self.p["visible_gain"]:
                     if self.free_space is None or self.free_space.resolution != answer.resolution:
                         self.free_space = paths.FreeSpace(answer.resolution, self.p["bounds"],
                                                           self.p["path_resolution_m"], self.p["max_map_cells"])
@@ -560,7 +567,7 @@ class FrontierNode:
             return np.zeros(0, dtype=np.int64), np.zeros(0)
         d = self.selector.decide(self.tracker.frontiers, new, self.tracker.resolution, position, self.clock,
                                  self.sphere_gain, self.map_seen, self.others(),
-                                 None if self.free_space is None else
+                                 None if not self.p["path_distance"] else
                                  lambda points: self.free_space.distances(position, points))
         if d.blacklisted is not None:
             rospy.logwarn("fbet_frontier: no progress towards (%.2f, %.2f, %.2f) for %.0f s: blacklisted" % (
@@ -608,6 +615,14 @@ class FrontierNode:
                     centre[0], centre[1], centre[2], text or "no reason given", self.p["blacklist_radius_m"]))
                 retries = self.selector.blacklist.add(centre, self.p["blacklist_radius_m"], self.p["goal_retries"])
                 self.share_blacklisted(centre, self.p["blacklist_radius_m"], retries)
+                if (text or "").startswith("cannot see") and self.p["cannot_see_cluster_radius_m"] > 0.0 and \
+                        self.tracker is not None:
+                    regions = self.selector.blacklist_cluster(self.tracker.frontiers, code, self.tracker.resolution,
+                                                              self.p["cannot_see_cluster_radius_m"])
+                    for region in regions:
+                        self.share_blacklisted(*region)
+                    rospy.logwarn("fbet_frontier: and %d regions over its frontier cluster within %.2f m" % (
+                        len(regions), self.p["cannot_see_cluster_radius_m"]))
                 if self.selector.goal == code:
                     self.selector.goal = None
 
@@ -635,7 +650,19 @@ class FrontierNode:
 
     def sphere_gain(self, cands):
         """(unknown, total) cell counts of the spheres of Eq. (1) around the candidates, from
-        fbet_server; None if a call fails."""
+        fbet_server (with ~visible_gain, of the map kept here: only unknown cells seen from the
+        candidate); None if they cannot be had."""
+        if self.p["visible_gain"]:
+            radius = self.p["sphere_radius_m"] / self.free_space.resolution
+            try:
+                if self.sphere is None or self.sphere[0] != radius:
+                    self.sphere = radius, visibility.Sphere(radius)
+            except ValueError as e:
+                rospy.logerr_throttle(10.0, "fbet_frontier: ~visible_gain: %s (~sphere_radius_m %g m)" % (
+                    e, self.p["sphere_radius_m"]))
+                return None
+            keys = frontier.keys_from_codes(np.asarray(cands, dtype=np.int64)) - self.free_space.lo
+            return visibility.visible_counts(self.free_space.cells, self.free_space.inside, keys, self.sphere[1])
         try:
             return self.server.sphere_counts(self.center(cands), self.p["sphere_radius_m"], self.sphere_bounds)
         except (rospy.ServiceException, rospy.ROSException) as e:
