@@ -120,14 +120,28 @@ class FrontierFaults(SensorClock):
         self.assertTrue(changed, "the goal did not time out while the clouds stopped")
 
     def test_diagnostics_carry_both_nodes_status(self):
-        seen = {}
+        seen, lock = {}, threading.Lock()
+
+        def on_diagnostics(msg):
+            with lock:
+                for status in msg.status:
+                    if status.hardware_id in ("fbet_server", "fbet_frontier"):
+                        seen[status.hardware_id] = {v.key: v.value for v in status.values}
+
+        def both_with_clouds():
+            with lock:
+                return len(seen) == 2 and int(seen["fbet_server"].get("clouds inserted", 0)) > 0
+
+        # One subscriber for the whole wait: a new one per message tends to hear whichever node it
+        # connects to first, the same one each time.
+        sub = rospy.Subscriber("/diagnostics", DiagnosticArray, on_diagnostics, queue_size=10)
         deadline = time.time() + 20.0
-        while time.time() < deadline and len(seen) < 2:
-            self.frame()  # the clock moves, clouds come
-            msg = rospy.wait_for_message("/diagnostics", DiagnosticArray, timeout=5.0)
-            for status in msg.status:
-                if status.hardware_id in ("fbet_server", "fbet_frontier"):
-                    seen[status.hardware_id] = {v.key: v.value for v in status.values}
+        try:
+            while time.time() < deadline and not both_with_clouds():
+                self.frame()  # the clock moves, clouds come
+                time.sleep(0.5)
+        finally:
+            sub.unregister()
         self.assertEqual(set(seen), {"fbet_server", "fbet_frontier"})
         self.assertGreater(int(seen["fbet_server"]["clouds inserted"]), 0)
         for key in ("cloud rate (Hz)", "insertion time, mean (ms)", "skipped: no transform", "octree memory (MiB)"):
