@@ -2,10 +2,10 @@
 """Closed-loop exploration, through the real launch file and nodes: the small room is explored to
 95 % with no collision within a bounded simulated time, the same seed gives the same run, the
 move_base action interface (the default) explores as the ~goal topic does, a generated world is
-explored to the end (with straight-line distances, with path lengths and with the gain seen from
-the candidate), goals that the camera cannot see blacklist their frontier cluster (the small
-room, with that option), and on the topic the MAV holds its position when fbet_frontier's goals
-stop."""
+explored to the end (with the defaults, path lengths among them; with straight-line distances and
+no hold; with the gain seen from the candidate), goals that the camera cannot see blacklist their
+frontier cluster (the small room, by default, on either interface), and on the topic the MAV holds its position when
+fbet_frontier's goals stop."""
 import json
 import os
 import subprocess
@@ -38,15 +38,15 @@ class ExploreSim(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         rospy.init_node("test_explore_sim")
-        cls.dirs = [tempfile.mkdtemp(prefix="fbet_explore_") for _ in range(7)]
+        cls.dirs = [tempfile.mkdtemp(prefix="fbet_explore_") for _ in range(6)]
         cls.runs = [explore(d, "time_limit_s:=150", *args) for d, args in zip(cls.dirs, ([], [], ["interface:=topic"]))]
         cls.generated = worldgen.generate(GENERATED_SEED)
         world_file = os.path.join(cls.dirs[3], "world.yaml")
         worldgen.write(world_file, cls.generated)
         cls.runs.append(explore(cls.dirs[3], "world_file:=" + world_file, "time_limit_s:=300"))
-        cls.runs.append(explore(cls.dirs[4], "world_file:=" + world_file, "time_limit_s:=300", "path_distance:=true"))
+        cls.runs.append(explore(cls.dirs[4], "world_file:=" + world_file, "time_limit_s:=300", "path_distance:=false",
+                                "min_goal_hold_s:=0", "cannot_see_cluster_radius_m:=0"))
         cls.runs.append(explore(cls.dirs[5], "world_file:=" + world_file, "time_limit_s:=300", "visible_gain:=true"))
-        cls.runs.append(explore(cls.dirs[6], "time_limit_s:=150", "cannot_see_cluster_radius_m:=1.5"))
 
     def test_small_room_is_explored_to_95_percent_without_collisions(self):
         report, rows = self.runs[0]
@@ -76,7 +76,7 @@ class ExploreSim(unittest.TestCase):
         self.assertLessEqual(abs(action["time_to"]["95%"] / topic["time_to"]["95%"] - 1.0), 0.1)
 
     def test_a_generated_world_is_explored_to_the_end(self):
-        for i, name in ((3, "straight line"), (4, "path length"), (5, "visible gain")):
+        for i, name in ((3, "defaults"), (4, "straight line"), (5, "visible gain")):
             report, rows = self.runs[i]
             self.assertEqual(report["world"], "world", name)
             self.assertEqual(report["stop_reason"], "exploration complete", name)
@@ -84,19 +84,19 @@ class ExploreSim(unittest.TestCase):
             self.assertEqual(report["collisions"], 0, name)
             b = np.asarray(self.generated["bounds"])
             self.assertTrue(np.all((rows[:, 2:5] >= b[:3]) & (rows[:, 2:5] <= b[3:])), name)
-        with open(os.path.join(self.dirs[4], "roslaunch.log")) as f:
+        with open(os.path.join(self.dirs[3], "roslaunch.log")) as f:
             self.assertIn("distances are path lengths", f.read())
+        with open(os.path.join(self.dirs[4], "roslaunch.log")) as f:
+            self.assertNotIn("distances are path lengths", f.read())
         with open(os.path.join(self.dirs[5], "roslaunch.log")) as f:
             self.assertIn("Eq. (1) counts the unknown cells seen from the candidate", f.read())
 
     def test_goals_the_camera_cannot_see_blacklist_their_cluster(self):
-        report, _ = self.runs[6]
-        self.assertEqual(report["collisions"], 0)
-        self.assertGreaterEqual(report["final_coverage"], 0.95)
-        with open(os.path.join(self.dirs[6], "roslaunch.log")) as f:
-            log = f.read()
-        self.assertIn("cannot see", log)
-        self.assertIn("regions over its frontier cluster within 1.50 m", log)
+        for i, interface in ((1, "action"), (2, "topic")):  # dirs[0] is run again below
+            with open(os.path.join(self.dirs[i], "roslaunch.log")) as f:
+                log = f.read()
+            self.assertIn("cannot see", log, interface)
+            self.assertIn("regions over its frontier cluster within 1.50 m", log, interface)
 
     def test_the_mav_holds_its_position_when_goals_stop(self):
         out = self.dirs[0]  # the first run's folder again: its map is saved over the old one

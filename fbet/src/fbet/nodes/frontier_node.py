@@ -310,6 +310,10 @@ class FrontierNode:
             with self.lock:
                 s = self.selector
                 s.blacklist.add([req.center.x, req.center.y, req.center.z], req.radius)
+                if self.tracker is not None:
+                    code = int(grid.codes_of(grid.keys_of([req.center.x, req.center.y, req.center.z],
+                                                          self.tracker.resolution))[0])
+                    self.blacklist_unseen_cluster(code, req.reason)
                 if s.goal is not None and self.tracker is not None and not s.blacklist.allowed(self.center(s.goal))[0]:
                     s.goal = None
         except ValueError as e:
@@ -615,16 +619,22 @@ class FrontierNode:
                     centre[0], centre[1], centre[2], text or "no reason given", self.p["blacklist_radius_m"]))
                 retries = self.selector.blacklist.add(centre, self.p["blacklist_radius_m"], self.p["goal_retries"])
                 self.share_blacklisted(centre, self.p["blacklist_radius_m"], retries)
-                if (text or "").startswith("cannot see") and self.p["cannot_see_cluster_radius_m"] > 0.0 and \
-                        self.tracker is not None:
-                    regions = self.selector.blacklist_cluster(self.tracker.frontiers, code, self.tracker.resolution,
-                                                              self.p["cannot_see_cluster_radius_m"])
-                    for region in regions:
-                        self.share_blacklisted(*region)
-                    rospy.logwarn("fbet_frontier: and %d regions over its frontier cluster within %.2f m" % (
-                        len(regions), self.p["cannot_see_cluster_radius_m"]))
+                if self.tracker is not None:
+                    self.blacklist_unseen_cluster(code, text)
                 if self.selector.goal == code:
                     self.selector.goal = None
+
+    def blacklist_unseen_cluster(self, code, reason):
+        """With ~cannot_see_cluster_radius_m, a goal given up because the camera cannot see it (on
+        either interface) blacklists its frontier cluster within that distance too."""
+        if not (reason or "").startswith("cannot see") or self.p["cannot_see_cluster_radius_m"] <= 0.0:
+            return
+        regions = self.selector.blacklist_cluster(self.tracker.frontiers, code, self.tracker.resolution,
+                                                  self.p["cannot_see_cluster_radius_m"])
+        for region in regions:
+            self.share_blacklisted(*region)
+        rospy.logwarn("fbet_frontier: and %d regions over its frontier cluster within %.2f m" % (
+            len(regions), self.p["cannot_see_cluster_radius_m"]))
 
     def navigate(self, goal, pose):
         """Sends a new goal to the action server (cancelling the one before), or cancels when there is

@@ -302,7 +302,7 @@ class Member:
             return
         rospy.logwarn("sim_mav: %s: blacklisting %.2f m around it" % (what, self.p["blacklist_radius_m"]))
         try:
-            self.blacklist(center=Point(*goal), radius=self.p["blacklist_radius_m"])
+            self.blacklist(center=Point(*goal), radius=self.p["blacklist_radius_m"], reason=what)
         except (rospy.ServiceException, rospy.ROSException) as e:
             rospy.logwarn("sim_mav: blacklist failed: %s" % e)
 
