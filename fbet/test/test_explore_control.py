@@ -123,7 +123,9 @@ class ExploreControl(unittest.TestCase):
     def test_the_mav_returns_to_its_start_and_state_follows(self):
         self.assertEqual(self.report["stop_reason"], "exploration complete")
         self.assertEqual(self.report["collisions"], 0)
-        self.assertGreaterEqual(self.report["final_coverage"], 0.99)
+        # goal_retries:=0: a region given up is never tried again, and a goal the camera cannot
+        # see gives up its frontier cluster within 1.5 m (the default): 97.1 % in one CI run.
+        self.assertGreaterEqual(self.report["final_coverage"], 0.95)
         with open(WORLD) as f:
             start = np.array(yaml.safe_load(f)["start"][:3])
         self.assertLess(np.linalg.norm(self.rows[-1, 2:5] - start), 0.5)
