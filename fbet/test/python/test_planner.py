@@ -102,6 +102,28 @@ def test_a_mav_that_the_map_shows_too_near_an_obstacle_can_still_leave():
     assert away.any() and safe[tuple(np.floor(path[away] / RES).astype(int).T)].all()
 
 
+def test_a_mav_whose_cell_centre_lies_nearer_an_edge_than_itself_does_not_fly_along_the_edge():
+    # A block's top edge (x >= 1.5 m, z <= 1.1 m) on the planning cells' boundaries; the MAV
+    # (planning radius 0.3 m, 0.2 m cells) is 0.27 m from it, its cell's centre 0.14 m: it must
+    # not take the centres along the edge, nearer than itself, to a view farther along it.
+    m = planner.LocalMap([0.0, 0.0, 0.0, 3.0, 3.0, 2.0], RES)
+    g = np.arange(RES / 2, 3.0, RES)
+    centers = np.stack(np.meshgrid(g, g, g[g < 2.0], indexing="ij"), axis=-1).reshape(-1, 3)
+    block = (centers[:, 0] > 1.5) & (centers[:, 2] < 1.1)
+    m.apply(centers, np.where(block, frontier.OCCUPIED, frontier.FREE).astype(np.uint8), True)
+
+    def to_edge(points):
+        return np.hypot(np.maximum(1.5 - points[:, 0], 0.0), np.maximum(points[:, 2] - 1.1, 0.0))
+
+    start = np.array([1.31, 0.5, 1.29])
+    p = planner.Planner(m, 0.3, stride=2)
+    path = p.plan(start, [1.3, 2.5, 1.1], 0.0, 0.3, 1.5, 0.05)
+    assert path is not None and path[-1][1] > 2.0
+    # The first waypoint is the centre of the MAV's own cell, which it does not fly to.
+    assert to_edge(path[:1])[0] < 0.15
+    assert to_edge(path[1:]).min() >= to_edge(start[None])[0]
+
+
 def test_the_search_grows_until_it_finds_the_way_round():
     m = hall()
     path = planner.Planner(m, 0.15).plan([0.5, 0.25, 0.5], [0.5, 0.85, 0.5], 0.0, 0.2, 1.5, 0.05)

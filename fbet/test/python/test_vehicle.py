@@ -75,6 +75,24 @@ def test_a_collision_in_a_step_that_planned_drops_the_path_and_reports_no_new_on
     assert v.path is None and not step.replanned and not step.arrived
 
 
+def test_a_path_that_the_map_comes_to_show_blocked_is_planned_again():
+    v = vehicle()
+    m = v.planner.map
+    g = [np.arange(RES / 2, hi, RES) for hi in (4.0, 3.0, 2.4)]
+    cells = np.stack(np.meshgrid(*g, indexing="ij"), axis=-1).reshape(-1, 3)
+    pillar = cells[np.all((cells >= [1.8, 1.2, 0.0]) & (cells <= [2.2, 1.8, 2.4]), axis=1)]
+    m.apply(cells, np.full(len(cells), frontier.FREE, np.uint8), True)  # the pillar not seen yet
+    v.pose[:3] = [0.8, 1.5, 1.2]
+    target = (np.array([3.2, 1.5, 1.2]), 0.0, True)  # straight through the pillar
+    first = v.fly(target, 0.0, 0.1)
+    assert first.replanned and np.all(np.abs(v.path[:, 1] - 1.5) <= RES)
+    # The camera sees it now, 0.9 m ahead on the path: the MAV goes round it.
+    m.apply(pillar, np.full(len(pillar), frontier.OCCUPIED, np.uint8), False)
+    steps = fly_until_arrived(v, target)
+    assert steps[0].replanned and steps[-1].arrived
+    assert not any(s.collided or s.failures for s in steps)
+
+
 def test_it_flies_around_another_vehicle_in_its_way():
     other = np.array([1.4, 0.8, 1.2])  # on the straight line to the goal
     v = vehicle(keep_out_m=0.6)

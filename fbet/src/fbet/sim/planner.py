@@ -135,20 +135,49 @@ class Planner:
         the MAV's radius from a blocked cell, and outside another vehicle's keep-out."""
         return self.clearance(lo, hi) >= self.radius
 
-    def clearance(self, lo, hi):
-        """Per planning cell of the window [lo, hi) (planning-grid indices), its distance to the
-        nearest blocked cell (m; 0 where it is blocked, -inf inside another vehicle's keep-out).
-        The clearance also counts the blocked cells around the window; outside the map is blocked."""
+    def passable_cells(self, lo, hi):
+        """Which planning cells of the window [lo, hi) (planning-grid indices) are passable: all
+        the map cells in them are (LocalMap.passable); outside the map is blocked."""
         m, s = self.map, self.stride
-        pad = int(np.ceil(self.radius / self.resolution)) + 1
-        plo, phi = np.asarray(lo) - pad, np.asarray(hi) + pad
-        fine = np.zeros(tuple((phi - plo) * s), dtype=bool)
-        a, b = np.maximum(plo * s, 0), np.minimum(phi * s, m.shape)
+        lo, hi = np.asarray(lo), np.asarray(hi)
+        fine = np.zeros(tuple((hi - lo) * s), dtype=bool)
+        a, b = np.maximum(lo * s, 0), np.minimum(hi * s, m.shape)
         window = tuple(slice(i, j) for i, j in zip(a, b))
-        fine[tuple(slice(i, j) for i, j in zip(a - plo * s, b - plo * s))] = m.passable(window)
-        shape = tuple(int(n) for n in phi - plo)
-        # A planning cell is passable when all the map cells in it are.
-        coarse = fine.reshape(shape[0], s, shape[1], s, shape[2], s).all(axis=(1, 3, 5))
+        fine[tuple(slice(i, j) for i, j in zip(a - lo * s, b - lo * s))] = m.passable(window)
+        shape = tuple(int(n) for n in hi - lo)
+        return fine.reshape(shape[0], s, shape[1], s, shape[2], s).all(axis=(1, 3, 5))
+
+    def distance_to_blocked(self, points, near):
+        """Distance (m) from each of points (N x 3) to the nearest blocked planning cell's box,
+        counting the blocked cells within the radius of any of them; points lie within a few cells
+        of the cell `near` (planning-grid index). Capped at the radius."""
+        origin = self.map.center(np.zeros(3)) - 0.5 * self.map.resolution
+        points = np.asarray(points, dtype=float).reshape(-1, 3)
+        cells = (points - origin) / self.resolution
+        reach = int(np.ceil(np.abs(cells - np.asarray(near) - 0.5).max() + self.radius / self.resolution)) + 1
+        lo = np.asarray(near) - reach
+        blocked = lo + np.argwhere(~self.passable_cells(lo, lo + 2 * reach + 1))
+        if not len(blocked):
+            return np.full(len(points), self.radius)
+        # Per axis, how far each point lies outside each blocked cell's box (in cells).
+        gap = np.maximum(np.abs(cells[:, None, :] - (blocked[None, :, :] + 0.5)) - 0.5, 0.0)
+        return np.minimum(np.sqrt((gap ** 2).sum(axis=2)).min(axis=1) * self.resolution, self.radius)
+
+    def map_clearance_at(self, points):
+        """The clearance (m, as clearance(), but for the map alone, without the other vehicles)
+        of the planning cells that hold points (N x 3, inside the map)."""
+        origin = self.map.center(np.zeros(3)) - 0.5 * self.map.resolution
+        idx = np.floor((np.asarray(points, dtype=float).reshape(-1, 3) - origin) / self.resolution).astype(int)
+        lo = idx.min(axis=0)
+        return self.clearance(lo, idx.max(axis=0) + 1, others=False)[tuple((idx - lo).T)]
+
+    def clearance(self, lo, hi, others=True):
+        """Per planning cell of the window [lo, hi) (planning-grid indices), its distance to the
+        nearest blocked cell (m; 0 where it is blocked, -inf inside another vehicle's keep-out if
+        others). The clearance also counts the blocked cells around the window; outside the map
+        is blocked."""
+        pad = int(np.ceil(self.radius / self.resolution)) + 1
+        coarse = self.passable_cells(np.asarray(lo) - pad, np.asarray(hi) + pad)
         # Blocked rim: the distance transform needs a blocked cell, and the rim is farther than
         # the radius from the window.
         coarse[[0, -1], :, :] = coarse[:, [0, -1], :] = coarse[:, :, [0, -1]] = False
@@ -156,7 +185,7 @@ class Planner:
         # The distance is to the nearest blocked cell's centre; the wall is half a cell nearer.
         clearance = np.maximum(clearance - 0.5 * self.resolution, 0.0)[pad:-pad, pad:-pad, pad:-pad]
         origin, lo = self.map.center(np.zeros(3)) - 0.5 * self.map.resolution, np.asarray(lo)
-        for q, r in zip(self.others, self.others_keep_out):
+        for q, r in zip(self.others if others else (), self.others_keep_out):
             a = np.maximum(np.floor((q - r - origin) / self.resolution).astype(int) - lo, 0)
             b = np.minimum(np.floor((q + r - origin) / self.resolution).astype(int) - lo + 1, clearance.shape)
             if r <= 0.0 or np.any(a >= b):
@@ -238,15 +267,15 @@ class Planner:
             lo = np.maximum(np.minimum(start_idx, goal_idx) - margin, 0)
             hi = np.minimum(np.maximum(start_idx, goal_idx) + margin + 1, shape)
             whole = bool(np.all(lo == 0) and np.all(hi == shape))
-            path = self.search(lo, hi, start_idx - lo, origin + lo * self.resolution, goal, targets,
+            path = self.search(lo, hi, start, start_idx - lo, origin + lo * self.resolution, goal, targets,
                                tolerance if whole else None)
             if path is not None or whole:
                 return path
             margin *= 2
 
-    def search(self, lo, hi, start_idx, origin, goal, targets, tolerance):
-        """_plan() in the window [lo, hi) whose corner is at origin (m); start_idx is relative to
-        it. With tolerance None, no fallback: None unless a target is found."""
+    def search(self, lo, hi, start, start_idx, origin, goal, targets, tolerance):
+        """_plan() in the window [lo, hi) whose corner is at origin (m), from start (m) in the cell
+        start_idx (relative to the window). With tolerance None, no fallback: None unless a target is found."""
         clearance = self.clearance(lo, hi)
         safe = clearance >= self.radius
         # Wherever the MAV is, it can leave. Where the map shows it nearer a blocked cell than its
@@ -256,7 +285,16 @@ class Planner:
         own = min(self.radius, max(float(clearance[tuple(start_idx)]), 1e-9))
         around = np.ogrid[tuple(slice(0, n) for n in safe.shape)]
         d2 = sum((a - i) ** 2 for a, i in zip(around, start_idx)) * self.resolution ** 2
-        safe |= (d2 <= (self.radius + self.resolution) ** 2) & (clearance >= own)
+        escape = (d2 <= (self.radius + self.resolution) ** 2) & (clearance >= own) & ~safe
+        if escape.any():
+            # The clearance is between cell centres, and the MAV's own cell's centre may lie much
+            # nearer an edge than the MAV: measured from there, a way along the edge would be "no
+            # nearer", and the MAV would fly into it.
+            cells = np.argwhere(escape)
+            near = self.distance_to_blocked(origin + (cells + 0.5) * self.resolution, lo + start_idx)
+            itself = self.distance_to_blocked(start, lo + start_idx)[0]
+            escape[tuple(cells[near < itself - 1e-9].T)] = False
+        safe |= escape
         safe[tuple(start_idx)] = True
         flat = np.flatnonzero(safe)
         index_of = -np.ones(safe.size, dtype=np.int64)

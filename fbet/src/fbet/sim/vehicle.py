@@ -15,7 +15,7 @@ from fbet.sim.pose_error import PoseError
 # collided: the step was refused for a collision: with "a box" or "another vehicle" ("" if none);
 # waited: held back, another vehicle in the way.
 Step = collections.namedtuple("Step", "moved replanned arrived failures collided waited")
-LOOKAHEAD_M = 1.0  # how far along its path a vehicle looks for others in the way
+LOOKAHEAD_M = 1.0  # how far along its path a vehicle looks for others in the way and for obstacles newly seen
 
 
 class Vehicle:
@@ -28,6 +28,7 @@ class Vehicle:
         self.pose_error = pose_error if pose_error is not None else PoseError()
         self.planner = None  # set once the map's resolution is known
         self.path, self.planned_goal, self.arrived = None, None, None  # planned_goal: (position, to_point)
+        self.path_clearance = None  # per waypoint, the map clearance (m) it must keep
         self.plan_ms = []
 
     def true_pose(self):
@@ -49,13 +50,34 @@ class Vehicle:
         self.plan_ms.append(1e3 * (time.perf_counter() - start))
         return path
 
+    def ahead(self):
+        """The MAV's position and the waypoints of the path's next LOOKAHEAD_M."""
+        points = np.vstack([self.pose[:3], self.path])
+        along = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0), axis=1))])
+        return points[along <= LOOKAHEAD_M]
+
+    def keep_path(self, path):
+        """Takes a new path (the first waypoint, the centre of the MAV's own cell, dropped) and the
+        clearance each waypoint must keep: the planner's radius, or, on the way out of a place
+        where the map shows the MAV nearer an obstacle than that, the clearance it had."""
+        self.path = path[1:] if len(path) > 1 else path
+        self.path_clearance = np.full(len(self.path), self.planner.radius)
+        near = np.linalg.norm(self.path - self.pose[:3], axis=1) <= self.planner.radius + 2.0 * self.planner.resolution
+        if near.any():
+            self.path_clearance[near] = np.minimum(self.planner.map_clearance_at(self.path[near]), self.planner.radius)
+
+    def path_blocked(self):
+        """Whether the map has come to show an obstacle nearer a waypoint of the path's next
+        LOOKAHEAD_M than the clearance it was planned with (a shelf's edge seen only on the way)."""
+        ahead = self.ahead()[1:]
+        return bool(len(ahead)) and bool(np.any(
+            self.planner.map_clearance_at(ahead) < self.path_clearance[:len(ahead)] - 1e-9))
+
     def in_the_way(self, others):
         """Whether another vehicle is within the planner's keep-out of the path's next LOOKAHEAD_M."""
         if self.path is None or not len(others):
             return False
-        points = np.vstack([self.pose[:3], self.path])
-        along = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0), axis=1))])
-        ahead = points[along <= LOOKAHEAD_M]
+        ahead = self.ahead()
         # Sampled at a tenth of the keep-out (waypoints can be far apart), from the first step on.
         samples = [q for a, b in zip(ahead[:-1], ahead[1:]) for q in np.linspace(
             a, b, max(2, int(np.ceil(np.linalg.norm(b - a) / (0.1 * self.planner.keep_out_m + 1e-9)))))[1:]]
@@ -72,7 +94,8 @@ class Vehicle:
         replanned, failures = False, []
         self.planner.set_others(others, self.pose[:3])
         if self.path is None or self.planned_goal[1] != to_point or \
-                np.linalg.norm(goal - self.planned_goal[0]) > p["replan_distance_m"] or self.in_the_way(others):
+                np.linalg.norm(goal - self.planned_goal[0]) > p["replan_distance_m"] or self.in_the_way(others) or \
+                self.path_blocked():
             self.arrived = None
             self.path = self.plan(goal, to_point)
             self.planned_goal = goal, to_point
@@ -83,7 +106,7 @@ class Vehicle:
             if self.path is None:
                 return Step(0.0, False, False, ["no path to the start at" if to_point else "no path to a view of"],
                             "", False)
-            self.path = self.path[1:] if len(self.path) > 1 else self.path
+            self.keep_path(self.path)
             replanned = True
         budget, position = p["max_speed_mps"] * dt, self.pose[:3].copy()
         while budget > 1e-9 and len(self.path):
@@ -91,7 +114,7 @@ class Vehicle:
             d = float(np.linalg.norm(step))
             if d <= budget:
                 position, budget = self.path[0].copy(), budget - d
-                self.path = self.path[1:]
+                self.path, self.path_clearance = self.path[1:], self.path_clearance[1:]
             else:
                 position, budget = position + step * (budget / d), 0.0
         # Face the way it flies (the camera sees where it goes), and the goal (or the goal's yaw)
