@@ -284,6 +284,22 @@ def test_a_goal_the_camera_cannot_see_blacklists_its_cluster_nearby():
     assert s.selectable_mask(np.array(gap[:10] + gap[51:] + beside), RES, FAR).all()
 
 
+def test_after_a_retry_the_cluster_of_a_goal_that_failed_again_keeps_its_retries():
+    # The strip was blacklisted once and lifted; a goal in it fails again (no retry left), and
+    # the cells around it, which did not fail themselves, may be tried again.
+    gap = strip(0, 0, 60)
+    s = decision.GoalSelector(params(goal_retries=1))
+    for y in range(0, 60, 5):
+        s.blacklist.add(center(gap[y]), 0.5, retries=1)
+    assert s.blacklist.retry() == 12
+    assert s.blacklist.add(center(gap[30]), 0.5, retries=1) == 0  # the goal itself: failed again
+    regions = s.blacklist_cluster(frontiers(gap), gap[30], RES, 1.45)
+    assert regions and all(retries == 1 for _, _, retries in regions)
+    # Nothing else left: they are lifted again, the goal's region is not.
+    assert s.blacklist.retry() == len(regions)
+    assert not s.selectable_mask(np.array([gap[30]]), RES, FAR)[0]
+
+
 def test_a_full_blacklist_takes_no_cluster():
     gap = strip(0, 0, 40)
     s = decision.GoalSelector(params())

@@ -186,7 +186,7 @@ class GoalSelector:
         points = _centers(clustering.connected_within(frontiers, code, resolution, reach_m), resolution)
         while len(points) and len(self.blacklist) < self.blacklist.max_regions:
             centre = points[0]
-            regions.append((centre, radius, self.blacklist.add(centre, radius, self.p["goal_retries"])))
+            regions.append((centre, radius, self.blacklist.add(centre, radius, self.p["goal_retries"], failed=False)))
             points = points[np.sum((points - centre) ** 2, axis=1) > radius ** 2]
         return regions
 

@@ -48,9 +48,10 @@ class Blacklist:
         self.lifted = (np.zeros((0, 3)), np.zeros(0), np.zeros(0, dtype=int))  # by the last retry()
         self.trees = None  # per radius, a k-d tree of the centres: regions accumulate over a run
 
-    def add(self, center, radius, retries=0):
+    def add(self, center, radius, retries=0, failed=True):
         """Blacklists a region; returns its retries (fewer than asked for a region that failed
-        again after a retry)."""
+        again after a retry; not so with failed False, a region blacklisted for a goal that failed
+        beside it)."""
         center = np.asarray(center, dtype=float).reshape(1, 3)
         if not np.all(np.isfinite(center)):
             raise ValueError("the centre must be finite")
@@ -58,7 +59,7 @@ class Blacklist:
             raise ValueError("the radius must be in (0, %g] m, not %r" % (self.max_radius, radius))
         lifted_centers, lifted_radii, lifted_retries = self.lifted
         again = np.sum((lifted_centers - center) ** 2, axis=1) <= lifted_radii ** 2
-        if np.any(again):  # a lifted region that failed again
+        if failed and np.any(again):  # a lifted region that failed again
             retries = min(int(retries), int(lifted_retries[again].min()))
         retries = max(0, int(retries))
         # The same region again (another vehicle's, heard twice): one entry, the fewer retries.

@@ -309,7 +309,10 @@ class FrontierNode:
         try:
             with self.lock:
                 s = self.selector
-                s.blacklist.add([req.center.x, req.center.y, req.center.z], req.radius)
+                # A navigator's reason makes it a goal given up, tried again as an aborted goal's
+                # region is; without one (a no-go zone) it is for good.
+                s.blacklist.add([req.center.x, req.center.y, req.center.z], req.radius,
+                                self.p["goal_retries"] if req.reason else 0)
                 if self.tracker is not None:
                     code = int(grid.codes_of(grid.keys_of([req.center.x, req.center.y, req.center.z],
                                                           self.tracker.resolution))[0])
@@ -579,7 +582,7 @@ class FrontierNode:
             self.share_blacklisted(*d.blacklisted)
         if d.complete is not None:
             self.set_complete(d.complete, len(self.tracker.frontiers))
-            self.set_state(*self.exploration_state(d, position))
+        self.set_state(*self.exploration_state(d, position))
         t += [t[-1] + d.clustering_s, t[-1] + d.clustering_s + d.evaluation_s]
         return d.candidates, d.scores
 
