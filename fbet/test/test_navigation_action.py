@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """fbet_frontier with ~move_base_action: each new goal reaches the MoveBase action server as the
-pose published on ~goal, the goal before it is cancelled, and a goal the server aborts is
-blacklisted, so that the next goal lies elsewhere."""
+pose published on ~goal, the goal before it is cancelled, a goal the server aborts is
+blacklisted, so that the next goal lies elsewhere, and its result is acknowledged on ~goal_done
+(cancelled goals are not)."""
 import os
 import sys
 import threading
@@ -9,7 +10,9 @@ import time
 
 import actionlib
 import numpy as np
+import rospy
 import rostest
+from geometry_msgs.msg import PoseStamped
 from move_base_msgs.msg import MoveBaseAction
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -63,6 +66,8 @@ class NavigationAction(SensorClock):
     def setUpClass(cls):
         super().setUpClass()
         cls.move_base = MoveBase()  # after fbet_frontier has goals: it sends once the server is there
+        cls.done = []
+        rospy.Subscriber("/fbet_frontier/goal_done", PoseStamped, lambda m: cls.keep(cls.done, m))
 
     def wait_for_goals(self, count, frames=60):
         for _ in range(frames):
@@ -87,7 +92,13 @@ class NavigationAction(SensorClock):
             time.sleep(0.05)
         with self.move_base.lock:
             self.assertTrue(self.move_base.cancelled, "the goal before the new one was not cancelled")
+        with self.cond:
+            self.assertEqual(self.done, [], "a cancelled goal was acknowledged on ~goal_done")
         aborted = self.move_base.abort(self.frame)
+        with self.cond:
+            self.assertTrue(self.cond.wait_for(lambda: self.done, timeout=5.0), "the abort was not acknowledged")
+            self.assertEqual(self.done[0].header.stamp, aborted.header.stamp)
+            np.testing.assert_allclose(position(self.done[0]), position(aborted))
         with self.move_base.lock:
             count = len(self.move_base.goals)
         self.assertTrue(self.wait_for_goals(count + 1), "no goal after the abort")

@@ -13,7 +13,7 @@ FAR = np.array([100.0, 100.0, 100.0])  # a robot far from every cell: every cell
 def params(**changes):
     p = {"strategy": "fbet", "w1": 1.0, "w2": 0.1, "min_cluster_size": 3, "min_goal_distance_m": 0.5,
          "blacklist_radius_m": 0.5, "goal_timeout_s": 10.0, "max_blacklist_radius_m": 5.0, "keep_goal": False, "goal_retries": 0,
-         "min_goal_hold_s": 0.0,
+         "min_goal_hold_s": 0.0, "goal_shift_radius_m": 0.0,
          "robot_frame": "mav_b", "claim_radius_m": 1.0, "sphere_radius_m": 1.5}
     p.update(changes)
     return p
@@ -237,6 +237,19 @@ def test_a_goal_is_held_for_min_goal_hold_s_and_what_came_meanwhile_competes_the
     assert s.decide(frontiers(a, b, c), [], RES, FAR, 3.0, gains).goal == b[1]
     d = s.decide(frontiers(a, c), c, RES, FAR, 3.5, gains)
     assert d.goal == c[1] and d.reason == "best new frontier (Eq. 1)"
+
+
+def test_a_goal_seen_moves_to_the_nearest_frontier_cell_within_goal_shift_radius_m():
+    a, b = cluster(0, n=9), cluster(30)
+    gains = gain_of({a[4]: 0.9, b[1]: 0.1})
+    for radius, seen, expected in ((0.5, a[:4] + a[5:], (a[3], a[5])), (0.0, a[:4] + a[5:], (b[1],)),
+                                   (0.15, a[:3] + a[6:], (b[1],)), (0.25, a[:2] + a[6:7], (b[1],))):
+        s = decision.GoalSelector(params(min_goal_hold_s=2.0, goal_shift_radius_m=radius))
+        assert s.decide(frontiers(a), a, RES, FAR, 0.0, gains).goal == a[4]
+        # The goal cell is seen and b is new. Within the radius, the goal moves to the nearest
+        # cell of a big cluster (a[3] and a[5] are as near); without one there (off, the
+        # nearest 0.2 m away, a single cell), b wins.
+        assert s.decide(frontiers(seen, b), b, RES, FAR, 1.0, gains).goal in expected
 
 
 def test_when_nothing_else_is_left_blacklisted_regions_are_tried_again_then_for_good():

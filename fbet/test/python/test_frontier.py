@@ -73,10 +73,12 @@ def test_the_original_rule_also_needs_a_free_neighbour():
 def test_incremental_update_equals_full_recomputation(seed, require_free_neighbor):
     """The invariant: after every batch of changes, the tracked set equals a recomputation over the
     whole map, on random maps that grow and flip cells between free and occupied, with either
-    frontier rule."""
+    frontier rule; and a tracker rebuilt from the whole map at every batch (a client the server
+    forgot) finds the same frontiers new."""
     rng = np.random.default_rng(seed)
     bounds = None if seed % 2 else [-0.75, -0.75, -0.35, 0.75, 0.75, 0.35]
     tracker = frontier.FrontierTracker(RES, bounds, require_free_neighbor)
+    rebuilt = frontier.FrontierTracker(RES, bounds, require_free_neighbor)
     cells = {}
     for _ in range(25):
         changes = {}
@@ -87,10 +89,13 @@ def test_incremental_update_equals_full_recomputation(seed, require_free_neighbo
             new = int(rng.choice([frontier.FREE, frontier.OCCUPIED], p=[0.8, 0.2]))
             if new != old:
                 changes[c] = new
-        step(tracker, cells, changes)
+        new = step(tracker, cells, changes)
         expected = frontier.full_frontiers(np.array(list(cells)), np.array(list(cells.values())), RES, bounds,
                                            require_free_neighbor)
         assert tracker.frontiers == expected
+        assert sorted(rebuilt.rebuild(np.array(list(cells)), np.array(list(cells.values()))).tolist()) == \
+            sorted(new.tolist())
+        assert rebuilt.frontiers == expected
 
 
 def test_a_neighbour_turning_free_again_makes_a_frontier_under_the_original_rule():
@@ -157,6 +162,10 @@ def test_rebuild_and_new_frontiers():
     assert sorted(new.tolist()) == sorted(cells)
     new = step(tracker, cells, {code(3, 0, 0): frontier.FREE})
     assert new.tolist() == [code(3, 0, 0)]
+    # The whole map again (the server forgot this client): only what changed since is new.
+    cells[code(4, 0, 0)] = frontier.FREE
+    new = tracker.rebuild(np.array(list(cells)), np.array(list(cells.values())))
+    assert new.tolist() == [code(4, 0, 0)] and sorted(tracker.frontiers) == sorted(cells)
     with pytest.raises(ValueError, match="rebuild"):
         tracker.cells_to_check(np.array([code(0, 0, 0)]), np.array([frontier.UNKNOWN]))
 
@@ -268,6 +277,7 @@ def test_goal_faces_the_unknown():
                                          ("~goal_timeout_s", 0.0), ("~claim_radius_m", -1.0),
                                          ("~claim_timeout_s", float("inf")), ("~goal_retries", -1),
                                          ("~min_goal_hold_s", -1.0), ("~min_goal_hold_s", float("nan")),
+                                         ("~goal_shift_radius_m", -0.5), ("~goal_shift_radius_m", float("inf")),
                                          ("~path_distance", True), ("~path_resolution_m", 0.0),
                                          ("~visible_gain", True), ("~cannot_see_cluster_radius_m", -1.0)])
 def test_invalid_frontier_parameters_are_refused_by_name(name, value):

@@ -23,8 +23,8 @@ NO_CODES = np.zeros(0, dtype=np.int64)
 class GoalSelector:
     """Chooses goals update after update. Parameters (a dict, replaced on reconfiguration):
     strategy, w1, w2, min_cluster_size, min_goal_distance_m, blacklist_radius_m, goal_timeout_s,
-    max_blacklist_radius_m, goal_retries, keep_goal, min_goal_hold_s, robot_frame (this vehicle's id
-    among others), claim_radius_m, sphere_radius_m.
+    max_blacklist_radius_m, goal_retries, keep_goal, min_goal_hold_s, goal_shift_radius_m,
+    robot_frame (this vehicle's id among others), claim_radius_m, sphere_radius_m.
 
     Depth-first (strategies fbet and paper): the clusters of the frontier cells new in this
     update are evaluated with Eq. (1). paper is the paper as published: the best new candidate,
@@ -34,8 +34,9 @@ class GoalSelector:
     takes the best new candidate or the nearest such history cell; without keep_goal, the goal
     competes with the new candidates by Eq. (1) at every update once it has been held for
     min_goal_hold_s, the candidates then being those of every frontier cell that came in the
-    meantime. nearest and gain choose among
-    the centres of all clusters, anew only once their goal is gone. Clusters are formed before cells are filtered: a cluster
+    meantime. With goal_shift_radius_m, fbet's goal, once it is no longer such a cell, first moves
+    to the nearest one within that distance (if any), keeping its hold time. nearest and gain
+    choose among the centres of all clusters, anew only once their goal is gone. Clusters are formed before cells are filtered: a cluster
     keeps its size and centre whatever part of it is blacklisted or next to the robot, and its
     candidate is its selectable cell nearest the centre. Exploration is complete when no cluster
     of at least min_cluster_size cells has a selectable cell (not blacklisted, not next to the
@@ -93,6 +94,8 @@ class GoalSelector:
             self.goal = None
         cands, reason, complete = NO_CODES, None, False
         new = np.asarray(new, dtype=np.int64)
+        if p["strategy"] == "fbet" and self.goal is not None and p["goal_shift_radius_m"] > 0.0:
+            self._shift_goal(frontiers, resolution, position)
         held = p["keep_goal"] or now - self.goal_since < p["min_goal_hold_s"]
         if p["strategy"] == "fbet" and held and self.goal is not None:
             # A goal that moves at every update makes a planner re-plan at every update; the
@@ -189,6 +192,22 @@ class GoalSelector:
             regions.append((centre, radius, self.blacklist.add(centre, radius, self.p["goal_retries"], failed=False)))
             points = points[np.sum((points - centre) ** 2, axis=1) > radius ** 2]
         return regions
+
+    def _shift_goal(self, frontiers, resolution, position):
+        """A goal that stopped being a selectable frontier cell of a big cluster moves to the
+        nearest one within goal_shift_radius_m of it, if there is one: the camera most often
+        sees the goal cell as the MAV turns towards it, while the frontier it belongs to goes on
+        beside it, and a goal that jumps elsewhere makes the planner re-plan."""
+        history = clustering.BigClusters(frontiers, self.p["min_cluster_size"],
+                                         lambda codes: self.selectable_mask(codes, resolution, position))
+        if history.holds(self.goal):
+            return
+        codes = np.fromiter(frontiers.keys(), dtype=np.int64, count=len(frontiers))
+        d2 = np.sum((_centers(codes, resolution) - _centers(self.goal, resolution)[0]) ** 2, axis=1)
+        near = d2 <= self.p["goal_shift_radius_m"] ** 2
+        shifted = history.nearest(codes[near], d2[near])
+        if shifted is not None:
+            self.goal = shifted
 
     def _check_progress(self, resolution, position, now):
         """Blacklists a goal that the robot has not come 0.1 m closer to for goal_timeout_s, however

@@ -168,14 +168,15 @@ class FrontierTracker:
 
     def rebuild(self, codes, states, sizes=None):
         """Replace the set from a whole known map (cells, or leaves with their edges in cells);
-        returns the codes that are frontiers now. ValueError if the map is too large."""
+        returns the codes that became frontiers, as apply() does: a whole map fetched again (a
+        client the server forgot) must not make the old frontiers new ones. ValueError if the map
+        is too large."""
         border, masks, has_free = _border_cells(codes, states, self.resolution, self.bounds, sizes, self.max_cells)
-        self.borders.clear()
-        self.frontiers.clear()
-        self.borders.update(zip(border.tolist(), masks.tolist()))
-        if self.require_free_neighbor:
-            self.frontiers.update(zip(border[has_free].tolist(), masks[has_free].tolist()))
-        return np.fromiter(self.frontiers.keys(), dtype=np.int64, count=len(self.frontiers))
+        before = self.frontiers
+        self.borders = dict(zip(border.tolist(), masks.tolist()))
+        self.frontiers = dict(zip(border[has_free].tolist(), masks[has_free].tolist())) \
+            if self.require_free_neighbor else self.borders
+        return np.array([c for c in self.frontiers if c not in before], dtype=np.int64)
 
     def cells_to_check(self, codes, states):
         """The cells whose neighbours must be fetched for a batch of changes (codes, new states).

@@ -48,6 +48,7 @@ def load_params(get=rospy.get_param):
         "min_goal_distance_m": float(get("~min_goal_distance_m", 0.5)),
         "keep_goal": bool(get("~keep_goal", False)),
         "min_goal_hold_s": float(get("~min_goal_hold_s", 0.0)),
+        "goal_shift_radius_m": float(get("~goal_shift_radius_m", 0.0)),
         "goal_retries": int(get("~goal_retries", 1)),
         "marker_rate_hz": float(get("~marker_rate_hz", 2.0)),
         "idle_update_period_s": float(get("~idle_update_period_s", 1.0)),
@@ -96,7 +97,7 @@ def load_params(get=rospy.get_param):
             raise ValueError("~%s needs ~bounds: the map is kept on a grid over them" % name)
     if p["max_map_cells"] < 1:
         raise ValueError("~max_map_cells must be >= 1")
-    for name in ("min_goal_distance_m", "min_goal_hold_s"):
+    for name in ("min_goal_distance_m", "min_goal_hold_s", "goal_shift_radius_m"):
         if not 0.0 <= p[name] < float("inf"):
             raise ValueError("~%s must be >= 0 and finite" % name)
     if p["goal_retries"] < 0:
@@ -165,6 +166,7 @@ class FrontierNode:
         self.home, self.home_outcome = None, None
         if self.p["move_base_action"]:
             self.navigator = actionlib.ActionClient(self.p["move_base_action"], MoveBaseAction)
+            self.goal_done_pub = rospy.Publisher("~goal_done", PoseStamped, queue_size=10)
             # Whether a server is there, from its status messages: wait_for_server would wait on ROS
             # time, which a lockstep simulation stops while it waits for this node.
             rospy.Subscriber(self.p["move_base_action"].rstrip("/") + "/status", GoalStatusArray,
@@ -478,7 +480,8 @@ class FrontierNode:
                     e, self.p["max_map_cells"]))
                 self.failure = "cannot rebuild the frontiers: %s" % e
                 return False
-            rospy.loginfo("fbet_frontier: rebuilt from %d known leaves: %d frontier cells", len(codes), len(new))
+            rospy.loginfo("fbet_frontier: rebuilt from %d known leaves: %d frontier cells, %d of them new", len(codes),
+                          len(self.tracker.frontiers), len(new))
         else:
             if self.pending is not None:
                 codes, states = merge(self.pending, (codes, states))
@@ -656,7 +659,12 @@ class FrontierNode:
 
         def on_transition(handle):  # actionlib's thread, its lock held: only queue
             if handle.get_comm_state() == CommState.DONE:
-                self.nav_results.append((goal, centre, handle.get_goal_status(), handle.get_goal_status_text()))
+                status = handle.get_goal_status()
+                self.nav_results.append((goal, centre, status, handle.get_goal_status_text()))
+                if status in (GoalStatus.SUCCEEDED, GoalStatus.ABORTED, GoalStatus.REJECTED):
+                    # The result and the next frame travel apart: a lockstep simulation waits for
+                    # this before it sends the frame, so the next update always takes the result.
+                    self.goal_done_pub.publish(pose)
 
         self.nav_handles.append(self.navigator.send_goal(MoveBaseGoal(target_pose=pose), on_transition))
         self.sent_goal = goal

@@ -38,7 +38,8 @@ def write(output_dir, run):
     vehicle), path_length_m, goals (goal changes), goal_switches (changes by more than 1 m), stop_reason,
     collisions, stages {node: {stage: [ms]}}, peak_memory_mib {node: MiB}, map_file, wall_s; the team's
     (totals above): robots, vehicles (per vehicle: name, path_length_m, goals, goal_switches,
-    collisions, vehicle_collisions, idle_s, waited_s, sent_bytes_per_s) and goals_within_claim_radius
+    collisions, vehicle_collisions, idle_s, waited_s, late_pose_frames (frames that fbet_frontier decided
+    from a pose older than the frame), sent_bytes_per_s) and goals_within_claim_radius
     (the fraction of the steps with two goals or more in which two were that close)."""
     os.makedirs(output_dir, exist_ok=True)
     times, coverage = np.asarray(run["times"]), np.asarray(run["coverage"])

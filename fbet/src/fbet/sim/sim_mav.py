@@ -80,6 +80,7 @@ class NavigationServer:
     def __init__(self, name, frame):
         self.frame, self.cond, self.inbox = frame, threading.Condition(), []
         self.active, self.received = None, 0
+        self.finished = rospy.Time(0)  # the newest stamp of a goal that succeeded, aborted or was rejected
         self.server = actionlib.ActionServer(name, MoveBaseAction, self.on_event, self.on_event, auto_start=False)
         self.server.start()
 
@@ -107,6 +108,7 @@ class NavigationServer:
                     self.active = None
                 if pose.header.frame_id.lstrip("/") != self.frame:
                     handle.set_rejected(text="the goal is in frame '%s', not '%s'" % (pose.header.frame_id, self.frame))
+                    self.finished = max(self.finished, pose.header.stamp)
                     continue
                 handle.set_accepted()
                 self.active, self.received = handle, self.received + 1
@@ -143,6 +145,7 @@ class NavigationServer:
 
     def finish(self, succeeded, text=""):
         if self.active is not None:
+            self.finished = max(self.finished, self.active.get_goal().target_pose.header.stamp)
             if succeeded:
                 self.active.set_succeeded(text=text)
             else:
@@ -172,6 +175,9 @@ class Member:
                 rospy.Subscriber(front + "goal", PoseStamped, self.goal, queue_size=1)
             rospy.Subscriber(front + "state", ExplorationState, lambda m: self.state(m.state), queue_size=1)
         self.nav = NavigationServer(self.action, p["map_frame"]) if p["interface"] == "action" else None
+        if self.nav is not None:
+            self.done_cond, self.goal_done = threading.Condition(), rospy.Time(0)
+            self.done_sub = rospy.Subscriber(front + "goal_done", PoseStamped, self.on_goal_done, queue_size=10)
         self.stats_cond = threading.Condition()
         self.frontier_stats, self.stats_received, self.stats_seen = {}, 0, 0
         self.stats_sub = rospy.Subscriber(front + "stats", FrontierStats, self.on_stats, queue_size=50)
@@ -186,6 +192,7 @@ class Member:
         self.path_pub = rospy.Publisher("~%spath" % (name + "_" if name else ""), Marker, queue_size=1, latch=True)
         self.path_length, self.collisions, self.goals, self.switches, self.last_goal = 0.0, 0, 0, 0, None
         self.vehicle_collisions, self.idle_steps, self.waited_steps, self.bytes_sent = 0, 0, 0, 0
+        self.late_pose_frames = 0
         self.target_now = None
 
     def on_stats(self, msg):
@@ -194,12 +201,31 @@ class Member:
             self.stats_received += 1
             self.stats_cond.notify_all()
 
+    def on_goal_done(self, msg):
+        with self.done_cond:
+            self.goal_done = max(self.goal_done, msg.header.stamp)
+            self.done_cond.notify_all()
+
     def listening(self, master, topic):
         """Whether its fbet_frontier listens to the map updates, its stats reach this node, and it
         is connected to the action."""
         _, subscribers, _ = master.getSystemState()
         return rospy.resolve_name(self.frontier) in next((nodes for t, nodes in subscribers if t == topic), []) and \
-            self.stats_sub.get_num_connections() > 0 and (self.nav is None or self.nav.connected())
+            self.stats_sub.get_num_connections() > 0 and \
+            (self.nav is None or (self.nav.connected() and self.done_sub.get_num_connections() > 0))
+
+    def wait_for_results(self, timeout_s):
+        """Lockstep with the action: until its fbet_frontier has the results of the goals that
+        ended in this step (it says so on ~goal_done): a result that came after the next frame
+        would be taken one update later, and the run would not repeat."""
+        if self.nav is None:
+            return
+        with self.done_cond:
+            done = self.done_cond.wait_for(lambda: self.goal_done >= self.nav.finished or rospy.is_shutdown(),
+                                           timeout=timeout_s if self.frontier_alive else 0.05)
+        if not done and self.frontier_alive:
+            rospy.logwarn("sim_mav: %s did not say that it has the result of the goal of t = %.2f: the run may not "
+                          "repeat" % (self.frontier, self.nav.finished.to_sec()))
 
     def wait_for_frontier(self, stamp, timeout_s):
         """Lockstep with its fbet_frontier too (its goal for this frame comes before its stats),
@@ -218,6 +244,11 @@ class Member:
             return
         # This frame's decision, rather than whatever came last on the goal and state topics.
         self.goal.msg = PoseStamped(header=msg.header, pose=msg.goal) if msg.has_goal else self.goal.msg
+        if msg.pose_age_s > 0.0:  # its tf wait gave way: the decision used an older pose
+            self.late_pose_frames += 1
+            rospy.logwarn_throttle(10.0, "sim_mav: %s decided the frame at t = %.2f from a pose %.2f s older than it "
+                                   "(its tf came late): the run may not repeat" % (
+                                       self.frontier, stamp.to_sec(), msg.pose_age_s))
         self.state(msg.state)
         for name in self.stages_frontier:
             self.stages_frontier[name].append(getattr(msg, name + "_ms"))
@@ -310,7 +341,7 @@ class Member:
         return {"name": self.name or "mav", "path_length_m": self.path_length, "goals": self.goals,
                 "goal_switches": self.switches, "collisions": self.collisions,
                 "vehicle_collisions": self.vehicle_collisions, "idle_s": self.idle_steps * dt,
-                "waited_s": self.waited_steps * dt,
+                "waited_s": self.waited_steps * dt, "late_pose_frames": self.late_pose_frames,
                 "sent_bytes_per_s": self.bytes_sent / sim_time_s if sim_time_s > 0 else 0.0}
 
 
@@ -438,6 +469,8 @@ class SimMav:
                 others = [o for o in self.team if o is not m]
                 m.step(t, dt, [o.vehicle.pose[:3] for o in others], [o.vehicle.true_pose()[:3] for o in others])
                 m.vehicle.pose_error.step(dt)
+                if self.out.lockstep:
+                    m.wait_for_results(self.out.lockstep_timeout_s)
             if rate is not None:
                 rate.sleep()
         else:
