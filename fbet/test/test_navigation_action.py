@@ -12,6 +12,7 @@ import actionlib
 import numpy as np
 import rospy
 import rostest
+from actionlib_msgs.msg import GoalStatus
 from geometry_msgs.msg import PoseStamped
 from move_base_msgs.msg import MoveBaseAction
 
@@ -45,13 +46,16 @@ class MoveBase:
                 self.active = None
 
     def abort(self, step):
-        """Aborts the active goal (calling step() until there is one); returns its pose."""
+        """Aborts the active goal (calling step() until there is one); returns its pose. A goal
+        whose cancel came in meanwhile stays cancelled (actionlib refuses the abort): the next
+        one is aborted instead."""
         for _ in range(50):
             with self.lock:
                 handle, self.active = self.active, None
             if handle is not None:
                 handle.set_aborted(text="no path (the test's)")
-                return handle.get_goal().target_pose
+                if handle.get_goal_status().status == GoalStatus.ABORTED:
+                    return handle.get_goal().target_pose
             step()
         raise AssertionError("no active goal to abort")
 
