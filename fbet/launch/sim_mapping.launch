@@ -10,6 +10,8 @@
   <arg name="height" default="240" doc="camera image height, px"/>
   <arg name="rate_hz" default="10.0" doc="camera frame rate, Hz (simulated time)"/>
   <arg name="noise_stddev_m" default="0.0" doc="depth noise at 1 m, m"/>
+  <arg name="camera_max_range_m" default="4.0" doc="the farthest depth the camera returns, m"/>
+  <arg name="max_range_m" default="5.0" doc="fbet_server's sensor_model/max_range, m"/>
   <arg name="output_dir" default="$(optenv PWD /tmp)/fbet_output" doc="where the map and summary go"/>
   <arg name="demo" default="true" doc="run mapping_demo, which ends the launch when the flight is done"/>
   <arg name="frontier" default="true" doc="run fbet_frontier on the map too"/>
@@ -22,6 +24,7 @@
     <arg name="cloud_in" value="camera/depth/points"/>
     <arg name="resolution" value="$(arg resolution)"/>
     <arg name="frontier" value="$(arg frontier)"/>
+    <arg name="max_range_m" value="$(arg max_range_m)"/>
     <arg name="rviz" value="$(arg rviz)"/>
   </include>
   <node pkg="fbet" type="sim_camera" name="sim_camera" output="screen">
@@ -31,6 +34,7 @@
     <param name="height" value="$(arg height)"/>
     <param name="rate_hz" value="$(arg rate_hz)"/>
     <param name="noise_stddev_m" value="$(arg noise_stddev_m)"/>
+    <param name="max_range_m" value="$(arg camera_max_range_m)"/>
     <remap from="map_updates" to="fbet_server/map_updates"/>
   </node>
   <node if="$(arg demo)" pkg="fbet" type="mapping_demo" name="mapping_demo" output="screen" required="true">

@@ -49,6 +49,27 @@ def test_without_the_door_the_other_side_ranks_behind_every_reachable_point():
     assert d[0] >= np.linalg.norm(np.subtract([5.2, 3.0, 0.6], origin)) + d[1] - 1e-9
 
 
+def test_path_lengths_are_computed_again_only_when_passability_changes():
+    space, keys, states = room_with_wall()
+    origin, points = [3.0, 3.0, 0.6], [[5.2, 3.0, 0.6], [1.0, 1.0, 0.2]]
+    space.distances(origin, points)
+    field = space.field[2]
+    one = lambda point: grid.keys_of(np.array([point]), RES)
+    # A free cell unknown again, its coarse cell still passable: the same path lengths, kept.
+    space.paint(one([2.05, 2.05, 0.65]), np.ones(1, dtype=np.int64), np.array([frontier.UNKNOWN], np.uint8), False)
+    space.distances(origin, points)
+    assert space.field[2] is field
+    # An obstacle in the only door: computed again, as a whole map with it gives.
+    door = (grid.centers_of(keys, RES)[:, 0] > 4.0) & (grid.centers_of(keys, RES)[:, 0] < 4.2) & \
+        (states == frontier.FREE)
+    space.paint(keys[door], np.ones(int(door.sum()), dtype=np.int64),
+                np.full(int(door.sum()), frontier.OCCUPIED, dtype=np.uint8), False)
+    d = space.distances(origin, points)
+    assert space.field[2] is not field
+    whole, _, _ = room_with_wall(door=False)
+    np.testing.assert_allclose(d, whole.distances(origin, points))
+
+
 def test_changes_give_what_a_whole_map_gives():
     space, keys, states = room_with_wall()
     whole, _, _ = room_with_wall(door=False)

@@ -30,6 +30,9 @@ def test_milestones_and_per_update_tenths(tmp_path):
     tenth = r["per_update"]["fbet_frontier"]
     assert tenth["first_tenth_ms"] == pytest.approx(1.0 + np.median(np.linspace(1.0, 2.0, 100)[:10]))
     assert tenth["last_tenth_ms"] == pytest.approx(1.0 + np.median(np.linspace(1.0, 2.0, 100)[-10:]))
+    assert tenth["first_tenth_by_stage_ms"] == {"a": pytest.approx(np.median(np.linspace(1.0, 2.0, 100)[:10])),
+                                                "b": 1.0}
+    assert tenth["last_tenth_by_stage_ms"]["a"] == pytest.approx(np.median(np.linspace(1.0, 2.0, 100)[-10:]))
     assert r["per_update"]["sim_mav"] is None
     assert "first tenth" in text
     assert (r["goals"], r["goal_switches"], r["interface"]) == (4, 2, "action")

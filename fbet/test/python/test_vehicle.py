@@ -56,6 +56,26 @@ def test_a_goal_it_faces_but_does_not_see_vanish_fails_after_the_dwell():
     assert P["view_min_m"] - 1e-9 <= horizontal <= P["view_max_m"] + 1e-9
 
 
+def test_the_dwell_at_a_view_holds_for_a_goal_that_moved_less_than_replan_distance_m():
+    """A goal that moves by less than replan_distance_m keeps the path and the dwell: the goals
+    that follow one another so near count as one place, given up view_dwell_s after the MAV
+    faced the first from its view (README, sim_mav)."""
+    v = vehicle()
+    first, moved = np.array([3.0, 0.8, 1.2]), np.array([3.0, 1.1, 1.2])
+    dt, steps, switched, arrived = 0.1, [], None, None
+    for i in range(400):
+        t = dt * i
+        if switched is None and v.arrived is not None and t - v.arrived >= 0.5 * P["view_dwell_s"]:
+            switched, arrived = i, v.arrived  # half-way through the dwell at the first goal's view
+        steps.append(v.fly((first if switched is None else moved, 0.0, False), t, dt))
+        if steps[-1].failures:
+            break
+    assert switched is not None and steps[-1].failures == ["cannot see"]
+    assert not any(s.replanned for s in steps[switched:])
+    assert dt * (len(steps) - 1) - arrived <= P["view_dwell_s"] + 2 * dt
+    np.testing.assert_array_equal(v.planned_goal[0], first)
+
+
 def test_it_collides_where_it_truly_is():
     error = PoseError()
     error.offset[:] = [-1.2, 0.0, 0.0, 0.0]  # truly 1.2 m further along x than it believes

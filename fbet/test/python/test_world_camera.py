@@ -121,9 +121,11 @@ def test_sampled_path_respects_speed_and_yaw_rate():
     np.testing.assert_allclose(poses[-1], wp[-1])
 
 
-def test_office_path_is_collision_free():
-    w = world_mod.load_world("office")
-    wp = trajectory.load_waypoints(world_mod.world_path("office_path"))
+@pytest.mark.parametrize("world, path", [("office", "office_path"), ("floor", "floor_path"),
+                                         ("floor", "floor_scan_tour")])
+def test_scripted_paths_are_collision_free(world, path):
+    w = world_mod.load_world(world)
+    wp = trajectory.load_waypoints(world_mod.world_path(path))
     for pose in trajectory.sample_path(wp, 0.5, 0.75, 0.05):
         assert not w.collides(pose[:3], 0.2), pose
 

@@ -32,6 +32,9 @@ class FreeSpace:
         self.free = np.zeros(tuple(shape // self.factor), dtype=np.int32)
         self.occupied = np.zeros_like(self.free)
         self.step = self.factor * resolution
+        # Counts the changes of passability: path lengths depend on nothing else, and most of a
+        # map's changes late in a run (cells seen again, a free cell more in a free coarse cell)
+        # leave it as it was; with several vehicles the map changes at every update.
         self.revision = 0
         self.field = None  # (revision, start cell, path lengths per coarse cell)
 
@@ -52,10 +55,13 @@ class FreeSpace:
             _, last = np.unique(grid.codes_of(keys[inside][::-1]), return_index=True)
             keys, states = keys[inside][::-1][last], states[inside][::-1][last]
             cell, coarse = tuple(keys.T), tuple((keys // self.factor).T)
+            was = self._passable(coarse)
             old = self.cells[cell]
             for counts, state in ((self.free, frontier.FREE), (self.occupied, frontier.OCCUPIED)):
                 np.add.at(counts, coarse, (states == state).astype(np.int32) - (old == state))
             self.cells[cell] = states
+            if np.array_equal(was, self._passable(coarse)):
+                return
         self.revision += 1
 
     def distances(self, origin, points):
@@ -78,6 +84,10 @@ class FreeSpace:
         far = d[reached].max() if reached.any() else 0.0
         return np.where(reached, d, line + far)
 
+    def _passable(self, coarse):
+        """Whether coarse cells (index arrays) may be passed: a free cell in them, no occupied one."""
+        return (self.free[coarse] > 0) & (self.occupied[coarse] == 0)
+
     def _blocks(self, cells):
         s = np.array(cells.shape) // self.factor
         f = self.factor
@@ -90,7 +100,7 @@ class FreeSpace:
         """Path lengths from the coarse cell start to every coarse cell (inf: not reached), the
         impassable ones by their best passable neighbour; None if start has none."""
         s = np.array(self.free.shape)
-        passable = (self.free > 0) & (self.occupied == 0)
+        passable = self._passable(np.s_[:])
         index = np.full(tuple(s), -1, dtype=np.int64)
         index[passable] = np.arange(int(passable.sum()))
         rows, cols, weights = [], [], []

@@ -21,14 +21,18 @@ def stage_stats(values):
 
 def tenths(per_stage):
     """Median time per update (the sum of the stages) over the first and the last tenth of the
-    updates, ms: whether an update costs more as the map grows. None if the stages were not
-    recorded once per update (lists of different lengths) or there are fewer than ten updates."""
+    updates, ms: whether an update costs more as the map grows; and each stage's median over
+    them, which says where. None if the stages were not recorded once per update (lists of
+    different lengths) or there are fewer than ten updates."""
     lengths = {len(v) for v in per_stage.values()}
     if len(lengths) != 1 or lengths.pop() < 10:
         return None
-    total = np.sum([np.asarray(v, dtype=float) for v in per_stage.values()], axis=0)
+    stages = {name: np.asarray(v, dtype=float) for name, v in per_stage.items()}
+    total = np.sum(list(stages.values()), axis=0)
     n = len(total) // 10
-    return {"first_tenth_ms": float(np.median(total[:n])), "last_tenth_ms": float(np.median(total[-n:]))}
+    return {"first_tenth_ms": float(np.median(total[:n])), "last_tenth_ms": float(np.median(total[-n:])),
+            "first_tenth_by_stage_ms": {name: float(np.median(v[:n])) for name, v in stages.items()},
+            "last_tenth_by_stage_ms": {name: float(np.median(v[-n:])) for name, v in stages.items()}}
 
 
 def write(output_dir, run):
