@@ -288,10 +288,21 @@ class Hardening(unittest.TestCase):
                 self.cond.wait(timeout=1.0)
             self.assertIsNotNone(last("mav_b"), "no mav_b cloud mapped")
             b0 = last("mav_b")
-        for i in range(40):
+        # mav_b's next cloud goes once its last one has been inserted, the flood going on meanwhile:
+        # then only mav_a's clouds can be waiting behind it, and none may push it out. (A cloud
+        # of mav_b every few of mav_a's failed CI when insertion lagged: two of mav_b's waited at
+        # once, and its own newer one overtook the older, as it should.)
+        sent_b, sent_a = 0, 0
+        while sent_a < 400:
             send(big, "mav_a")
-            if i % 8 == 0:
+            sent_a += 1
+            with self.cond:
+                inserted_b = last("mav_b").frame_clouds_inserted - b0.frame_clouds_inserted
+            if inserted_b == sent_b == 5:
+                break
+            if inserted_b == sent_b:
                 send(small, "mav_b")
+                sent_b += 1
         for f in frames[2:]:
             send(small, f)
         with self.cond:  # until the queue has drained: no update for 3 s
