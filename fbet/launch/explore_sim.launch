@@ -27,7 +27,9 @@
   <arg name="yaw_rate_radps" default="0.75" doc="rad/s"/>
   <arg name="radius_m" default="0.2" doc="MAV radius, m"/>
   <arg name="plan_resolution_m" default="0.1" doc="cell of the MAV's planning grid, m (coarser plans faster in a large world)"/>
+  <arg name="view_max_m" default="2.0" doc="farthest horizontal distance of the MAV's view of a goal, m"/>
   <arg name="obstacle_sightings" default="1" doc="a cell the map showed occupied this often stays an obstacle for the MAV's planner once cleared (2: once may be depth noise)"/>
+  <arg name="forget_detached_obstacles" default="false" doc="such a cell is passable again once no occupied cell joins it (true: the specks of depth noise)"/>
   <arg name="sphere_radius_m" default="$(eval max_range_m if strategy == 'paper' else 1.5)" doc="R of Eq. (1), m (paper: the sensor range, max_range_m)"/>
   <arg name="min_cluster_size" default="5" doc="smaller frontier clusters are ignored, cells"/>
   <arg name="goal_retries" default="1" doc="how often a region of a goal given up is tried again once nothing else is left"/>
@@ -100,6 +102,8 @@
     <param name="radius_m" value="$(arg radius_m)"/>
     <param name="plan_resolution_m" value="$(arg plan_resolution_m)"/>
     <param name="obstacle_sightings" value="$(arg obstacle_sightings)"/>
+    <param name="forget_detached_obstacles" value="$(arg forget_detached_obstacles)"/>
+    <param name="view_max_m" value="$(arg view_max_m)"/>
     <param name="lockstep" value="$(eval not realtime)"/>
     <param name="output_dir" value="$(arg output_dir)"/>
     <param name="robots" value="$(arg robots)"/>

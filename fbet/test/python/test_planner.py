@@ -7,9 +7,9 @@ from fbet.sim import planner
 RES = 0.1
 
 
-def room(obstacle_sightings=1):
+def room(obstacle_sightings=1, forget_detached=False):
     """A 2 m x 1 m x 1 m box, all known free, and the centres of its cells."""
-    m = planner.LocalMap([0.0, 0.0, 0.0, 2.0, 1.0, 1.0], RES, obstacle_sightings)
+    m = planner.LocalMap([0.0, 0.0, 0.0, 2.0, 1.0, 1.0], RES, obstacle_sightings, forget_detached)
     g = np.arange(RES / 2, 2.0, RES)
     centers = np.stack(np.meshgrid(g, g[g < 1.0], g[g < 1.0], indexing="ij"), axis=-1).reshape(-1, 3)
     m.apply(centers, np.full(len(centers), frontier.FREE, np.uint8), True)
@@ -59,12 +59,58 @@ def test_with_two_obstacle_sightings_a_slab_seen_occupied_once_is_passable_again
     assert plan(m) is None
 
 
+def seen_twice_then_cleared(m, cells):
+    occupied, free = np.full(len(cells), frontier.OCCUPIED, np.uint8), np.full(len(cells), frontier.FREE, np.uint8)
+    for states in (occupied, free, occupied, free):
+        m.apply(cells, states, False)
+
+
+def specks(centers):
+    """Cells of the plane x = 1.05, every third one across: each alone, none touching another."""
+    plane = centers[np.abs(centers[:, 0] - 1.05) < 1e-6]
+    k = np.round(plane / RES - 0.5).astype(int)
+    return plane[(k[:, 1] % 3 == 1) & (k[:, 2] % 3 == 1)]
+
+
+@pytest.mark.parametrize("forget", [False, True])
+def test_with_forget_detached_specks_no_occupied_cell_joins_are_passable_again(forget):
+    m, centers = room(obstacle_sightings=2, forget_detached=forget)
+    seen_twice_then_cleared(m, specks(centers))
+    assert (plan(m) is not None) == forget
+
+
+def test_with_forget_detached_a_cleared_slab_joined_to_an_occupied_cell_stays_an_obstacle():
+    m, centers = room(obstacle_sightings=2, forget_detached=True)
+    slab = centers[np.abs(centers[:, 0] - 1.05) < 1e-6]
+    seen_twice_then_cleared(m, slab)
+    top = slab[np.abs(slab[:, 2] - 0.95) < 1e-6]
+    m.apply(top, np.full(len(top), frontier.OCCUPIED, np.uint8), False)
+    assert plan(m) is None
+    # Its last occupied row cleared too, nothing joins it to an obstacle the map still shows.
+    m.apply(top, np.full(len(top), frontier.FREE, np.uint8), False)
+    assert plan(m) is not None
+
+
+def test_forget_detached_obstacles_must_be_a_bool():
+    from fbet.sim.sim_mav import load_params
+    assert load_params(lambda n, default: default)["forget_detached_obstacles"] is False
+    with pytest.raises(ValueError, match="forget_detached_obstacles"):
+        load_params(lambda n, default: 1 if n == "~forget_detached_obstacles" else default)
+
+
 def test_obstacle_sightings_must_be_an_integer_from_1():
     from fbet.sim.sim_mav import load_params
     assert load_params(lambda n, default: default)["obstacle_sightings"] == 1
     for value in (0, -1, 1.5, "2", True, 256):
         with pytest.raises(ValueError, match="obstacle_sightings"):
             load_params(lambda n, default: value if n == "~obstacle_sightings" else default)
+
+
+def test_view_max_m_must_not_be_below_view_min_m():
+    from fbet.sim.sim_mav import load_params
+    assert load_params(lambda n, default: 0.8 if n == "~view_max_m" else default)["view_max_m"] == 0.8
+    with pytest.raises(ValueError, match="view_max_m"):
+        load_params(lambda n, default: 0.5 if n == "~view_max_m" else default)
 
 
 def hall():

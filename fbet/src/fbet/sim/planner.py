@@ -9,6 +9,9 @@ from scipy.sparse.csgraph import dijkstra
 from fbet.core import frontier, grid
 
 
+DETACHED_MARGIN = 5  # cells around a window searched for what a remembered obstacle is joined to
+
+
 class LocalMap:
     """A dense copy of the map's cell states over a box, kept from fbet_server's change sets, plus
     the space the MAV's body has swept (free by construction, though no camera saw it: the
@@ -16,11 +19,15 @@ class LocalMap:
     one that did `obstacle_sightings` times stays an obstacle once the map clears it (rays that
     graze a thin desk top clear the cell it lies in, seen from elsewhere), one that did fewer
     times is passable again (with depth noise, a speck in free space becomes occupied once and
-    the next rays through it clear it)."""
+    the next rays through it clear it). With forget_detached, a remembered obstacle is passable
+    again once no cell the map shows occupied connects to it (26-connected, through remembered
+    ones): the specks that depth noise leaves in a doorway are forgotten, while a cleared stretch
+    of a desk top or of a wall, joined to the rest of it, stays."""
 
-    def __init__(self, bounds, resolution, obstacle_sightings=1):
+    def __init__(self, bounds, resolution, obstacle_sightings=1, forget_detached=False):
         self.resolution = resolution
         self.obstacle_sightings = obstacle_sightings
+        self.forget_detached = forget_detached
         self.bounds = np.asarray(bounds, dtype=float)
         lo = grid.keys_of(np.asarray(bounds[:3], dtype=float), resolution)[0] - 1
         hi = grid.keys_of(np.asarray(bounds[3:], dtype=float), resolution)[0] + 1
@@ -82,9 +89,30 @@ class LocalMap:
 
     def passable(self, window):
         """Which cells of window (a tuple of slices) the MAV may pass: swept, or known free and
-        not become occupied obstacle_sightings times."""
-        return ((self.states[window] == frontier.FREE) & (self.occupied_sightings[window] < self.obstacle_sightings)) | \
-            self.swept[window]
+        not remembered as an obstacle (become occupied obstacle_sightings times, and, with
+        forget_detached, joined to an occupied cell)."""
+        free = self.states[window] == frontier.FREE
+        remembered = free & (self.occupied_sightings[window] >= self.obstacle_sightings)
+        if self.forget_detached and remembered.any():
+            remembered &= self._attached(window)
+        return (free & ~remembered) | self.swept[window]
+
+    def _attached(self, window):
+        """Which cells of window belong to a 26-connected group of occupied and remembered cells
+        that holds an occupied cell, looked for over the window and DETACHED_MARGIN cells around
+        it; a group that reaches the edge of that box counts as attached (it may be, beyond)."""
+        box = tuple(slice(max(w.start - DETACHED_MARGIN, 0), min(w.stop + DETACHED_MARGIN, n))
+                    for w, n in zip(window, self.shape))
+        occupied = self.states[box] == frontier.OCCUPIED
+        remembered = (self.states[box] == frontier.FREE) & (self.occupied_sightings[box] >= self.obstacle_sightings)
+        labels, n = ndimage.label(occupied | remembered, structure=np.ones((3, 3, 3), dtype=bool))
+        attached = np.zeros(n + 1, dtype=bool)
+        attached[labels[occupied]] = True
+        for axis in range(3):
+            attached[np.take(labels, [0, labels.shape[axis] - 1], axis=axis)] = True
+        attached[0] = False
+        inner = tuple(slice(w.start - b.start, w.stop - b.start) for w, b in zip(window, box))
+        return attached[labels[inner]]
 
     def center(self, idx):
         return grid.centers_of(np.asarray(idx) + self.lo, self.resolution)

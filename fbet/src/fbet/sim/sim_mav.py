@@ -41,7 +41,7 @@ def load_params(get=rospy.get_param):
         ("max_speed_mps", 0.5), ("yaw_rate_radps", 0.75), ("radius_m", 0.2), ("clearance_margin_m", 0.1), ("time_limit_s", 300.0),
         ("goal_tolerance_m", 1.0), ("replan_distance_m", 0.5), ("no_goal_timeout_s", 10.0),
         ("blacklist_radius_m", 0.5), ("view_dwell_s", 1.0), ("view_min_m", 0.8), ("view_max_m", 2.0),
-        ("plan_resolution_m", 0.1), ("obstacle_sightings", 1), ("output_dir", "fbet_output"), ("robots", 1), ("claim_radius_m", 1.5),
+        ("plan_resolution_m", 0.1), ("obstacle_sightings", 1), ("forget_detached_obstacles", False), ("output_dir", "fbet_output"), ("robots", 1), ("claim_radius_m", 1.5),
         ("strategy", "fbet"), ("interface", "action"), ("move_base_action", "move_base"),
         ("map_frame", "map"), ("base_frame", "base_link"),
         ("optical_frame", "camera_depth_optical_frame"), ("server", "fbet_server"), ("frontier", "fbet_frontier"))}
@@ -51,6 +51,8 @@ def load_params(get=rospy.get_param):
         raise ValueError("~robots must be an integer from 1 to %d, not %r" % (MAX_ROBOTS, p["robots"]))
     if not (type(p["obstacle_sightings"]) is int and 1 <= p["obstacle_sightings"] <= 255):
         raise ValueError("~obstacle_sightings must be an integer from 1 to 255, not %r" % p["obstacle_sightings"])
+    if type(p["forget_detached_obstacles"]) is not bool:
+        raise ValueError("~forget_detached_obstacles must be true or false, not %r" % p["forget_detached_obstacles"])
     p["clearance_margin_m"] = float(p["clearance_margin_m"])
     if p["clearance_margin_m"] < 0.0:
         raise ValueError("~clearance_margin_m must be >= 0")
@@ -60,6 +62,9 @@ def load_params(get=rospy.get_param):
         p[name] = float(p[name])
         if not p[name] > 0.0:
             raise ValueError("~%s must be > 0" % name)
+    if p["view_max_m"] < p["view_min_m"]:
+        raise ValueError("~view_max_m (%g) must be >= ~view_min_m (%g): no view lies between them"
+                         % (p["view_max_m"], p["view_min_m"]))
     return p
 
 
@@ -424,7 +429,8 @@ class SimMav:
                 time.sleep(0.1)
                 continue
             if self.local is None:
-                self.local = planner.LocalMap(world.bounds, answer.resolution, p["obstacle_sightings"])
+                self.local = planner.LocalMap(world.bounds, answer.resolution, p["obstacle_sightings"],
+                                              p["forget_detached_obstacles"])
                 idx, inside = self.local.index(world.free_cell_centers(answer.resolution))
                 self.local.track(idx[inside])
                 for m in self.team:
