@@ -29,7 +29,7 @@
   <arg name="plan_resolution_m" default="0.1" doc="cell of the MAV's planning grid, m (coarser plans faster in a large world)"/>
   <arg name="view_max_m" default="2.0" doc="farthest horizontal distance of the MAV's view of a goal, m"/>
   <arg name="obstacle_sightings" default="1" doc="a cell the map showed occupied this often stays an obstacle for the MAV's planner once cleared (2: once may be depth noise)"/>
-  <arg name="forget_detached_obstacles" default="false" doc="such a cell is passable again once no occupied cell joins it (true: the specks of depth noise)"/>
+  <arg name="forget_detached_obstacles" default="false" doc="such a cell is passable again once no occupied cell is next to it (true: the specks of depth noise)"/>
   <arg name="sphere_radius_m" default="$(eval max_range_m if strategy == 'paper' else 1.5)" doc="R of Eq. (1), m (paper: the sensor range, max_range_m)"/>
   <arg name="min_cluster_size" default="5" doc="smaller frontier clusters are ignored, cells"/>
   <arg name="goal_retries" default="1" doc="how often a region of a goal given up is tried again once nothing else is left"/>

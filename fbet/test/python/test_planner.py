@@ -79,16 +79,22 @@ def test_with_forget_detached_specks_no_occupied_cell_joins_are_passable_again(f
     assert (plan(m) is not None) == forget
 
 
-def test_with_forget_detached_a_cleared_slab_joined_to_an_occupied_cell_stays_an_obstacle():
+def test_with_forget_detached_only_remembered_cells_next_to_an_occupied_one_stay_obstacles():
     m, centers = room(obstacle_sightings=2, forget_detached=True)
     slab = centers[np.abs(centers[:, 0] - 1.05) < 1e-6]
     seen_twice_then_cleared(m, slab)
     top = slab[np.abs(slab[:, 2] - 0.95) < 1e-6]
     m.apply(top, np.full(len(top), frontier.OCCUPIED, np.uint8), False)
-    assert plan(m) is None
-    # Its last occupied row cleared too, nothing joins it to an obstacle the map still shows.
-    m.apply(top, np.full(len(top), frontier.FREE, np.uint8), False)
+    passable = m.passable(tuple(slice(0, n) for n in m.shape))
+    idx = m.index(slab)[0]
+    slab_passable = passable[idx[:, 0], idx[:, 1], idx[:, 2]]
+    # The row under the occupied one stays; the rest of the slab, chained to it through
+    # remembered cells but not touching it (a curtain of depth noise), is passable again.
+    assert not slab_passable[np.abs(slab[:, 2] - 0.85) < 1e-6].any()
+    assert slab_passable[slab[:, 2] < 0.8].all()
     assert plan(m) is not None
+    m.apply(top, np.full(len(top), frontier.FREE, np.uint8), False)
+    assert m.passable(tuple(slice(0, n) for n in m.shape))[idx[:, 0], idx[:, 1], idx[:, 2]][slab[:, 2] < 0.9].all()
 
 
 def test_forget_detached_obstacles_must_be_a_bool():

@@ -9,9 +9,6 @@ from scipy.sparse.csgraph import dijkstra
 from fbet.core import frontier, grid
 
 
-DETACHED_MARGIN = 5  # cells around a window searched for what a remembered obstacle is joined to
-
-
 class LocalMap:
     """A dense copy of the map's cell states over a box, kept from fbet_server's change sets, plus
     the space the MAV's body has swept (free by construction, though no camera saw it: the
@@ -20,9 +17,9 @@ class LocalMap:
     graze a thin desk top clear the cell it lies in, seen from elsewhere), one that did fewer
     times is passable again (with depth noise, a speck in free space becomes occupied once and
     the next rays through it clear it). With forget_detached, a remembered obstacle is passable
-    again once no cell the map shows occupied connects to it (26-connected, through remembered
-    ones): the specks that depth noise leaves in a doorway are forgotten, while a cleared stretch
-    of a desk top or of a wall, joined to the rest of it, stays."""
+    again once none of its 26 neighbours is a cell the map shows occupied: the specks that depth
+    noise scatters in front of a wall seen from afar, chained to it but a cell or more off it, are
+    forgotten, while the cleared rim of a desk top or of a wall stays."""
 
     def __init__(self, bounds, resolution, obstacle_sightings=1, forget_detached=False):
         self.resolution = resolution
@@ -90,7 +87,7 @@ class LocalMap:
     def passable(self, window):
         """Which cells of window (a tuple of slices) the MAV may pass: swept, or known free and
         not remembered as an obstacle (become occupied obstacle_sightings times, and, with
-        forget_detached, joined to an occupied cell)."""
+        forget_detached, next to an occupied cell)."""
         free = self.states[window] == frontier.FREE
         remembered = free & (self.occupied_sightings[window] >= self.obstacle_sightings)
         if self.forget_detached and remembered.any():
@@ -98,21 +95,10 @@ class LocalMap:
         return (free & ~remembered) | self.swept[window]
 
     def _attached(self, window):
-        """Which cells of window belong to a 26-connected group of occupied and remembered cells
-        that holds an occupied cell, looked for over the window and DETACHED_MARGIN cells around
-        it; a group that reaches the edge of that box counts as attached (it may be, beyond)."""
-        box = tuple(slice(max(w.start - DETACHED_MARGIN, 0), min(w.stop + DETACHED_MARGIN, n))
-                    for w, n in zip(window, self.shape))
-        occupied = self.states[box] == frontier.OCCUPIED
-        remembered = (self.states[box] == frontier.FREE) & (self.occupied_sightings[box] >= self.obstacle_sightings)
-        labels, n = ndimage.label(occupied | remembered, structure=np.ones((3, 3, 3), dtype=bool))
-        attached = np.zeros(n + 1, dtype=bool)
-        attached[labels[occupied]] = True
-        for axis in range(3):
-            attached[np.take(labels, [0, labels.shape[axis] - 1], axis=axis)] = True
-        attached[0] = False
-        inner = tuple(slice(w.start - b.start, w.stop - b.start) for w, b in zip(window, box))
-        return attached[labels[inner]]
+        """Which cells of window have an occupied 26-neighbour (outside the map counts as none)."""
+        box = tuple(slice(max(w.start - 1, 0), min(w.stop + 1, n)) for w, n in zip(window, self.shape))
+        touching = ndimage.binary_dilation(self.states[box] == frontier.OCCUPIED, structure=np.ones((3, 3, 3), dtype=bool))
+        return touching[tuple(slice(w.start - b.start, w.stop - b.start) for w, b in zip(window, box))]
 
     def center(self, idx):
         return grid.centers_of(np.asarray(idx) + self.lo, self.resolution)
