@@ -303,6 +303,10 @@ class Hardening(unittest.TestCase):
             if inserted_b == sent_b:
                 send(small, "mav_b")
                 sent_b += 1
+                # A pause before the flood goes on: the subscriber's own queue (5 clouds, roscpp's)
+                # drops uncounted when the flood outruns the receiving thread, as it did once under
+                # CI load; what is tested here is fbet_server's queue, behind it.
+                time.sleep(0.05)
         for f in frames[2:]:
             send(small, f)
         with self.cond:  # until the queue has drained: no update for 3 s
