@@ -298,15 +298,16 @@ class Hardening(unittest.TestCase):
             sent_a += 1
             with self.cond:
                 inserted_b = last("mav_b").frame_clouds_inserted - b0.frame_clouds_inserted
-            if inserted_b == sent_b == 5:
+                overtaken_a = last("mav_a").frame_clouds_skipped if last("mav_a") else 0
+            if inserted_b == sent_b == 5 and overtaken_a > 0:
                 break
-            if inserted_b == sent_b:
+            if inserted_b == sent_b < 5:
                 send(small, "mav_b")
                 sent_b += 1
-                # A pause before the flood goes on: the subscriber's own queue (5 clouds, roscpp's)
-                # drops uncounted when the flood outruns the receiving thread, as it did once under
-                # CI load; what is tested here is fbet_server's queue, behind it.
-                time.sleep(0.05)
+                # A short pause before the flood goes on: the subscriber's own queue (5 clouds,
+                # roscpp's) drops uncounted when the flood outruns the receiving thread, as it did
+                # once under CI load; what is tested here is fbet_server's queue, behind it.
+                time.sleep(0.02)
         for f in frames[2:]:
             send(small, f)
         with self.cond:  # until the queue has drained: no update for 3 s
