@@ -26,6 +26,7 @@
   <arg name="max_speed_mps" default="0.5" doc="m/s"/>
   <arg name="yaw_rate_radps" default="0.75" doc="rad/s"/>
   <arg name="radius_m" default="0.2" doc="MAV radius, m"/>
+  <arg name="vertical_margin_m" default="0.0" doc="MAV planned clearance above and below obstacles, beyond the radius and the clearance margin (for a drifting pose), m"/>
   <arg name="plan_resolution_m" default="0.1" doc="cell of the MAV's planning grid, m (coarser plans faster in a large world)"/>
   <arg name="view_max_m" default="2.0" doc="farthest horizontal distance of the MAV's view of a goal, m"/>
   <arg name="obstacle_sightings" default="1" doc="a cell the map showed occupied this often stays an obstacle for the MAV's planner once cleared (2: once may be depth noise)"/>
@@ -100,6 +101,7 @@
     <param name="max_speed_mps" value="$(arg max_speed_mps)"/>
     <param name="yaw_rate_radps" value="$(arg yaw_rate_radps)"/>
     <param name="radius_m" value="$(arg radius_m)"/>
+    <param name="vertical_margin_m" value="$(arg vertical_margin_m)"/>
     <param name="plan_resolution_m" value="$(arg plan_resolution_m)"/>
     <param name="obstacle_sightings" value="$(arg obstacle_sightings)"/>
     <param name="forget_detached_obstacles" value="$(arg forget_detached_obstacles)"/>

@@ -4,7 +4,8 @@
 move_base action interface (the default) explores as the ~goal topic does, a generated world is
 explored to the end (with the defaults, path lengths among them; with straight-line distances and
 no hold; with the gain seen from the candidate), goals that the camera cannot see blacklist their
-frontier cluster (the small room, by default, on either interface), and on the topic the MAV holds its position when
+frontier cluster (the small room, by default, on either interface), the small room is explored
+with a drifting pose estimate too, and on the topic the MAV holds its position when
 fbet_frontier's goals stop."""
 import json
 import os
@@ -38,7 +39,7 @@ class ExploreSim(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         rospy.init_node("test_explore_sim")
-        cls.dirs = [tempfile.mkdtemp(prefix="fbet_explore_") for _ in range(6)]
+        cls.dirs = [tempfile.mkdtemp(prefix="fbet_explore_") for _ in range(7)]
         cls.runs = [explore(d, "time_limit_s:=150", *args) for d, args in zip(cls.dirs, ([], [], ["interface:=topic"]))]
         cls.generated = worldgen.generate(GENERATED_SEED)
         world_file = os.path.join(cls.dirs[3], "world.yaml")
@@ -47,6 +48,8 @@ class ExploreSim(unittest.TestCase):
         cls.runs.append(explore(cls.dirs[4], "world_file:=" + world_file, "time_limit_s:=300", "path_distance:=false",
                                 "min_goal_hold_s:=0", "cannot_see_cluster_radius_m:=0"))
         cls.runs.append(explore(cls.dirs[5], "world_file:=" + world_file, "time_limit_s:=300", "visible_gain:=true"))
+        cls.runs.append(explore(cls.dirs[6], "time_limit_s:=150", "pose_drift_m:=0.005", "pose_drift_yaw_rad:=0.001",
+                                "pose_noise_m:=0.01", "pose_noise_yaw_rad:=0.005"))
 
     def test_small_room_is_explored_to_95_percent_without_collisions(self):
         report, rows = self.runs[0]
@@ -60,6 +63,19 @@ class ExploreSim(unittest.TestCase):
         # Coverage never decreases: cells once known stay known.
         self.assertTrue(np.all(np.diff(rows[:, 1]) >= -1e-9))
         # The MAV stayed inside the room's bounds.
+        self.assertTrue(np.all((rows[:, 2:5] >= [0, 0, 0]) & (rows[:, 2:5] <= [4.0, 3.0, 2.4])))
+        self.assertEqual(report["vehicles"][0]["pose_drift_max_m"], [0.0, 0.0, 0.0])
+
+    def test_with_a_drifting_pose_the_small_room_is_explored_all_the_same(self):
+        report, rows = self.runs[6]
+        drift = np.asarray(report["vehicles"][0]["pose_drift_max_m"])
+        # The estimate drifted on every axis, by about what 0.005 m per square root of a second
+        # gives over the run (one sigma 0.06 m at 150 s).
+        self.assertTrue(np.all(drift > 0.0) and np.all(drift < 0.3), drift)
+        with open(os.path.join(self.dirs[6], "summary.txt")) as f:
+            self.assertIn("the pose estimate off the truth by up to", f.read())
+        self.assertEqual(report["collisions"], 0)
+        self.assertGreaterEqual(report["final_coverage"], 0.95)
         self.assertTrue(np.all((rows[:, 2:5] >= [0, 0, 0]) & (rows[:, 2:5] <= [4.0, 3.0, 2.4])))
 
     def test_the_same_seed_gives_the_same_run(self):

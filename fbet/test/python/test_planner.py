@@ -112,11 +112,56 @@ def test_obstacle_sightings_must_be_an_integer_from_1():
             load_params(lambda n, default: value if n == "~obstacle_sightings" else default)
 
 
+def test_the_margins_must_be_finite_and_not_negative():
+    from fbet.sim.sim_mav import load_params
+    for name in ("~clearance_margin_m", "~vertical_margin_m"):
+        assert load_params(lambda n, default: 0.3 if n == name else default)[name[1:]] == 0.3
+        for value in (-0.1, float("nan"), float("inf")):
+            with pytest.raises(ValueError, match=name[1:]):
+                load_params(lambda n, default: value if n == name else default)
+
+
 def test_view_max_m_must_not_be_below_view_min_m():
     from fbet.sim.sim_mav import load_params
     assert load_params(lambda n, default: 0.8 if n == "~view_max_m" else default)["view_max_m"] == 0.8
     with pytest.raises(ValueError, match="view_max_m"):
         load_params(lambda n, default: 0.5 if n == "~view_max_m" else default)
+
+
+def shaft(ceiling):
+    """A 1 m x 1 m x 2 m shaft, known free but for a layer of floor (z < 0.1 m) and the layer
+    above 1.9 m, occupied with ceiling, else unknown; outside the shaft the map is unknown."""
+    m = planner.LocalMap([0.0, 0.0, 0.0, 1.0, 1.0, 2.0], RES)
+    g = np.arange(RES / 2, 2.0, RES)
+    centers = np.stack(np.meshgrid(g[g < 1.0], g[g < 1.0], g, indexing="ij"), axis=-1).reshape(-1, 3)
+    states = np.where(centers[:, 2] < 0.1, frontier.OCCUPIED, frontier.FREE)
+    states[centers[:, 2] > 1.9] = frontier.OCCUPIED if ceiling else frontier.UNKNOWN
+    m.apply(centers, states.astype(np.uint8), True)
+    return m
+
+
+def safe_column_and_row(m, radius, margin):
+    """The heights of the safe cells above the shaft's middle, and the safe cells across it at 1 m."""
+    p = planner.Planner(m, radius, vertical_margin_m=margin)
+    safe = p.safe_cells(np.zeros(3, dtype=int), np.array(p.grid_shape()))
+    i, j, k = m.index(np.array([[0.55, 0.55, 1.05]]))[0][0]
+    return m.center(np.argwhere(safe[i, j, :]) * [0, 0, 1] + [i, j, 0])[:, 2], np.flatnonzero(safe[i, :, k])
+
+
+@pytest.mark.parametrize("ceiling", [True, False])
+def test_a_vertical_margin_keeps_the_mav_that_much_further_above_and_below_obstacles_only(ceiling):
+    radius, margin = 0.2, 0.3
+    z0, row0 = safe_column_and_row(shaft(ceiling), radius, 0.0)
+    z, row = safe_column_and_row(shaft(ceiling), radius, margin)
+    for heights, keep in ((z0, radius), (z, radius + margin)):
+        # Within a cell of the clearance from the floor's top...
+        assert keep - 1e-9 <= heights.min() - 0.1 < keep + RES
+    # ...and from the ceiling's underside; from unknown space, the radius whatever the margin.
+    top = radius + margin if ceiling else radius
+    assert top - 1e-9 <= 1.9 - z.max() < top + RES
+    assert radius - 1e-9 <= 1.9 - z0.max() < radius + RES
+    # Sideways, as without the margin.
+    assert np.array_equal(row, row0) and len(row)
 
 
 def hall():

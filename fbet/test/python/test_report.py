@@ -6,9 +6,10 @@ import pytest
 from fbet.sim import report
 
 
-def vehicle(name, path, goals, switches, idle=0.0, sent=0.0):
+def vehicle(name, path, goals, switches, idle=0.0, sent=0.0, drift=(0.0, 0.0, 0.0)):
     return {"name": name, "path_length_m": path, "goals": goals, "goal_switches": switches, "collisions": 0,
-            "vehicle_collisions": 0, "idle_s": idle, "waited_s": 0.0, "sent_bytes_per_s": sent}
+            "vehicle_collisions": 0, "idle_s": idle, "waited_s": 0.0, "sent_bytes_per_s": sent,
+            "pose_drift_max_m": list(drift)}
 
 
 def test_milestones_and_per_update_tenths(tmp_path):
@@ -37,6 +38,7 @@ def test_milestones_and_per_update_tenths(tmp_path):
     assert "first tenth" in text
     assert (r["goals"], r["goal_switches"], r["interface"]) == (4, 2, "action")
     assert "4 goals (2 moves of more than 1 m)" in text
+    assert "pose drift" not in text
     assert (tmp_path / "coverage.png").stat().st_size > 0
     rows = np.loadtxt(tmp_path / "coverage.csv", delimiter=",", skiprows=1)
     assert rows.shape == (100, 6)
@@ -46,7 +48,8 @@ def test_a_team_report_has_each_vehicle_and_its_trajectory_columns(tmp_path):
     times = np.arange(10) * 0.1
     run = {"world": "office", "strategy": "fbet", "interface": "action", "times": times,
            "coverage": np.linspace(0.0, 1.0, 10), "trajectory": np.arange(10 * 2 * 4).reshape(10, 2, 4),
-           "robots": 2, "vehicles": [vehicle("mav0", 2.0, 3, 1, 0.5, 120e3), vehicle("mav1", 1.0, 2, 0, 0.0, 121e3)],
+           "robots": 2, "vehicles": [vehicle("mav0", 2.0, 3, 1, 0.5, 120e3),
+                                     vehicle("mav1", 1.0, 2, 0, 0.0, 121e3, drift=(0.1, 0.02, 0.305))],
            "goals_within_claim_radius": 0.02, "path_length_m": 3.0, "goals": 5, "goal_switches": 1,
            "stop_reason": "exploration complete", "collisions": 0, "wall_s": 2.0, "map_file": None,
            "resolution": 0.1, "camera": "160 x 120 at 10 Hz", "stages": {}, "peak_memory_mib": {}}
@@ -56,4 +59,7 @@ def test_a_team_report_has_each_vehicle_and_its_trajectory_columns(tmp_path):
     rows = np.loadtxt(tmp_path / "coverage.csv", delimiter=",", skiprows=1)
     np.testing.assert_allclose(rows[:, 2:], np.arange(80).reshape(10, 8))
     assert "mav1               path 1.0 m, 2 goals" in text and "sends 121 kB/s" in text and "2.0 %" in text
+    # Only the vehicle whose pose drifted says by how much.
+    assert "mav1               the pose estimate off the truth by up to 0.10 / 0.02 / 0.30 m" in text
+    assert "mav0               the pose estimate" not in text
     assert json.load(open(tmp_path / "report.json"))["vehicles"][0]["idle_s"] == 0.5

@@ -94,6 +94,11 @@ class LocalMap:
             remembered &= self._attached(window)
         return (free & ~remembered) | self.swept[window]
 
+    def obstacles(self, window):
+        """Which cells of window block the MAV for what the map shows in them (occupied, or
+        remembered as an obstacle), not for being unknown."""
+        return ~self.passable(window) & (self.states[window] != frontier.UNKNOWN)
+
     def _attached(self, window):
         """Which cells of window have an occupied 26-neighbour (outside the map counts as none)."""
         box = tuple(slice(max(w.start - 1, 0), min(w.stop + 1, n)) for w, n in zip(window, self.shape))
@@ -121,13 +126,23 @@ class LocalMap:
 class Planner:
     """Shortest paths over the cells of a planning grid (the map's cells pooled by `stride`) that
     are passable (LocalMap.passable), and at least `radius` away from any other
-    cell, and outside the spheres around other vehicles (set_others)."""
+    cell, and radius + vertical_margin_m above and below an obstacle, and outside the spheres
+    around other vehicles (set_others)."""
 
-    def __init__(self, local_map, radius, stride=1, keep_out_m=0.0):
+    def __init__(self, local_map, radius, stride=1, keep_out_m=0.0, vertical_margin_m=0.0):
         self.map = local_map
         self.radius = radius
         self.stride = int(stride)
         self.resolution = local_map.resolution * self.stride
+        # From obstacles, vertical distances count less, by this factor: clear of them by radius
+        # (measured between cell centres, less half a cell), the MAV keeps radius +
+        # vertical_margin_m above and below. The camera sees neither straight up nor straight
+        # down, so the map of the ceiling above the MAV and of the floor under it is as old as the
+        # last look from afar: with a drifting pose estimate the least sure. Unknown space needs
+        # no such margin (the camera's narrow view cone just beyond its minimum range would then
+        # be too low to fly into).
+        half = 0.5 * self.resolution
+        self.scale = np.array([1.0, 1.0, (radius + half) / (radius + vertical_margin_m + half)])
         self.keep_out_m = keep_out_m
         self.set_others(())
 
@@ -152,30 +167,46 @@ class Planner:
     def passable_cells(self, lo, hi):
         """Which planning cells of the window [lo, hi) (planning-grid indices) are passable: all
         the map cells in them are (LocalMap.passable); outside the map is blocked."""
+        return self._pooled(lo, hi, self.map.passable).all(axis=(1, 3, 5))
+
+    def obstacle_cells(self, lo, hi):
+        """Which planning cells of the window [lo, hi) hold an obstacle (LocalMap.obstacles)."""
+        return self._pooled(lo, hi, self.map.obstacles).any(axis=(1, 3, 5))
+
+    def _pooled(self, lo, hi, of_window):
+        """of_window(window) over the map cells of the planning cells [lo, hi), False beyond the
+        map, shaped (nx, stride, ny, stride, nz, stride)."""
         m, s = self.map, self.stride
         lo, hi = np.asarray(lo), np.asarray(hi)
         fine = np.zeros(tuple((hi - lo) * s), dtype=bool)
         a, b = np.maximum(lo * s, 0), np.minimum(hi * s, m.shape)
         window = tuple(slice(i, j) for i, j in zip(a, b))
-        fine[tuple(slice(i, j) for i, j in zip(a - lo * s, b - lo * s))] = m.passable(window)
+        fine[tuple(slice(i, j) for i, j in zip(a - lo * s, b - lo * s))] = of_window(window)
         shape = tuple(int(n) for n in hi - lo)
-        return fine.reshape(shape[0], s, shape[1], s, shape[2], s).all(axis=(1, 3, 5))
+        return fine.reshape(shape[0], s, shape[1], s, shape[2], s)
 
     def distance_to_blocked(self, points, near):
-        """Distance (m) from each of points (N x 3) to the nearest blocked planning cell's box,
-        counting the blocked cells within the radius of any of them; points lie within a few cells
-        of the cell `near` (planning-grid index). Capped at the radius."""
+        """Distance (m) from each of points (N x 3) to the nearest blocked planning cell's box
+        (to an obstacle's, its vertical part scaled as in clearance()), counting the blocked cells
+        within the radius of any of them; points lie within a few cells of the cell `near`
+        (planning-grid index). Capped at the radius."""
         origin = self.map.center(np.zeros(3)) - 0.5 * self.map.resolution
         points = np.asarray(points, dtype=float).reshape(-1, 3)
         cells = (points - origin) / self.resolution
-        reach = int(np.ceil(np.abs(cells - np.asarray(near) - 0.5).max() + self.radius / self.resolution)) + 1
-        lo = np.asarray(near) - reach
-        blocked = lo + np.argwhere(~self.passable_cells(lo, lo + 2 * reach + 1))
-        if not len(blocked):
-            return np.full(len(points), self.radius)
-        # Per axis, how far each point lies outside each blocked cell's box (in cells).
-        gap = np.maximum(np.abs(cells[:, None, :] - (blocked[None, :, :] + 0.5)) - 0.5, 0.0)
-        return np.minimum(np.sqrt((gap ** 2).sum(axis=2)).min(axis=1) * self.resolution, self.radius)
+        reach = int(np.ceil(np.abs(cells - np.asarray(near) - 0.5).max() +
+                            self.radius / self.resolution / self.scale[2])) + 1
+        lo, hi = np.asarray(near) - reach, np.asarray(near) + reach + 1
+        layers = [(~self.passable_cells(lo, hi), 1.0)]
+        if self.scale[2] < 1.0:
+            layers.append((self.obstacle_cells(lo, hi), self.scale))
+        distance = np.full(len(points), self.radius)
+        for blocked, scale in layers:
+            blocked = lo + np.argwhere(blocked)
+            if len(blocked):
+                # Per axis, how far each point lies outside each blocked cell's box (in cells).
+                gap = np.maximum(np.abs(cells[:, None, :] - (blocked[None, :, :] + 0.5)) - 0.5, 0.0) * scale
+                distance = np.minimum(distance, np.sqrt((gap ** 2).sum(axis=2)).min(axis=1) * self.resolution)
+        return distance
 
     def map_clearance_at(self, points):
         """The clearance (m, as clearance(), but for the map alone, without the other vehicles)
@@ -188,16 +219,23 @@ class Planner:
     def clearance(self, lo, hi, others=True):
         """Per planning cell of the window [lo, hi) (planning-grid indices), its distance to the
         nearest blocked cell (m; 0 where it is blocked, -inf inside another vehicle's keep-out if
-        others). The clearance also counts the blocked cells around the window; outside the map
-        is blocked."""
-        pad = int(np.ceil(self.radius / self.resolution)) + 1
-        coarse = self.passable_cells(np.asarray(lo) - pad, np.asarray(hi) + pad)
-        # Blocked rim: the distance transform needs a blocked cell, and the rim is farther than
-        # the radius from the window.
-        coarse[[0, -1], :, :] = coarse[:, [0, -1], :] = coarse[:, :, [0, -1]] = False
-        clearance = ndimage.distance_transform_edt(coarse) * self.resolution
+        others), vertical distances to an obstacle counting less by the vertical margin's factor.
+        The clearance also counts the blocked cells around the window; outside the map is
+        blocked."""
+        pad = np.ceil(self.radius / self.resolution / self.scale).astype(int) + 1
+        lo_pad, hi_pad = np.asarray(lo) - pad, np.asarray(hi) + pad
+        layers = [(self.passable_cells(lo_pad, hi_pad), None)]
+        if self.scale[2] < 1.0:
+            layers.append((~self.obstacle_cells(lo_pad, hi_pad), self.scale))
+        clearance = np.inf
+        for clear, sampling in layers:
+            # Blocked rim: the distance transform needs a blocked cell, and the rim is farther
+            # than the radius from the window.
+            clear[[0, -1], :, :] = clear[:, [0, -1], :] = clear[:, :, [0, -1]] = False
+            clearance = np.minimum(clearance, ndimage.distance_transform_edt(clear, sampling=sampling))
         # The distance is to the nearest blocked cell's centre; the wall is half a cell nearer.
-        clearance = np.maximum(clearance - 0.5 * self.resolution, 0.0)[pad:-pad, pad:-pad, pad:-pad]
+        clearance = np.maximum(clearance * self.resolution - 0.5 * self.resolution, 0.0)
+        clearance = clearance[tuple(slice(k, -k) for k in pad)]
         origin, lo = self.map.center(np.zeros(3)) - 0.5 * self.map.resolution, np.asarray(lo)
         for q, r in zip(self.others if others else (), self.others_keep_out):
             a = np.maximum(np.floor((q - r - origin) / self.resolution).astype(int) - lo, 0)

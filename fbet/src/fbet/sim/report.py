@@ -43,7 +43,8 @@ def write(output_dir, run):
     collisions, stages {node: {stage: [ms]}}, peak_memory_mib {node: MiB}, map_file, wall_s; the team's
     (totals above): robots, vehicles (per vehicle: name, path_length_m, goals, goal_switches,
     collisions, vehicle_collisions, idle_s, waited_s, late_pose_frames (frames that fbet_frontier decided
-    from a pose older than the frame), sent_bytes_per_s) and goals_within_claim_radius
+    from a pose older than the frame), sent_bytes_per_s, pose_drift_max_m: the largest offset of the
+    pose estimate from the truth over the run, x, y, z) and goals_within_claim_radius
     (the fraction of the steps with two goals or more in which two were that close)."""
     os.makedirs(output_dir, exist_ok=True)
     times, coverage = np.asarray(run["times"]), np.asarray(run["coverage"])
@@ -80,6 +81,10 @@ def write(output_dir, run):
                      "idle %.1f s (%.1f s waiting for others), sends %.0f kB/s" % (
                          v["name"], v["path_length_m"], v["goals"], v["goal_switches"], v["collisions"],
                          v["vehicle_collisions"], v["idle_s"], v["waited_s"], v["sent_bytes_per_s"] / 1e3))
+    for v in run["vehicles"]:
+        if any(v["pose_drift_max_m"]):
+            lines.append("  %-18s the pose estimate off the truth by up to %.2f / %.2f / %.2f m (x / y / z)" % (
+                ("pose drift" if robots == 1 else v["name"],) + tuple(v["pose_drift_max_m"])))
     if robots > 1:
         lines.append("  claims             two goals within the claim radius in %.1f %% of the steps with two or more" % (
             100 * run["goals_within_claim_radius"]))

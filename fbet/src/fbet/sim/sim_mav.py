@@ -38,7 +38,7 @@ def load_params(get=rospy.get_param):
         ("world", "office"), ("width", 160), ("height", 120), ("hfov_deg", 58.0), ("vfov_deg", 45.0),
         ("min_range_m", 0.5), ("max_range_m", 4.0), ("noise_stddev_m", 0.0), ("seed", 0), ("rate_hz", 10.0),
         ("pose_drift_m", 0.0), ("pose_drift_yaw_rad", 0.0), ("pose_noise_m", 0.0), ("pose_noise_yaw_rad", 0.0),
-        ("max_speed_mps", 0.5), ("yaw_rate_radps", 0.75), ("radius_m", 0.2), ("clearance_margin_m", 0.1), ("time_limit_s", 300.0),
+        ("max_speed_mps", 0.5), ("yaw_rate_radps", 0.75), ("radius_m", 0.2), ("clearance_margin_m", 0.1), ("vertical_margin_m", 0.0), ("time_limit_s", 300.0),
         ("goal_tolerance_m", 1.0), ("replan_distance_m", 0.5), ("no_goal_timeout_s", 10.0),
         ("blacklist_radius_m", 0.5), ("view_dwell_s", 1.0), ("view_min_m", 0.8), ("view_max_m", 2.0),
         ("plan_resolution_m", 0.1), ("obstacle_sightings", 1), ("forget_detached_obstacles", False), ("output_dir", "fbet_output"), ("robots", 1), ("claim_radius_m", 1.5),
@@ -53,9 +53,10 @@ def load_params(get=rospy.get_param):
         raise ValueError("~obstacle_sightings must be an integer from 1 to 255, not %r" % p["obstacle_sightings"])
     if type(p["forget_detached_obstacles"]) is not bool:
         raise ValueError("~forget_detached_obstacles must be true or false, not %r" % p["forget_detached_obstacles"])
-    p["clearance_margin_m"] = float(p["clearance_margin_m"])
-    if p["clearance_margin_m"] < 0.0:
-        raise ValueError("~clearance_margin_m must be >= 0")
+    for name in ("clearance_margin_m", "vertical_margin_m"):
+        p[name] = float(p[name])
+        if not (math.isfinite(p[name]) and p[name] >= 0.0):
+            raise ValueError("~%s must be finite and >= 0, not %r" % (name, p[name]))
     for name in ("rate_hz", "max_speed_mps", "yaw_rate_radps", "radius_m", "time_limit_s", "goal_tolerance_m",
                  "replan_distance_m", "no_goal_timeout_s", "blacklist_radius_m", "view_dwell_s", "view_min_m",
                  "view_max_m", "plan_resolution_m", "claim_radius_m"):
@@ -198,6 +199,7 @@ class Member:
         self.path_length, self.collisions, self.goals, self.switches, self.last_goal = 0.0, 0, 0, 0, None
         self.vehicle_collisions, self.idle_steps, self.waited_steps, self.bytes_sent = 0, 0, 0, 0
         self.late_pose_frames = 0
+        self.pose_drift_max = np.zeros(3)  # the largest offset of the pose estimate from the truth, per axis (m)
         self.target_now = None
 
     def on_stats(self, msg):
@@ -347,6 +349,7 @@ class Member:
                 "goal_switches": self.switches, "collisions": self.collisions,
                 "vehicle_collisions": self.vehicle_collisions, "idle_s": self.idle_steps * dt,
                 "waited_s": self.waited_steps * dt, "late_pose_frames": self.late_pose_frames,
+                "pose_drift_max_m": self.pose_drift_max.tolist(),
                 "sent_bytes_per_s": self.bytes_sent / sim_time_s if sim_time_s > 0 else 0.0}
 
 
@@ -438,7 +441,8 @@ class SimMav:
                     margin = p["radius_m"] + p["clearance_margin_m"]
                     m.vehicle.planner = planner.Planner(self.local, margin,
                                                         max(1, int(round(p["plan_resolution_m"] / answer.resolution))),
-                                                        keep_out_m=2.0 * margin)
+                                                        keep_out_m=2.0 * margin,
+                                                        vertical_margin_m=p["vertical_margin_m"])
             if answer is not None:
                 self.local.apply(answer.points.reshape(-1, 3), np.frombuffer(answer.states, np.uint8), answer.full,
                                  answer.sizes)
@@ -475,6 +479,7 @@ class SimMav:
                 others = [o for o in self.team if o is not m]
                 m.step(t, dt, [o.vehicle.pose[:3] for o in others], [o.vehicle.true_pose()[:3] for o in others])
                 m.vehicle.pose_error.step(dt)
+                m.pose_drift_max = np.maximum(m.pose_drift_max, np.abs(m.vehicle.pose_error.offset[:3]))
                 if self.out.lockstep:
                     m.wait_for_results(self.out.lockstep_timeout_s)
             if rate is not None:
