@@ -20,6 +20,7 @@
   <arg name="seed" default="0" doc="seed of the depth noise"/>
   <arg name="noise_stddev_m" default="0.0" doc="depth noise at 1 m, m"/>
   <arg name="pose_drift_m" default="0.0" doc="drift of the pose estimate the map is built from (random walk), m per sqrt(s)"/>
+  <arg name="pose_drift_z_m" default="$(arg pose_drift_m)" doc="its drift in z (0: an altitude reference), m per sqrt(s)"/>
   <arg name="pose_drift_yaw_rad" default="0.0" doc="its yaw drift, rad per sqrt(s)"/>
   <arg name="pose_noise_m" default="0.0" doc="jitter of the published pose, m"/>
   <arg name="pose_noise_yaw_rad" default="0.0" doc="jitter of the published yaw, rad"/>
@@ -95,6 +96,7 @@
     <param name="seed" value="$(arg seed)"/>
     <param name="noise_stddev_m" value="$(arg noise_stddev_m)"/>
     <param name="pose_drift_m" value="$(arg pose_drift_m)"/>
+    <param name="pose_drift_z_m" value="$(arg pose_drift_z_m)"/>
     <param name="pose_drift_yaw_rad" value="$(arg pose_drift_yaw_rad)"/>
     <param name="pose_noise_m" value="$(arg pose_noise_m)"/>
     <param name="pose_noise_yaw_rad" value="$(arg pose_noise_yaw_rad)"/>

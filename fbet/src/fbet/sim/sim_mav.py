@@ -37,7 +37,7 @@ def load_params(get=rospy.get_param):
     p = {name: get("~" + name, default) for name, default in (
         ("world", "office"), ("width", 160), ("height", 120), ("hfov_deg", 58.0), ("vfov_deg", 45.0),
         ("min_range_m", 0.5), ("max_range_m", 4.0), ("noise_stddev_m", 0.0), ("seed", 0), ("rate_hz", 10.0),
-        ("pose_drift_m", 0.0), ("pose_drift_yaw_rad", 0.0), ("pose_noise_m", 0.0), ("pose_noise_yaw_rad", 0.0),
+        ("pose_drift_m", 0.0), ("pose_drift_z_m", None), ("pose_drift_yaw_rad", 0.0), ("pose_noise_m", 0.0), ("pose_noise_yaw_rad", 0.0),
         ("max_speed_mps", 0.5), ("yaw_rate_radps", 0.75), ("radius_m", 0.2), ("clearance_margin_m", 0.1), ("vertical_margin_m", 0.0), ("time_limit_s", 300.0),
         ("goal_tolerance_m", 1.0), ("replan_distance_m", 0.5), ("no_goal_timeout_s", 10.0),
         ("blacklist_radius_m", 0.5), ("view_dwell_s", 1.0), ("view_min_m", 0.8), ("view_max_m", 2.0),
@@ -45,6 +45,8 @@ def load_params(get=rospy.get_param):
         ("strategy", "fbet"), ("interface", "action"), ("move_base_action", "move_base"),
         ("map_frame", "map"), ("base_frame", "base_link"),
         ("optical_frame", "camera_depth_optical_frame"), ("server", "fbet_server"), ("frontier", "fbet_frontier"))}
+    if p["pose_drift_z_m"] is None:
+        p["pose_drift_z_m"] = p["pose_drift_m"]
     if p["interface"] not in ("action", "topic"):
         raise ValueError("~interface must be action or topic, not %r" % p["interface"])
     if not (type(p["robots"]) is int and 1 <= p["robots"] <= MAX_ROBOTS):
@@ -194,7 +196,8 @@ class Member:
         self.stages_frontier = {k: [] for k in ("fetch", "frontier", "clustering", "evaluation", "publish")}
         # The map is built from the vehicle's pose estimate; the camera sees from the truth.
         self.vehicle = Vehicle(world, p, PoseError(p["pose_drift_m"], p["pose_drift_yaw_rad"], p["pose_noise_m"],
-                                                   p["pose_noise_yaw_rad"], p["seed"] + k), world.starts[k])
+                                                   p["pose_noise_yaw_rad"], p["seed"] + k, p["pose_drift_z_m"]),
+                               world.starts[k])
         self.path_pub = rospy.Publisher("~%spath" % (name + "_" if name else ""), Marker, queue_size=1, latch=True)
         self.path_length, self.collisions, self.goals, self.switches, self.last_goal = 0.0, 0, 0, 0, None
         self.vehicle_collisions, self.idle_steps, self.waited_steps, self.bytes_sent = 0, 0, 0, 0
