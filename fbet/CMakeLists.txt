@@ -51,7 +51,7 @@ target_link_libraries(fbet_grid_to_bt ${OCTOMAP_LIBRARIES})
 catkin_install_python(PROGRAMS
   scripts/sim_camera scripts/tum_player scripts/mapping_demo scripts/map_benchmark scripts/fbet_frontier
   scripts/frontier_benchmark scripts/realtime_benchmark scripts/rebuild_benchmark scripts/sim_mav scripts/generate_world
-  scripts/family_benchmark scripts/team_benchmark
+  scripts/family_benchmark scripts/team_benchmark scripts/planner_benchmark
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 install(TARGETS fbet_map fbet_server_ros fbet_server fbet_server_nodelet fbet_map_benchmark fbet_grid_to_bt

@@ -276,3 +276,38 @@ def test_plan_to_a_point_behind_a_closed_wall_is_none():
     wall = centers[np.abs(centers[:, 0] - 1.05) < 1e-6]
     m.apply(wall, np.full(len(wall), frontier.OCCUPIED, np.uint8), False)
     assert planner.Planner(m, 0.1).plan_to([0.5, 0.3, 0.5], [1.6, 0.3, 0.5], 0.3) is None
+
+
+def shut_in_hall():
+    """hall() with a wall across it at x = 1.05 m: the west end, 1 m long, is shut off."""
+    m = hall()
+    g = np.arange(RES / 2, 1.0, RES)
+    cross = np.stack(np.meshgrid([1.05], g, g, indexing="ij"), axis=-1).reshape(-1, 3)
+    m.apply(cross, np.full(len(cross), frontier.OCCUPIED, np.uint8), False)
+    return m
+
+
+def test_a_mav_shut_in_searches_only_the_first_window_and_finds_no_way_out(monkeypatch):
+    p = planner.Planner(shut_in_hall(), 0.15)
+    windows = []
+    search = p.search
+    monkeypatch.setattr(p, "search", lambda lo, hi, *a: windows.append(hi - lo) or search(lo, hi, *a))
+    # The first window, 1 m around start and goal, does not span the hall; the space the MAV can
+    # reach lies inside it, so no larger window could reach more.
+    assert p.plan([0.5, 0.25, 0.5], [3.0, 0.25, 0.5], 0.0, 0.2, 1.5, 0.05) is None
+    assert len(windows) == 1 and windows[0][0] < p.grid_shape()[0]
+    # Not shut in, the same goal is found through the windows the search grows to.
+    windows.clear()
+    assert planner.Planner(hall(), 0.15).plan([0.5, 0.25, 0.5], [3.0, 0.25, 0.5], 0.0, 0.2, 1.5, 0.05) is not None
+
+
+def test_shut_in_the_fallback_is_the_reachable_cell_nearest_the_goal_as_over_the_whole_map(monkeypatch):
+    p = planner.Planner(shut_in_hall(), 0.15)
+    path = p.plan_to([0.5, 0.5, 0.5], [1.5, 0.5, 0.5], 0.8)
+    assert path is not None
+    # The nearest cell the MAV may reach: its radius (0.15 m) off the wall's face at x = 1.0 m.
+    assert 0.8 < path[-1][0] < 0.9 and np.linalg.norm(path[-1] - [1.5, 0.5, 0.5]) <= 0.8
+    # A first window as large as the map: the search over the whole map.
+    monkeypatch.setattr(p, "_plan", lambda start, goal, targets, margin_m, tolerance: planner.Planner._plan(
+        p, start, goal, targets, 100.0, tolerance))
+    np.testing.assert_array_equal(p.plan_to([0.5, 0.5, 0.5], [1.5, 0.5, 0.5], 0.8), path)

@@ -306,8 +306,8 @@ class Planner:
     def _plan(self, start, goal, targets, margin_m, tolerance):
         """The shortest path from start to a cell that targets(centers, reachable) accepts. The
         search starts in a box around start and goal (margin_m around them) and doubles its margin
-        while it finds no target, up to the whole map: most paths are short, and the cost grows
-        with the box."""
+        while it finds no target, up to the whole map, or until the space reachable from start
+        lies inside the box: most paths are short, and the cost grows with the box."""
         shape = np.array(self.grid_shape())
         origin = self.map.center(np.zeros(3)) - 0.5 * self.map.resolution  # corner of the grid
         start_idx = np.floor((np.asarray(start) - origin) / self.resolution).astype(int)
@@ -318,16 +318,18 @@ class Planner:
         while True:
             lo = np.maximum(np.minimum(start_idx, goal_idx) - margin, 0)
             hi = np.minimum(np.maximum(start_idx, goal_idx) + margin + 1, shape)
-            whole = bool(np.all(lo == 0) and np.all(hi == shape))
-            path = self.search(lo, hi, start, start_idx - lo, origin + lo * self.resolution, goal, targets,
-                               tolerance if whole else None)
-            if path is not None or whole:
+            path, complete = self.search(lo, hi, start, start_idx - lo, origin + lo * self.resolution, goal,
+                                         targets, tolerance)
+            if path is not None or complete:
                 return path
             margin *= 2
 
     def search(self, lo, hi, start, start_idx, origin, goal, targets, tolerance):
         """_plan() in the window [lo, hi) whose corner is at origin (m), from start (m) in the cell
-        start_idx (relative to the window). With tolerance None, no fallback: None unless a target is found."""
+        start_idx (relative to the window): the path, and whether a larger window could reach
+        no more (the space reachable from start touches none of the window's faces inside the
+        map). Without a target, the fallback to the cell nearest the goal (within tolerance) only
+        then: before, a larger window may hold a target."""
         clearance = self.clearance(lo, hi)
         safe = clearance >= self.radius
         # Wherever the MAV is, it can leave. Where the map shows it nearer a blocked cell than its
@@ -348,6 +350,11 @@ class Planner:
             escape[tuple(cells[near < itself - 1e-9].T)] = False
         safe |= escape
         safe[tuple(start_idx)] = True
+        # Only the start's connected part: shut in a room, the MAV searches the room, not the floor.
+        labels = ndimage.label(safe, structure=np.ones((3, 3, 3), dtype=bool))[0]
+        safe = labels == labels[tuple(start_idx)]
+        inner = [(a, k) for a in range(3) for k, face in ((0, lo[a] > 0), (-1, hi[a] < self.grid_shape()[a])) if face]
+        complete = not any(np.take(safe, k, axis=a).any() for a, k in inner)
         flat = np.flatnonzero(safe)
         index_of = -np.ones(safe.size, dtype=np.int64)
         index_of[flat] = np.arange(len(flat))
@@ -370,14 +377,14 @@ class Planner:
         views = targets(centers, np.isfinite(dist))
         if views.any():
             best = int(np.argmin(np.where(views, dist, np.inf)))
-        elif tolerance is None:
-            return None
+        elif not complete:
+            return None, False
         else:
             to_goal = np.where(np.isfinite(dist), np.linalg.norm(goal - centers, axis=1), np.inf)
             best = int(np.argmin(to_goal))
             if to_goal[best] > tolerance:
-                return None
+                return None, True
         path = [best]
         while path[-1] != source:
             path.append(int(pred[path[-1]]))
-        return centers[path[::-1]]
+        return centers[path[::-1]], complete
