@@ -10,6 +10,7 @@ import tempfile
 import threading
 import time
 import unittest
+import uuid
 import xmlrpc.client
 
 import numpy as np
@@ -339,10 +340,13 @@ class Hardening(unittest.TestCase):
     def test_save_map_refuses_links_and_existing_files(self):
         folder = "/tmp/fbet_hardening_maps"
         os.makedirs(folder, exist_ok=True)
-        name = "hardening_%d.bt" % os.getpid()
+        # A name of this run's own: a file left by an earlier run (killed before its cleanup,
+        # or of a process with the same id) must not make the first save fail.
+        name = "hardening_%s.bt" % uuid.uuid4().hex
+        path = os.path.join(folder, name)
+        self.addCleanup(lambda: os.path.exists(path) and os.remove(path))
         answer = self.save(path=name, overwrite=False)  # relative: into ~map_dir
         self.assertTrue(answer.success, answer.message)
-        path = os.path.join(folder, name)
         self.assertGreater(os.path.getsize(path), 10)
         answer = self.save(path=path, overwrite=False)
         self.assertFalse(answer.success)
@@ -351,8 +355,10 @@ class Hardening(unittest.TestCase):
         self.assertTrue(self.save(path=path, overwrite=True).success)
         self.assertGreater(os.path.getmtime(path), 1)
         target = tempfile.NamedTemporaryFile(suffix=".txt", delete=False).name
-        link = os.path.join(folder, "link_%d.bt" % os.getpid())
+        self.addCleanup(os.remove, target)
+        link = os.path.join(folder, "link_%s.bt" % uuid.uuid4().hex)
         os.symlink(target, link)
+        self.addCleanup(os.remove, link)
         for overwrite in (False, True):
             answer = self.save(path=link, overwrite=overwrite)
             self.assertFalse(answer.success)
