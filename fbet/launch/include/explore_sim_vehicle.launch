@@ -13,6 +13,7 @@
   <arg name="keep_goal"/>
   <arg name="min_goal_hold_s"/>
   <arg name="goal_shift_radius_m"/>
+  <arg name="min_gain_fraction"/>
   <arg name="path_distance"/>
   <arg name="visible_gain"/>
   <arg name="cannot_see_cluster_radius_m"/>
@@ -37,6 +38,7 @@
       <param name="keep_goal" value="$(arg keep_goal)"/>
       <param name="min_goal_hold_s" value="$(arg min_goal_hold_s)"/>
       <param name="goal_shift_radius_m" value="$(arg goal_shift_radius_m)"/>
+      <param name="min_gain_fraction" value="$(arg min_gain_fraction)"/>
       <param name="path_distance" value="$(arg path_distance)"/>
       <param name="visible_gain" value="$(arg visible_gain)"/>
       <param name="cannot_see_cluster_radius_m" value="$(arg cannot_see_cluster_radius_m)"/>

@@ -13,7 +13,7 @@ FAR = np.array([100.0, 100.0, 100.0])  # a robot far from every cell: every cell
 def params(**changes):
     p = {"strategy": "fbet", "w1": 1.0, "w2": 0.1, "min_cluster_size": 3, "min_goal_distance_m": 0.5,
          "blacklist_radius_m": 0.5, "goal_timeout_s": 10.0, "max_blacklist_radius_m": 5.0, "keep_goal": False, "goal_retries": 0,
-         "min_goal_hold_s": 0.0, "goal_shift_radius_m": 0.0,
+         "min_goal_hold_s": 0.0, "goal_shift_radius_m": 0.0, "min_gain_fraction": 0.0,
          "robot_frame": "mav_b", "claim_radius_m": 1.0, "sphere_radius_m": 1.5}
     p.update(changes)
     return p
@@ -320,3 +320,27 @@ def test_a_full_blacklist_takes_no_cluster():
     s.blacklist.add(FAR, 0.5)
     assert s.blacklist_cluster(frontiers(gap), gap[20], RES, 1.5) == []
     assert len(s.blacklist) == 1
+
+
+def test_poor_frontiers_wait_while_richer_ones_are_left():
+    near, far = cluster(0), cluster(40)
+    robot = center(near[1]) + [0, 0, 1.0]
+    # New frontiers: Eq. (1) with a heavy distance term would take the near one, which has too
+    # little unknown space around it.
+    s = decision.GoalSelector(params(w2=1.0, min_gain_fraction=0.1))
+    d = s.decide(frontiers(near, far), near + far, RES, robot, 0.0, gain_of({near[1]: 0.05, far[1]: 0.3}))
+    assert d.goal == far[1]
+    # The history: the nearest cell whose sphere is rich enough, not the nearest cell.
+    s = decision.GoalSelector(params(min_gain_fraction=0.1))
+    rich = {c: 0.5 for c in far}
+    d = s.decide(frontiers(near, far), [], RES, robot, 0.0, gain_of({**{c: 0.05 for c in near}, **rich}))
+    assert d.goal in far and d.reason == "nearest history frontier"
+    assert not s.deferred.allowed(center(near[1])[None])[0]  # looked at once for the run
+    # Nothing rich is left: the nearest cell after all, and exploration goes on.
+    s = decision.GoalSelector(params(min_gain_fraction=0.1))
+    d = s.decide(frontiers(near, far), [], RES, robot, 0.0, gain_of({}))
+    distances = [np.linalg.norm(center(c) - robot) for c in near]
+    assert d.goal == near[int(np.argmin(distances))] and d.complete is False
+    # Off (0), the nearest cell whatever its gain.
+    s = decision.GoalSelector(params())
+    assert s.decide(frontiers(near, far), [], RES, robot, 0.0, gain_of(rich)).goal in near

@@ -279,7 +279,9 @@ def test_goal_faces_the_unknown():
                                          ("~min_goal_hold_s", -1.0), ("~min_goal_hold_s", float("nan")),
                                          ("~goal_shift_radius_m", -0.5), ("~goal_shift_radius_m", float("inf")),
                                          ("~path_distance", True), ("~path_resolution_m", 0.0),
-                                         ("~visible_gain", True), ("~cannot_see_cluster_radius_m", -1.0)])
+                                         ("~visible_gain", True), ("~cannot_see_cluster_radius_m", -1.0),
+                                         ("~min_gain_fraction", -0.1), ("~min_gain_fraction", 1.5),
+                                         ("~min_gain_fraction", float("nan"))])
 def test_invalid_frontier_parameters_are_refused_by_name(name, value):
     from fbet.nodes.frontier_node import load_params
     with pytest.raises(ValueError, match=name.lstrip("~").split("_")[0]):

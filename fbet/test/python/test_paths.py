@@ -101,7 +101,7 @@ def test_the_nearest_history_frontier_is_the_nearest_by_path():
     cells = {int(c): 1 for c in np.concatenate([through_wall, same_room])}
     p = {"strategy": "fbet", "w1": 1.0, "w2": 0.1, "min_cluster_size": 3, "min_goal_distance_m": 0.5,
          "blacklist_radius_m": 0.5, "goal_timeout_s": 10.0, "max_blacklist_radius_m": 5.0, "keep_goal": False,
-         "goal_retries": 0, "min_goal_hold_s": 0.0, "goal_shift_radius_m": 0.0, "robot_frame": "a", "claim_radius_m": 1.0,
+         "goal_retries": 0, "min_goal_hold_s": 0.0, "goal_shift_radius_m": 0.0, "min_gain_fraction": 0.0, "robot_frame": "a", "claim_radius_m": 1.0,
          "sphere_radius_m": 1.5}
     no_gain = lambda codes: None
     straight = decision.GoalSelector(p).decide(cells, [], RES, position, 0.0, no_gain)

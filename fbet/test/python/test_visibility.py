@@ -116,7 +116,7 @@ def test_the_decision_no_longer_goes_for_the_inside_of_a_box():
 
     params = {"strategy": "fbet", "w1": 1.0, "w2": 0.1, "min_cluster_size": 3, "min_goal_distance_m": 0.5,
               "blacklist_radius_m": 0.5, "goal_timeout_s": 10.0, "max_blacklist_radius_m": 5.0, "keep_goal": False,
-              "goal_retries": 0, "min_goal_hold_s": 0.0, "goal_shift_radius_m": 0.0, "robot_frame": "mav", "claim_radius_m": 1.0,
+              "goal_retries": 0, "min_goal_hold_s": 0.0, "goal_shift_radius_m": 0.0, "min_gain_fraction": 0.0, "robot_frame": "mav", "claim_radius_m": 1.0,
               "sphere_radius_m": R * res}
     cells_of = {c: 1 for c in by_box + by_pocket}
     for gain, winner in ((whole_sphere, by_box[1]), (seen, by_pocket[1])):

@@ -24,7 +24,7 @@ class GoalSelector:
     """Chooses goals update after update. Parameters (a dict, replaced on reconfiguration):
     strategy, w1, w2, min_cluster_size, min_goal_distance_m, blacklist_radius_m, goal_timeout_s,
     max_blacklist_radius_m, goal_retries, keep_goal, min_goal_hold_s, goal_shift_radius_m,
-    robot_frame (this vehicle's id among others), claim_radius_m, sphere_radius_m.
+    robot_frame (this vehicle's id among others), claim_radius_m, sphere_radius_m, min_gain_fraction.
 
     Depth-first (strategies fbet and paper): the clusters of the frontier cells new in this
     update are evaluated with Eq. (1). paper is the paper as published: the best new candidate,
@@ -34,7 +34,8 @@ class GoalSelector:
     takes the best new candidate or the nearest such history cell; without keep_goal, the goal
     competes with the new candidates by Eq. (1) at every update once it has been held for
     min_goal_hold_s, the candidates then being those of every frontier cell that came in the
-    meantime. With goal_shift_radius_m, fbet's goal, once it is no longer such a cell, first moves
+    meantime. With min_gain_fraction > 0 (fbet and paper), a candidate or history cell with less
+    of its Eq. (1) sphere unknown is a goal only when no richer one is found. With goal_shift_radius_m, fbet's goal, once it is no longer such a cell, first moves
     to the nearest one within that distance (if any), keeping its hold time. nearest and gain
     choose among the centres of all clusters, anew only once their goal is gone. Clusters are formed before cells are filtered: a cluster
     keeps its size and centre whatever part of it is blacklisted or next to the robot, and its
@@ -52,6 +53,8 @@ class GoalSelector:
     def __init__(self, params):
         self.p = params
         self.blacklist = evaluation.Blacklist(params["max_blacklist_radius_m"])
+        # Regions of the history found with too little unknown around them (min_gain_fraction).
+        self.deferred = evaluation.Blacklist(params["sphere_radius_m"])
         self.goal = None
         self.others = np.zeros((0, 3))  # the other vehicles' goals in this decision
         self.unevaluated = NO_CODES  # frontiers new while the goal was held
@@ -85,6 +88,7 @@ class GoalSelector:
         if distances is None:
             distances = lambda points: np.linalg.norm(points - position, axis=1)
         p, min_size = self.p, self.p["min_cluster_size"]
+        gain = _memoised(gain)
         start = time.perf_counter()
         previous = self.goal
         blacklisted = self._check_progress(resolution, position, now)
@@ -115,6 +119,8 @@ class GoalSelector:
             if len(pending):
                 new = np.union1d(pending, new)
             cands, _ = clustering.candidates(new, resolution, min_size, self.selectable_mask(new, resolution, position))
+            if p["min_gain_fraction"] > 0.0:
+                cands = cands[self._gainful(cands, gain)]
             reason = "best new frontier (Eq. 1)"
         nearest = None
         if len(cands) == 0:
@@ -133,7 +139,11 @@ class GoalSelector:
                     cands, _ = clustering.candidates(codes, resolution, min_size, mask)
                     reason = "best cluster centre (%s)" % p["strategy"]
                 if len(cands) == 0 and len(allowed):
-                    nearest = history.nearest(allowed, distances(_centers(allowed, resolution)))
+                    lengths = distances(_centers(allowed, resolution))
+                    if p["min_gain_fraction"] > 0.0 and depth_first:
+                        nearest = self._nearest_gainful(history, allowed, lengths, resolution, gain)
+                    else:
+                        nearest = history.nearest(allowed, lengths)
                     reason = "nearest history frontier"
             left = goal_kept or len(cands) > 0 or nearest is not None
             claimed = len(self.others) > 0 and not left and not np.all(
@@ -209,6 +219,48 @@ class GoalSelector:
         if shifted is not None:
             self.goal = shifted
 
+    def _gainful(self, codes, gain):
+        """Which candidates have at least min_gain_fraction of their Eq. (1) sphere unknown (all
+        of them if the gain cannot be had)."""
+        counts = gain(codes) if len(codes) else None
+        if counts is None:
+            return np.ones(len(codes), dtype=bool)
+        return np.asarray(counts[0], float) >= self.p["min_gain_fraction"] * np.maximum(np.asarray(counts[1], float), 1.0)
+
+    def _nearest_gainful(self, history, codes, lengths, resolution, gain, batch=16):
+        """The nearest cell of a big cluster with min_gain_fraction of its sphere unknown, or the
+        nearest cell of a big cluster if none has one: a frontier with little unknown around it (a
+        gap under a desk, a strip at the ceiling) waits until nothing richer is left. Cells are
+        looked at in batches, nearest first, at least sphere_radius_m apart. A cell found poorer
+        than that defers the cells within half the radius for the rest of the run (the unknown
+        around a cell only shrinks), so that each part of the history is looked at about once."""
+        radius = self.p["sphere_radius_m"]
+        centers = _centers(codes, resolution)
+        order = np.argsort(np.asarray(lengths), kind="stable")
+        order = order[self.deferred.allowed(centers[order])]
+        picked, poor = [], np.zeros((0, 3))
+
+        def look():
+            ok = self._gainful(codes[picked], gain)
+            for j in np.asarray(picked)[~ok].tolist():
+                if len(self.deferred) < self.deferred.max_regions:
+                    self.deferred.add(centers[j], radius / 2)
+            return int(codes[picked[int(np.argmax(ok))]]) if ok.any() else None
+
+        for i in order.tolist():
+            c = centers[i]
+            if np.any(np.sum((poor - c) ** 2, axis=1) < (radius / 2) ** 2) or \
+                    any(np.sum((centers[j] - c) ** 2) < radius ** 2 for j in picked) or not history.holds(codes[i]):
+                continue
+            picked.append(i)
+            if len(picked) == batch:
+                found = look()
+                if found is not None:
+                    return found
+                poor, picked = np.vstack([poor, centers[picked]]), []
+        found = look() if picked else None
+        return found if found is not None else history.nearest(codes, lengths)
+
     def _check_progress(self, resolution, position, now):
         """Blacklists a goal that the robot has not come 0.1 m closer to for goal_timeout_s, however
         often it changed to other goals and back; returns the region (centre, radius, retries) if so."""
@@ -220,6 +272,22 @@ class GoalSelector:
         retries = self.blacklist.add(c, self.p["blacklist_radius_m"], self.p["goal_retries"])
         self.goal = None
         return c, self.p["blacklist_radius_m"], retries
+
+
+def _memoised(gain):
+    """gain, each cell's counts asked for once (a candidate is looked at in two stages)."""
+    known = {}
+
+    def counts(codes):
+        todo = [c for c in dict.fromkeys(np.asarray(codes, dtype=np.int64).tolist()) if c not in known]
+        if todo:
+            got = gain(np.array(todo, dtype=np.int64))
+            if got is None:
+                return None
+            known.update(zip(todo, zip(np.asarray(got[0]).tolist(), np.asarray(got[1]).tolist())))
+        pairs = [known[c] for c in np.asarray(codes, dtype=np.int64).tolist()]
+        return np.array([u for u, _ in pairs]), np.array([t for _, t in pairs])
+    return counts
 
 
 def _centers(codes, resolution):

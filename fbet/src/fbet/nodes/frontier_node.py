@@ -49,6 +49,7 @@ def load_params(get=rospy.get_param):
         "keep_goal": bool(get("~keep_goal", False)),
         "min_goal_hold_s": float(get("~min_goal_hold_s", 0.0)),
         "goal_shift_radius_m": float(get("~goal_shift_radius_m", 0.0)),
+        "min_gain_fraction": float(get("~min_gain_fraction", 0.0)),
         "goal_retries": int(get("~goal_retries", 1)),
         "marker_rate_hz": float(get("~marker_rate_hz", 2.0)),
         "idle_update_period_s": float(get("~idle_update_period_s", 1.0)),
@@ -105,6 +106,8 @@ def load_params(get=rospy.get_param):
     for name in ("claim_radius_m", "cannot_see_cluster_radius_m"):
         if not 0.0 <= p[name] < float("inf"):
             raise ValueError("~%s must be >= 0 and finite" % name)
+    if not 0.0 <= p["min_gain_fraction"] <= 1.0:
+        raise ValueError("~min_gain_fraction must be in [0, 1]")
     return p
 
 
@@ -448,9 +451,11 @@ class FrontierNode:
             rospy.logwarn_throttle(5.0, "fbet_frontier: get_changes failed, retrying at the next update: %s" % e)
             self.failure = "get_changes failed: %s" % e
             return False
-        if self.epoch is not None and answer.epoch != self.epoch and len(self.selector.blacklist):
-            rospy.loginfo("fbet_frontier: the server has a new map (reset, load or restart): blacklist cleared")
-            self.selector.blacklist.clear()
+        if self.epoch is not None and answer.epoch != self.epoch:
+            self.selector.deferred.clear()
+            if len(self.selector.blacklist):
+                rospy.loginfo("fbet_frontier: the server has a new map (reset, load or restart): blacklist cleared")
+                self.selector.blacklist.clear()
         self.epoch = answer.epoch
         self.map_stamp = answer.stamp
         # Goal timeouts run on the map's stamps, which follow a simulated clock and arrive with the
