@@ -344,3 +344,16 @@ def test_poor_frontiers_wait_while_richer_ones_are_left():
     # Off (0), the nearest cell whatever its gain.
     s = decision.GoalSelector(params())
     assert s.decide(frontiers(near, far), [], RES, robot, 0.0, gain_of(rich)).goal in near
+
+
+def test_poor_regions_set_aside_survive_a_larger_sphere():
+    near, far = cluster(0), cluster(40)
+    robot = center(near[1]) + [0, 0, 1.0]
+    s = decision.GoalSelector(params(min_gain_fraction=0.1, sphere_radius_m=0.5))
+    s.decide(frontiers(near, far), [], RES, robot, 0.0, gain_of({c: 0.5 for c in far}))
+    assert not s.deferred.allowed(center(near[1])[None])[0]
+    s.p = params(min_gain_fraction=0.1, sphere_radius_m=4.0)  # reconfigured: regions of 2 m
+    other = cluster(20)  # far has gone; only poor cells are left, and they are set aside
+    d = s.decide(frontiers(other), [], RES, robot, 1.0, gain_of({}))
+    assert d.goal in other and d.complete is False
+    assert not s.deferred.allowed(center(other[1])[None])[0]

@@ -35,8 +35,9 @@ class GoalSelector:
     competes with the new candidates by Eq. (1) at every update once it has been held for
     min_goal_hold_s, the candidates then being those of every frontier cell that came in the
     meantime. With min_gain_fraction > 0 (fbet and paper), a candidate or history cell with less
-    of its Eq. (1) sphere unknown is a goal only when no richer one is found. With goal_shift_radius_m, fbet's goal, once it is no longer such a cell, first moves
-    to the nearest one within that distance (if any), keeping its hold time. nearest and gain
+    of its Eq. (1) sphere unknown is a goal only when no richer one is found. With
+    goal_shift_radius_m, fbet's goal, once it is no longer such a cell, first moves to the nearest
+    one within that distance (if any), keeping its hold time. nearest and gain
     choose among the centres of all clusters, anew only once their goal is gone. Clusters are formed before cells are filtered: a cluster
     keeps its size and centre whatever part of it is blacklisted or next to the robot, and its
     candidate is its selectable cell nearest the centre. Exploration is complete when no cluster
@@ -53,8 +54,9 @@ class GoalSelector:
     def __init__(self, params):
         self.p = params
         self.blacklist = evaluation.Blacklist(params["max_blacklist_radius_m"])
-        # Regions of the history found with too little unknown around them (min_gain_fraction).
-        self.deferred = evaluation.Blacklist(params["sphere_radius_m"])
+        # Regions of the history found with too little unknown around them (min_gain_fraction),
+        # of half the sphere's radius, which reconfiguration may change.
+        self.deferred = evaluation.Blacklist(float("inf"))
         self.goal = None
         self.others = np.zeros((0, 3))  # the other vehicles' goals in this decision
         self.unevaluated = NO_CODES  # frontiers new while the goal was held
