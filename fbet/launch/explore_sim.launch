@@ -38,7 +38,7 @@
   <arg name="keep_goal" default="false" doc="strategy fbet: keep the goal while it is a frontier (false: new candidates compete with it at every update)"/>
   <arg name="min_goal_hold_s" default="$(eval 2.0 if strategy == 'fbet' else 0.0)" doc="strategy fbet: new candidates compete with the goal only once it is held this long, s (fbet: 2, others 0)"/>
   <arg name="goal_shift_radius_m" default="$(eval 1.0 if strategy == 'fbet' else 0.0)" doc="strategy fbet: a goal that stops being a frontier moves to the nearest frontier cell of a big cluster within this distance, m (fbet: 1, others 0)"/>
-  <arg name="min_gain_fraction" default="0.0" doc="strategies fbet and paper: a frontier whose Eq. (1) sphere has less than this share unknown waits while a richer one is left (0: off)"/>
+  <arg name="min_gain_fraction" default="$(eval 0.3 if strategy == 'fbet' else 0.0)" doc="strategies fbet and paper: a frontier whose Eq. (1) sphere has less than this share unknown waits while a richer one is left (0: off; fbet: 0.3, others 0)"/>
   <arg name="path_distance" default="$(eval 'true' if strategy == 'fbet' else 'false')" doc="the distance term of Eq. (1) and the nearest frontier by path length through the known free space (false: straight line; fbet: true, others false)"/>
   <arg name="visible_gain" default="false" doc="Eq. (1) counts only the unknown cells seen from the candidate (false: every unknown cell of the sphere)"/>
   <arg name="cannot_see_cluster_radius_m" default="$(eval 1.5 if strategy == 'fbet' else 0.0)" doc="a goal aborted as cannot be seen also blacklists its frontier cluster within this distance, m (0: off; fbet: 1.5, others 0)"/>

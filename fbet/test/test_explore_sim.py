@@ -2,11 +2,11 @@
 """Closed-loop exploration, through the real launch file and nodes: the small room is explored to
 95 % with no collision within a bounded simulated time, the same seed gives the same run, the
 move_base action interface (the default) explores as the ~goal topic does, a generated world is
-explored to the end (with the defaults, path lengths among them; with straight-line distances and
-no hold; with the gain seen from the candidate), goals that the camera cannot see blacklist their
-frontier cluster (the small room, by default, on either interface), the small room is explored
-with a drifting pose estimate too, and on the topic the MAV holds its position when
-fbet_frontier's goals stop."""
+explored to the end (with the defaults, path lengths and min_gain_fraction among them; with
+straight-line distances, no hold and no min_gain_fraction; with the gain seen from the
+candidate), goals that the camera cannot see blacklist their frontier cluster (the small room, by
+default, on either interface), the small room is explored with a drifting pose estimate too, and
+on the topic the MAV holds its position when fbet_frontier's goals stop."""
 import json
 import os
 import subprocess
@@ -46,7 +46,7 @@ class ExploreSim(unittest.TestCase):
         worldgen.write(world_file, cls.generated)
         cls.runs.append(explore(cls.dirs[3], "world_file:=" + world_file, "time_limit_s:=300"))
         cls.runs.append(explore(cls.dirs[4], "world_file:=" + world_file, "time_limit_s:=300", "path_distance:=false",
-                                "min_goal_hold_s:=0", "cannot_see_cluster_radius_m:=0"))
+                                "min_goal_hold_s:=0", "cannot_see_cluster_radius_m:=0", "min_gain_fraction:=0"))
         cls.runs.append(explore(cls.dirs[5], "world_file:=" + world_file, "time_limit_s:=300", "visible_gain:=true"))
         cls.runs.append(explore(cls.dirs[6], "time_limit_s:=150", "pose_drift_m:=0.005", "pose_drift_yaw_rad:=0.001",
                                 "pose_noise_m:=0.01", "pose_noise_yaw_rad:=0.005"))
@@ -101,9 +101,13 @@ class ExploreSim(unittest.TestCase):
             b = np.asarray(self.generated["bounds"])
             self.assertTrue(np.all((rows[:, 2:5] >= b[:3]) & (rows[:, 2:5] <= b[3:])), name)
         with open(os.path.join(self.dirs[3], "roslaunch.log")) as f:
-            self.assertIn("distances are path lengths", f.read())
+            log = f.read()
+            self.assertIn("distances are path lengths", log)
+            self.assertIn("less than 30 % unknown wait", log)
         with open(os.path.join(self.dirs[4], "roslaunch.log")) as f:
-            self.assertNotIn("distances are path lengths", f.read())
+            log = f.read()
+            self.assertNotIn("distances are path lengths", log)
+            self.assertNotIn("unknown wait", log)
         with open(os.path.join(self.dirs[5], "roslaunch.log")) as f:
             self.assertIn("Eq. (1) counts the unknown cells seen from the candidate", f.read())
 

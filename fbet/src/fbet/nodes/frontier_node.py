@@ -199,6 +199,9 @@ class FrontierNode:
                           self.p["path_resolution_m"])
         if self.p["visible_gain"]:
             rospy.loginfo("fbet_frontier: Eq. (1) counts the unknown cells seen from the candidate")
+        if self.p["min_gain_fraction"] > 0.0:
+            rospy.loginfo("fbet_frontier: frontiers whose Eq. (1) sphere is less than %g %% unknown wait while a richer "
+                          "one is left" % (100.0 * self.p["min_gain_fraction"]))
         self.reconfigure = ReconfigureServer(FrontierConfig, self.on_reconfigure)
         self.diagnostics = diagnostic_updater.Updater()
         self.diagnostics.setHardwareID("fbet_frontier")
