@@ -150,3 +150,23 @@ def test_a_vehicle_already_too_close_never_comes_closer():
         if steps[-1].arrived:
             break
     assert steps[-1].arrived and not any(s.collided for s in steps)
+
+
+def test_it_faces_the_way_it_flies_and_turns_to_the_end_yaw_on_the_way_not_in_place():
+    """A pose 2.4 m ahead, facing back: it flies facing the way while the rest of the path is
+    longer than the half turn needs (4.2 s at 0.75 rad/s: 2.1 m at 0.5 m/s), turns on the rest
+    and arrives facing back, without a step standing still."""
+    v = vehicle()
+    target = (np.array([3.2, 0.8, 1.2]), np.pi, True)
+    steps, yaw_far = [], []
+    for i in range(200):
+        steps.append(v.fly(target, 0.1 * i, 0.1))
+        if np.linalg.norm(target[0] - v.pose[:3]) > 2.2:
+            yaw_far.append(abs(v.pose[3]))
+        if steps[-1].arrived:
+            break
+    assert steps[-1].arrived
+    assert abs(np.angle(np.exp(1j * (v.pose[3] - np.pi)))) < 0.1
+    assert len(yaw_far) >= 3 and max(yaw_far) < 0.3
+    assert all(s.moved > 0.0 for s in steps[:-1])
+    assert not any(s.collided or s.failures for s in steps)

@@ -117,15 +117,17 @@ class Vehicle:
                 self.path, self.path_clearance = self.path[1:], self.path_clearance[1:]
             else:
                 position, budget = position + step * (budget / d), 0.0
-        # Face the way it flies (the camera sees where it goes), and the goal (or the goal's yaw)
-        # once there.
+        # Face the way it flies (the camera sees where it goes), then the yaw it must end with (the
+        # goal from the path's end, or the goal's yaw), turning to it as soon as the rest of the
+        # path takes no longer than the turn: a turn left for the end is time standing still.
         heading = position - self.pose[:3]
-        to_goal = goal - position
-        arriving = len(self.path) == 0 or np.linalg.norm(self.path[-1] - position) < 0.5
-        if to_point and len(self.path) == 0:
-            target_yaw = goal_yaw
-        elif arriving or np.hypot(heading[0], heading[1]) < 1e-6:
-            target_yaw = math.atan2(to_goal[1], to_goal[0])
+        end = self.path[-1] if len(self.path) else position
+        end_yaw = goal_yaw if to_point else math.atan2(goal[1] - end[1], goal[0] - end[0])
+        rest_m = float(np.linalg.norm(self.path[0] - position) + np.sum(np.linalg.norm(
+            np.diff(self.path, axis=0), axis=1))) if len(self.path) else 0.0
+        end_turn = abs(math.atan2(math.sin(end_yaw - self.pose[3]), math.cos(end_yaw - self.pose[3])))
+        if rest_m / p["max_speed_mps"] <= end_turn / p["yaw_rate_radps"] or np.hypot(heading[0], heading[1]) < 1e-6:
+            target_yaw = end_yaw
         else:
             target_yaw = math.atan2(heading[1], heading[0])
         turn = math.atan2(math.sin(target_yaw - self.pose[3]), math.cos(target_yaw - self.pose[3]))
