@@ -2,7 +2,7 @@
 # Explores the built-in worlds with depth noise and with a drifting, noisy pose (real runs of
 # explore_sim.launch, lockstep) and prints one line per run. Usage: tools/noise_runs.sh [OUTPUT_DIR [WORLD ...]]
 # FBET_SEEDS: the noise seeds (default 0); FBET_NOISE_ARGS: more explore_sim.launch arguments
-# (name:=value), e.g. obstacle_sightings:=2.
+# (name:=value), e.g. pose_drift_z_m:=0.005 for a pose estimate that drifts in height too.
 set -euo pipefail
 repo="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 source "$repo/tools/ros_env.sh"

@@ -20,7 +20,7 @@
   <arg name="seed" default="0" doc="seed of the depth noise"/>
   <arg name="noise_stddev_m" default="0.0" doc="depth noise at 1 m, m"/>
   <arg name="pose_drift_m" default="0.0" doc="drift of the pose estimate the map is built from (random walk), m per sqrt(s)"/>
-  <arg name="pose_drift_z_m" default="$(arg pose_drift_m)" doc="its drift in z (0: an altitude reference), m per sqrt(s)"/>
+  <arg name="pose_drift_z_m" default="0.0" doc="its drift in z (0: an altitude reference, a barometer or range finder fused into the estimate), m per sqrt(s)"/>
   <arg name="pose_drift_yaw_rad" default="0.0" doc="its yaw drift, rad per sqrt(s)"/>
   <arg name="pose_noise_m" default="0.0" doc="jitter of the published pose, m"/>
   <arg name="pose_noise_yaw_rad" default="0.0" doc="jitter of the published yaw, rad"/>
@@ -30,8 +30,8 @@
   <arg name="vertical_margin_m" default="0.0" doc="MAV planned clearance above and below obstacles, beyond the radius and the clearance margin (for a drifting pose), m"/>
   <arg name="plan_resolution_m" default="0.1" doc="cell of the MAV's planning grid, m (coarser plans faster in a large world)"/>
   <arg name="view_max_m" default="2.0" doc="farthest horizontal distance of the MAV's view of a goal, m"/>
-  <arg name="obstacle_sightings" default="1" doc="a cell the map showed occupied this often stays an obstacle for the MAV's planner once cleared (2: once may be depth noise)"/>
-  <arg name="forget_detached_obstacles" default="false" doc="such a cell is passable again once no occupied cell is next to it (true: the specks of depth noise)"/>
+  <arg name="obstacle_sightings" default="" doc="a cell the map showed occupied this often stays an obstacle for the MAV's planner once cleared (empty: sim_mav's default, 2 with depth or pose noise, else 1)"/>
+  <arg name="forget_detached_obstacles" default="" doc="such a cell is passable again once no occupied cell is next to it, the specks of depth noise (empty: sim_mav's default, true with depth noise, else false)"/>
   <arg name="sphere_radius_m" default="$(eval max_range_m if strategy == 'paper' else 1.5)" doc="R of Eq. (1), m (paper: the sensor range, max_range_m)"/>
   <arg name="min_cluster_size" default="5" doc="smaller frontier clusters are ignored, cells"/>
   <arg name="goal_retries" default="1" doc="how often a region of a goal given up is tried again once nothing else is left"/>
@@ -106,8 +106,8 @@
     <param name="radius_m" value="$(arg radius_m)"/>
     <param name="vertical_margin_m" value="$(arg vertical_margin_m)"/>
     <param name="plan_resolution_m" value="$(arg plan_resolution_m)"/>
-    <param name="obstacle_sightings" value="$(arg obstacle_sightings)"/>
-    <param name="forget_detached_obstacles" value="$(arg forget_detached_obstacles)"/>
+    <param name="obstacle_sightings" value="$(arg obstacle_sightings)" unless="$(eval obstacle_sightings == '')"/>
+    <param name="forget_detached_obstacles" value="$(arg forget_detached_obstacles)" unless="$(eval forget_detached_obstacles == '')"/>
     <param name="view_max_m" value="$(arg view_max_m)"/>
     <param name="lockstep" value="$(eval not realtime)"/>
     <param name="output_dir" value="$(arg output_dir)"/>

@@ -69,9 +69,10 @@ class ExploreSim(unittest.TestCase):
     def test_with_a_drifting_pose_the_small_room_is_explored_all_the_same(self):
         report, rows = self.runs[6]
         drift = np.asarray(report["vehicles"][0]["pose_drift_max_m"])
-        # The estimate drifted on every axis, by about what 0.005 m per square root of a second
-        # gives over the run (one sigma 0.06 m at 150 s).
-        self.assertTrue(np.all(drift > 0.0) and np.all(drift < 0.3), drift)
+        # The estimate drifted in x and y, by about what 0.005 m per square root of a second gives
+        # over the run (one sigma 0.06 m at 150 s), and not in z: an altitude reference by default.
+        self.assertTrue(np.all(drift[:2] > 0.0) and np.all(drift[:2] < 0.3), drift)
+        self.assertEqual(drift[2], 0.0)
         with open(os.path.join(self.dirs[6], "summary.txt")) as f:
             self.assertIn("the pose estimate off the truth by up to", f.read())
         self.assertEqual(report["collisions"], 0)

@@ -99,24 +99,37 @@ def test_with_forget_detached_only_remembered_cells_next_to_an_occupied_one_stay
 
 def test_forget_detached_obstacles_must_be_a_bool():
     from fbet.sim.sim_mav import load_params
-    assert load_params(lambda n, default: default)["forget_detached_obstacles"] is False
     with pytest.raises(ValueError, match="forget_detached_obstacles"):
         load_params(lambda n, default: 1 if n == "~forget_detached_obstacles" else default)
 
 
 def test_obstacle_sightings_must_be_an_integer_from_1():
     from fbet.sim.sim_mav import load_params
-    assert load_params(lambda n, default: default)["obstacle_sightings"] == 1
     for value in (0, -1, 1.5, "2", True, 256):
         with pytest.raises(ValueError, match="obstacle_sightings"):
             load_params(lambda n, default: value if n == "~obstacle_sightings" else default)
 
 
-def test_the_margins_must_be_finite_and_not_negative():
+NOISE = ("~noise_stddev_m", "~pose_drift_m", "~pose_drift_z_m", "~pose_drift_yaw_rad", "~pose_noise_m", "~pose_noise_yaw_rad")
+
+
+@pytest.mark.parametrize("noise", NOISE)
+def test_with_noise_the_planner_forgets_what_was_seen_occupied_once_and_with_depth_noise_detached_cells(noise):
     from fbet.sim.sim_mav import load_params
-    for name in ("~clearance_margin_m", "~vertical_margin_m"):
+    clean = load_params(lambda n, default: default)
+    assert (clean["obstacle_sightings"], clean["forget_detached_obstacles"]) == (1, False)
+    noisy = load_params(lambda n, default: 0.01 if n == noise else default)
+    assert (noisy["obstacle_sightings"], noisy["forget_detached_obstacles"]) == (2, noise == "~noise_stddev_m")
+    chosen = {"~obstacle_sightings": 3, "~forget_detached_obstacles": False}
+    both = load_params(lambda n, default: chosen.get(n, 0.01 if n == noise else default))
+    assert (both["obstacle_sightings"], both["forget_detached_obstacles"]) == (3, False)
+
+
+def test_the_margins_and_the_noise_must_be_finite_and_not_negative():
+    from fbet.sim.sim_mav import load_params
+    for name in ("~clearance_margin_m", "~vertical_margin_m") + NOISE:
         assert load_params(lambda n, default: 0.3 if n == name else default)[name[1:]] == 0.3
-        for value in (-0.1, float("nan"), float("inf")):
+        for value in (-0.1, float("nan"), float("inf"), "a lot"):
             with pytest.raises(ValueError, match=name[1:]):
                 load_params(lambda n, default: value if n == name else default)
 
