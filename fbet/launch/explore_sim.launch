@@ -32,6 +32,7 @@
   <arg name="view_max_m" default="2.0" doc="farthest horizontal distance of the MAV's view of a goal, m"/>
   <arg name="obstacle_sightings" default="" doc="a cell the map showed occupied this often stays an obstacle for the MAV's planner once cleared (empty: sim_mav's default, 2 with depth or pose noise, else 1)"/>
   <arg name="forget_detached_obstacles" default="" doc="such a cell is passable again once no occupied cell is next to it, the specks of depth noise (empty: sim_mav's default, true with depth noise, else false)"/>
+  <arg name="keep_way_in_view" default="" doc="the MAV turns before it flies a way outside its camera's horizontal field, and turns on the way no further than keeps it inside (empty: sim_mav's default, true with pose noise, else false)"/>
   <arg name="sphere_radius_m" default="$(eval max_range_m if strategy == 'paper' else 1.5)" doc="R of Eq. (1), m (paper: the sensor range, max_range_m)"/>
   <arg name="min_cluster_size" default="5" doc="smaller frontier clusters are ignored, cells"/>
   <arg name="goal_retries" default="1" doc="how often a region of a goal given up is tried again once nothing else is left"/>
@@ -108,6 +109,7 @@
     <param name="plan_resolution_m" value="$(arg plan_resolution_m)"/>
     <param name="obstacle_sightings" value="$(arg obstacle_sightings)" unless="$(eval obstacle_sightings == '')"/>
     <param name="forget_detached_obstacles" value="$(arg forget_detached_obstacles)" unless="$(eval forget_detached_obstacles == '')"/>
+    <param name="keep_way_in_view" value="$(arg keep_way_in_view)" unless="$(eval keep_way_in_view == '')"/>
     <param name="view_max_m" value="$(arg view_max_m)"/>
     <param name="lockstep" value="$(eval not realtime)"/>
     <param name="output_dir" value="$(arg output_dir)"/>

@@ -97,10 +97,11 @@ def test_with_forget_detached_only_remembered_cells_next_to_an_occupied_one_stay
     assert m.passable(tuple(slice(0, n) for n in m.shape))[idx[:, 0], idx[:, 1], idx[:, 2]][slab[:, 2] < 0.9].all()
 
 
-def test_forget_detached_obstacles_must_be_a_bool():
+@pytest.mark.parametrize("name", ("forget_detached_obstacles", "keep_way_in_view"))
+def test_the_obstacle_and_view_options_must_be_bools(name):
     from fbet.sim.sim_mav import load_params
-    with pytest.raises(ValueError, match="forget_detached_obstacles"):
-        load_params(lambda n, default: 1 if n == "~forget_detached_obstacles" else default)
+    with pytest.raises(ValueError, match=name):
+        load_params(lambda n, default: 1 if n == "~" + name else default)
 
 
 def test_obstacle_sightings_must_be_an_integer_from_1():
@@ -123,6 +124,15 @@ def test_with_noise_the_planner_forgets_what_was_seen_occupied_once_and_with_dep
     chosen = {"~obstacle_sightings": 3, "~forget_detached_obstacles": False}
     both = load_params(lambda n, default: chosen.get(n, 0.01 if n == noise else default))
     assert (both["obstacle_sightings"], both["forget_detached_obstacles"]) == (3, False)
+
+
+@pytest.mark.parametrize("noise", NOISE)
+def test_with_pose_noise_the_mav_keeps_the_way_in_view(noise):
+    from fbet.sim.sim_mav import load_params
+    assert not load_params(lambda n, default: default)["keep_way_in_view"]
+    assert load_params(lambda n, default: 0.01 if n == noise else default)["keep_way_in_view"] == (noise != "~noise_stddev_m")
+    chosen = load_params(lambda n, default: False if n == "~keep_way_in_view" else 0.01 if n == noise else default)
+    assert chosen["keep_way_in_view"] is False
 
 
 def test_the_margins_and_the_noise_must_be_finite_and_not_negative():

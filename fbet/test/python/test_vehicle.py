@@ -7,11 +7,11 @@ from fbet.sim.vehicle import Vehicle
 from fbet.sim.world import World
 
 RES = 0.1
-P = {"max_speed_mps": 0.5, "yaw_rate_radps": 0.75, "radius_m": 0.2, "vfov_deg": 45.0, "view_min_m": 0.8, "view_max_m": 2.0,
-     "view_dwell_s": 1.0, "replan_distance_m": 0.5, "goal_tolerance_m": 1.0}
+P = {"max_speed_mps": 0.5, "yaw_rate_radps": 0.75, "radius_m": 0.2, "hfov_deg": 58.0, "vfov_deg": 45.0, "view_min_m": 0.8, "view_max_m": 2.0,
+     "view_dwell_s": 1.0, "replan_distance_m": 0.5, "goal_tolerance_m": 1.0, "keep_way_in_view": False}
 
 
-def vehicle(pose_error=None, keep_out_m=0.0, pillar=(1.8, 1.2, 0.0, 2.2, 1.8, 2.4)):
+def vehicle(pose_error=None, keep_out_m=0.0, pillar=(1.8, 1.2, 0.0, 2.2, 1.8, 2.4), **p):
     """A 4 x 3 x 2.4 m room with a pillar, its map all known (free where the world is)."""
     w = World([0, 0, 0, 4, 3, 2.4], [0.8, 0.8, 1.2, 0.0], [pillar])
     m = planner.LocalMap(w.bounds, RES)
@@ -19,7 +19,7 @@ def vehicle(pose_error=None, keep_out_m=0.0, pillar=(1.8, 1.2, 0.0, 2.2, 1.8, 2.
     cells = np.stack(np.meshgrid(*g, indexing="ij"), axis=-1).reshape(-1, 3)
     inside = np.all((cells >= pillar[:3]) & (cells <= pillar[3:]), axis=1)
     m.apply(cells, np.where(inside, frontier.OCCUPIED, frontier.FREE).astype(np.uint8), True)
-    v = Vehicle(w, P, pose_error)
+    v = Vehicle(w, dict(P, **p), pose_error)
     v.planner = planner.Planner(m, 0.3, keep_out_m=keep_out_m)
     return v
 
@@ -170,3 +170,55 @@ def test_it_faces_the_way_it_flies_and_turns_to_the_end_yaw_on_the_way_not_in_pl
     assert len(yaw_far) >= 3 and max(yaw_far) < 0.3
     assert all(s.moved > 0.0 for s in steps[:-1])
     assert not any(s.collided or s.failures for s in steps)
+
+
+def test_keeping_the_way_in_view_it_turns_to_the_end_yaw_on_the_way_only_as_far_as_it_still_sees_the_way():
+    """With keep_way_in_view, the same pose: it turns on the way, but, while the way leads
+    beyond its radius, no further than keeps it inside the camera's horizontal field with a
+    margin (23.2 degrees), and ends the turn standing, arriving facing back."""
+    v = vehicle(keep_way_in_view=True)
+    target = (np.array([3.2, 0.8, 1.2]), np.pi, True)
+    keep = np.radians(58.0) / 2.0 * 0.8
+    steps, yaw_far, off_way = [], [], []
+    for i in range(200):
+        before = v.pose.copy()
+        steps.append(v.fly(target, 0.1 * i, 0.1))
+        way = v.pose[:2] - before[:2]
+        if np.linalg.norm(way) > 0.0 and np.linalg.norm(target[0] - v.pose[:3]) > P["radius_m"] + 0.05:
+            off_way.append(abs(np.angle(np.exp(1j * (v.pose[3] - np.arctan2(way[1], way[0]))))))
+        if np.linalg.norm(target[0] - v.pose[:3]) > 2.2:
+            yaw_far.append(abs(v.pose[3]))
+        if steps[-1].arrived:
+            break
+    assert steps[-1].arrived
+    assert abs(np.angle(np.exp(1j * (v.pose[3] - np.pi)))) < 0.1
+    assert len(yaw_far) >= 3 and max(yaw_far) < 0.3
+    assert len(off_way) >= 40 and max(off_way) <= keep + 1e-6
+    assert max(off_way) > keep - 0.1  # it did turn on the way
+    moving = [s.moved > 0.0 for s in steps]
+    standing = moving.index(False)
+    assert not any(moving[standing:])  # it stands only for the rest of the turn, at the end
+    assert len(steps) - standing < np.pi / (0.75 * 0.1)  # shorter than the half turn in place
+    assert not any(s.collided or s.failures for s in steps)
+
+
+def test_keeping_the_way_in_view_it_turns_before_it_flies_a_way_outside_the_camera_field():
+    """A pose 1.6 m to its left: without keep_way_in_view it flies at once, turning as it goes,
+    its camera up to 70 degrees off the way; with it, it first turns in place, and no step
+    farther than its radius from the goal goes more than half the field (29 degrees) off the
+    yaw it was flown with."""
+    target = (np.array([0.8, 2.4, 1.2]), 0.0, True)
+    for keep, off_max in ((False, np.radians(70.0)), (True, np.radians(29.0))):
+        v = vehicle(keep_way_in_view=keep)
+        steps, off = [], []
+        for i in range(200):
+            before = v.pose.copy()
+            steps.append(v.fly(target, 0.1 * i, 0.1))
+            way = v.pose[:2] - before[:2]
+            if steps[-1].moved > 0.0 and np.linalg.norm(target[0] - v.pose[:3]) > P["radius_m"] + 0.05:
+                off.append(abs(np.angle(np.exp(1j * (before[3] - np.arctan2(way[1], way[0]))))))
+            if steps[-1].arrived:
+                break
+        assert steps[-1].arrived and not any(s.collided or s.failures for s in steps)
+        assert (steps[0].moved == 0.0) == keep
+        assert (max(off) <= off_max) == keep

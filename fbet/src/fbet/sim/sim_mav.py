@@ -41,7 +41,7 @@ def load_params(get=rospy.get_param):
         ("max_speed_mps", 0.5), ("yaw_rate_radps", 0.75), ("radius_m", 0.2), ("clearance_margin_m", 0.1), ("vertical_margin_m", 0.0), ("time_limit_s", 300.0),
         ("goal_tolerance_m", 1.0), ("replan_distance_m", 0.5), ("no_goal_timeout_s", 10.0),
         ("blacklist_radius_m", 0.5), ("view_dwell_s", 1.0), ("view_min_m", 0.8), ("view_max_m", 2.0),
-        ("plan_resolution_m", 0.1), ("obstacle_sightings", None), ("forget_detached_obstacles", None), ("output_dir", "fbet_output"), ("robots", 1), ("claim_radius_m", 1.5),
+        ("plan_resolution_m", 0.1), ("obstacle_sightings", None), ("forget_detached_obstacles", None), ("keep_way_in_view", None), ("output_dir", "fbet_output"), ("robots", 1), ("claim_radius_m", 1.5),
         ("strategy", "fbet"), ("interface", "action"), ("move_base_action", "move_base"),
         ("map_frame", "map"), ("base_frame", "base_link"),
         ("optical_frame", "camera_depth_optical_frame"), ("server", "fbet_server"), ("frontier", "fbet_frontier"))}
@@ -61,14 +61,19 @@ def load_params(get=rospy.get_param):
         p["obstacle_sightings"] = 2 if any(p[name] > 0.0 for name in noise) else 1
     if p["forget_detached_obstacles"] is None:
         p["forget_detached_obstacles"] = p["noise_stddev_m"] > 0.0
+    # Where the pose estimate drifts, faces the map holds under an older offset are safe only once
+    # seen again; with an exact pose the map is, and turning on the way saves time.
+    if p["keep_way_in_view"] is None:
+        p["keep_way_in_view"] = any(p[name] > 0.0 for name in noise[1:])
     if p["interface"] not in ("action", "topic"):
         raise ValueError("~interface must be action or topic, not %r" % p["interface"])
     if not (type(p["robots"]) is int and 1 <= p["robots"] <= MAX_ROBOTS):
         raise ValueError("~robots must be an integer from 1 to %d, not %r" % (MAX_ROBOTS, p["robots"]))
     if not (type(p["obstacle_sightings"]) is int and 1 <= p["obstacle_sightings"] <= 255):
         raise ValueError("~obstacle_sightings must be an integer from 1 to 255, not %r" % p["obstacle_sightings"])
-    if type(p["forget_detached_obstacles"]) is not bool:
-        raise ValueError("~forget_detached_obstacles must be true or false, not %r" % p["forget_detached_obstacles"])
+    for name in ("forget_detached_obstacles", "keep_way_in_view"):
+        if type(p[name]) is not bool:
+            raise ValueError("~%s must be true or false, not %r" % (name, p[name]))
     for name in ("rate_hz", "max_speed_mps", "yaw_rate_radps", "radius_m", "time_limit_s", "goal_tolerance_m",
                  "replan_distance_m", "no_goal_timeout_s", "blacklist_radius_m", "view_dwell_s", "view_min_m",
                  "view_max_m", "plan_resolution_m", "claim_radius_m"):
@@ -570,6 +575,8 @@ def main():
         params = load_params()
         rospy.loginfo("sim_mav: the planner keeps a cell as an obstacle once seen occupied %d time(s)%s"
                       % (params["obstacle_sightings"], ", unless no occupied cell is next to it" if params["forget_detached_obstacles"] else ""))
+        if params["keep_way_in_view"]:
+            rospy.loginfo("sim_mav: the MAV keeps the way it flies inside its camera's horizontal field")
         mav = SimMav(params)
     except (ValueError, OSError, rospy.ROSException) as e:
         rospy.logfatal("sim_mav: %s" % e)

@@ -18,9 +18,14 @@ Step = collections.namedtuple("Step", "moved replanned arrived failures collided
 LOOKAHEAD_M = 1.0  # how far along its path a vehicle looks for others in the way and for obstacles newly seen
 
 
+def wrap(angle):
+    """angle in (-pi, pi]."""
+    return math.atan2(math.sin(angle), math.cos(angle))
+
+
 class Vehicle:
-    """p: max_speed, yaw_rate, radius, vfov_deg, view_min_m, view_max_m, view_dwell_s,
-    replan_distance_m, goal_tolerance_m (as sim_mav's parameters)."""
+    """p: max_speed, yaw_rate, radius, hfov_deg, vfov_deg, view_min_m, view_max_m, view_dwell_s,
+    replan_distance_m, goal_tolerance_m, keep_way_in_view (as sim_mav's parameters)."""
 
     def __init__(self, world, p, pose_error=None, start=None):
         self.world, self.p = world, p
@@ -50,11 +55,20 @@ class Vehicle:
         self.plan_ms.append(1e3 * (time.perf_counter() - start))
         return path
 
-    def ahead(self):
-        """The MAV's position and the waypoints of the path's next LOOKAHEAD_M."""
-        points = np.vstack([self.pose[:3], self.path])
+    def ahead(self, position=None):
+        """The MAV's position (or position) and the waypoints of the path's next LOOKAHEAD_M."""
+        points = np.vstack([self.pose[:3] if position is None else position, self.path])
         along = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0), axis=1))])
         return points[along <= LOOKAHEAD_M]
+
+    def way_yaw(self, position):
+        """The yaw from position to the end of the path's next LOOKAHEAD_M (or its next waypoint,
+        if farther); None if that leads no farther than the MAV's radius."""
+        if not len(self.path):
+            return None
+        on = self.ahead(position)
+        way = (on[-1] if len(on) > 1 else self.path[0]) - position
+        return math.atan2(way[1], way[0]) if np.hypot(way[0], way[1]) > self.p["radius_m"] else None
 
     def keep_path(self, path):
         """Takes a new path (the first waypoint, the centre of the MAV's own cell, dropped) and the
@@ -108,7 +122,14 @@ class Vehicle:
                             "", False)
             self.keep_path(self.path)
             replanned = True
-        budget, position = p["max_speed_mps"] * dt, self.pose[:3].copy()
+        # With keep_way_in_view the way on stays inside the camera's horizontal field, so that a
+        # face the map holds where an older pose estimate put it is seen again before it is
+        # reached: the MAV turns before it flies a way outside the field, and turns (on the way)
+        # no further than keeps the way inside it with a margin.
+        keep = math.radians(p["hfov_deg"]) / 2.0 * 0.8
+        way_yaw = self.way_yaw(self.pose[:3]) if p["keep_way_in_view"] else None
+        turn_first = way_yaw is not None and abs(wrap(way_yaw - self.pose[3])) > math.radians(p["hfov_deg"]) / 2.0
+        budget, position = 0.0 if turn_first else p["max_speed_mps"] * dt, self.pose[:3].copy()
         while budget > 1e-9 and len(self.path):
             step = self.path[0] - position
             d = float(np.linalg.norm(step))
@@ -125,12 +146,20 @@ class Vehicle:
         end_yaw = goal_yaw if to_point else math.atan2(goal[1] - end[1], goal[0] - end[0])
         rest_m = float(np.linalg.norm(self.path[0] - position) + np.sum(np.linalg.norm(
             np.diff(self.path, axis=0), axis=1))) if len(self.path) else 0.0
-        end_turn = abs(math.atan2(math.sin(end_yaw - self.pose[3]), math.cos(end_yaw - self.pose[3])))
-        if rest_m / p["max_speed_mps"] <= end_turn / p["yaw_rate_radps"] or np.hypot(heading[0], heading[1]) < 1e-6:
+        end_turn = abs(wrap(end_yaw - self.pose[3]))
+        way_yaw = self.way_yaw(position) if p["keep_way_in_view"] else None
+        if turn_first:
+            target_yaw = way_yaw
+        elif rest_m / p["max_speed_mps"] <= end_turn / p["yaw_rate_radps"] or np.hypot(heading[0], heading[1]) < 1e-6:
             target_yaw = end_yaw
+            if way_yaw is not None and abs(wrap(end_yaw - way_yaw)) > keep:
+                # The edge of the field on the shorter turn to the end yaw: with the end yaw
+                # behind, the side it is on stays (the way's direction wavers).
+                target_yaw = min((way_yaw - keep, way_yaw + keep), key=lambda edge: abs(
+                    wrap(edge - self.pose[3])) + abs(wrap(end_yaw - edge)))
         else:
-            target_yaw = math.atan2(heading[1], heading[0])
-        turn = math.atan2(math.sin(target_yaw - self.pose[3]), math.cos(target_yaw - self.pose[3]))
+            target_yaw = math.atan2(heading[1], heading[0]) if way_yaw is None else way_yaw
+        turn = wrap(target_yaw - self.pose[3])
         self.pose[3] += float(np.clip(turn, -p["yaw_rate_radps"] * dt, p["yaw_rate_radps"] * dt))
         arrived = False
         if not len(self.path) and abs(turn) < 0.1:
