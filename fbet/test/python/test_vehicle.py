@@ -1,4 +1,5 @@
 import numpy as np
+import pytest
 
 from fbet.core import frontier
 from fbet.sim import planner
@@ -152,54 +153,52 @@ def test_a_vehicle_already_too_close_never_comes_closer():
     assert steps[-1].arrived and not any(s.collided for s in steps)
 
 
-def test_it_faces_the_way_it_flies_and_turns_to_the_end_yaw_on_the_way_not_in_place():
+def fly_logged(v, target, steps=200):
+    """Flies to target (at most steps steps); returns the steps and the poses, the start's first."""
+    out, poses = [], [v.pose.copy()]
+    for i in range(steps):
+        out.append(v.fly(target, 0.1 * i, 0.1))
+        poses.append(v.pose.copy())
+        if out[-1].arrived:
+            break
+    return out, np.array(poses)
+
+
+def off_the_way(poses, steps, target, yaw_after):
+    """For each step that moved and ended farther than the radius from the target: how far (rad)
+    the yaw (after the step, or before it) was off the way the step went."""
+    way = np.diff(poses[:, :2], axis=0)
+    far = np.linalg.norm(target[0] - poses[1:, :3], axis=1) > P["radius_m"] + 0.05
+    keep = far & np.array([s.moved > 0.0 for s in steps])
+    yaw = poses[1:, 3] if yaw_after else poses[:-1, 3]
+    return np.abs(np.angle(np.exp(1j * (yaw - np.arctan2(way[:, 1], way[:, 0])))))[keep]
+
+
+@pytest.mark.parametrize("keep_way_in_view", (False, True))
+def test_it_faces_the_way_it_flies_and_turns_to_the_end_yaw_on_the_way(keep_way_in_view):
     """A pose 2.4 m ahead, facing back: it flies facing the way while the rest of the path is
-    longer than the half turn needs (4.2 s at 0.75 rad/s: 2.1 m at 0.5 m/s), turns on the rest
-    and arrives facing back, without a step standing still."""
-    v = vehicle()
+    longer than the half turn needs (4.2 s at 0.75 rad/s: 2.1 m at 0.5 m/s), then turns on the
+    way and arrives facing back. Without keep_way_in_view it turns on the rest of the path, no
+    step standing still; with it, while the way leads beyond its radius, no further than keeps
+    the way inside the camera's horizontal field with a margin (23.2 degrees), and it ends the
+    turn standing, in less time than the whole half turn."""
+    v = vehicle(keep_way_in_view=keep_way_in_view)
     target = (np.array([3.2, 0.8, 1.2]), np.pi, True)
-    steps, yaw_far = [], []
-    for i in range(200):
-        steps.append(v.fly(target, 0.1 * i, 0.1))
-        if np.linalg.norm(target[0] - v.pose[:3]) > 2.2:
-            yaw_far.append(abs(v.pose[3]))
-        if steps[-1].arrived:
-            break
-    assert steps[-1].arrived
+    steps, poses = fly_logged(v, target)
+    assert steps[-1].arrived and not any(s.collided or s.failures for s in steps)
     assert abs(np.angle(np.exp(1j * (v.pose[3] - np.pi)))) < 0.1
+    yaw_far = np.abs(poses[1:, 3][np.linalg.norm(target[0] - poses[1:, :3], axis=1) > 2.2])
     assert len(yaw_far) >= 3 and max(yaw_far) < 0.3
-    assert all(s.moved > 0.0 for s in steps[:-1])
-    assert not any(s.collided or s.failures for s in steps)
-
-
-def test_keeping_the_way_in_view_it_turns_to_the_end_yaw_on_the_way_only_as_far_as_it_still_sees_the_way():
-    """With keep_way_in_view, the same pose: it turns on the way, but, while the way leads
-    beyond its radius, no further than keeps it inside the camera's horizontal field with a
-    margin (23.2 degrees), and ends the turn standing, arriving facing back."""
-    v = vehicle(keep_way_in_view=True)
-    target = (np.array([3.2, 0.8, 1.2]), np.pi, True)
-    keep = np.radians(58.0) / 2.0 * 0.8
-    steps, yaw_far, off_way = [], [], []
-    for i in range(200):
-        before = v.pose.copy()
-        steps.append(v.fly(target, 0.1 * i, 0.1))
-        way = v.pose[:2] - before[:2]
-        if np.linalg.norm(way) > 0.0 and np.linalg.norm(target[0] - v.pose[:3]) > P["radius_m"] + 0.05:
-            off_way.append(abs(np.angle(np.exp(1j * (v.pose[3] - np.arctan2(way[1], way[0]))))))
-        if np.linalg.norm(target[0] - v.pose[:3]) > 2.2:
-            yaw_far.append(abs(v.pose[3]))
-        if steps[-1].arrived:
-            break
-    assert steps[-1].arrived
-    assert abs(np.angle(np.exp(1j * (v.pose[3] - np.pi)))) < 0.1
-    assert len(yaw_far) >= 3 and max(yaw_far) < 0.3
-    assert len(off_way) >= 40 and max(off_way) <= keep + 1e-6
-    assert max(off_way) > keep - 0.1  # it did turn on the way
     moving = [s.moved > 0.0 for s in steps]
+    if not keep_way_in_view:
+        assert all(moving[:-1])
+        return
+    keep = np.radians(58.0) / 2.0 * 0.8
+    off = off_the_way(poses, steps, target, yaw_after=True)
+    assert len(off) >= 40 and keep - 0.1 < max(off) <= keep + 1e-6  # it did turn on the way, that far
     standing = moving.index(False)
     assert not any(moving[standing:])  # it stands only for the rest of the turn, at the end
-    assert len(steps) - standing < np.pi / (0.75 * 0.1)  # shorter than the half turn in place
-    assert not any(s.collided or s.failures for s in steps)
+    assert len(steps) - standing < np.pi / (0.75 * 0.1)
 
 
 def test_keeping_the_way_in_view_it_turns_before_it_flies_a_way_outside_the_camera_field():
@@ -209,16 +208,7 @@ def test_keeping_the_way_in_view_it_turns_before_it_flies_a_way_outside_the_came
     yaw it was flown with."""
     target = (np.array([0.8, 2.4, 1.2]), 0.0, True)
     for keep, off_max in ((False, np.radians(70.0)), (True, np.radians(29.0))):
-        v = vehicle(keep_way_in_view=keep)
-        steps, off = [], []
-        for i in range(200):
-            before = v.pose.copy()
-            steps.append(v.fly(target, 0.1 * i, 0.1))
-            way = v.pose[:2] - before[:2]
-            if steps[-1].moved > 0.0 and np.linalg.norm(target[0] - v.pose[:3]) > P["radius_m"] + 0.05:
-                off.append(abs(np.angle(np.exp(1j * (before[3] - np.arctan2(way[1], way[0]))))))
-            if steps[-1].arrived:
-                break
+        steps, poses = fly_logged(vehicle(keep_way_in_view=keep), target)
         assert steps[-1].arrived and not any(s.collided or s.failures for s in steps)
         assert (steps[0].moved == 0.0) == keep
-        assert (max(off) <= off_max) == keep
+        assert (max(off_the_way(poses, steps, target, yaw_after=False)) <= off_max) == keep
