@@ -266,58 +266,83 @@ InsertStats ExplorationMap::insertCloud(const octomap::Pointcloud& points,
     return stats;
   }
 
-  // End cells, each with whether the ray ended on an obstacle; the bounding box with the origin.
-  std::vector<std::pair<OcTreeKey, bool>>& ends = ends_;
-  ends.clear();
+  // As OctoMap's discretized insertion (computeDiscreteUpdate, then computeUpdate): each point
+  // stands for the centre of its cell, one ray per distinct cell. A centre within max_range is a
+  // hit; a farther one casts its ray only to max_range along the way to it, and that ray's last
+  // cell is left as it is. Hits: their cells; misses: the truncated ends. The box holds them all.
+  std::vector<OcTreeKey>& hits = hits_;
+  std::vector<uint64_t>& misses = misses_;
+  hits.clear();
+  misses.clear();
   OcTreeKey lo = origin_key, hi = origin_key;
+  auto grow = [&](const OcTreeKey& key) {
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::min(lo[a], key[a]);
+      hi[a] = std::max(hi[a], key[a]);
+    }
+  };
+  OcTreeKey previous;
+  bool has_previous = false;
   for (const octomap::point3d& p : points) {
     if (!std::isfinite(p.x()) || !std::isfinite(p.y()) || !std::isfinite(p.z())) {
       ++stats.dropped_nonfinite;
       continue;
     }
-    if (p.z() < config_.pointcloud_min_z || p.z() > config_.pointcloud_max_z) {
+    if (p.z() < config_.pointcloud_min_z || p.z() > config_.pointcloud_max_z ||
+        (p - origin).norm() < config_.min_range) {
       ++stats.dropped_filtered;
       continue;
     }
-    const octomap::point3d ray = p - origin;
-    const double length = ray.norm();
-    if (length < config_.min_range) {
-      ++stats.dropped_filtered;
-      continue;
-    }
-    const bool hit = length <= config_.max_range;
-    const octomap::point3d end = hit ? p : origin + ray * static_cast<float>(config_.max_range / length);
     OcTreeKey key;
-    if (!tree_->coordToKeyChecked(end, key)) {
+    if (!tree_->coordToKeyChecked(p, key)) {
       ++stats.dropped_out_of_map;
       continue;
     }
     ++stats.inserted;
-    for (int a = 0; a < 3; ++a) {
-      lo[a] = std::min(lo[a], key[a]);
-      hi[a] = std::max(hi[a], key[a]);
+    // Neighbouring pixels often share a cell: skipping a repeat here saves the misses' sort.
+    if (has_previous && key == previous) continue;
+    previous = key;
+    has_previous = true;
+    if ((tree_->keyToCoord(key) - origin).norm() <= config_.max_range) {
+      hits.push_back(key);
+      grow(key);
+    } else {
+      misses.push_back(keyCode(key));
     }
-    ends.emplace_back(key, hit);
   }
-  if (ends.empty()) return stats;
+  std::sort(misses.begin(), misses.end());
+  misses.erase(std::unique(misses.begin(), misses.end()), misses.end());
+  std::vector<octomap::point3d>& miss_ends = miss_ends_;
+  miss_ends.clear();
+  for (uint64_t code : misses) {
+    // OctoMap's own arithmetic, so that the truncated end is the same float point.
+    const octomap::point3d direction = (tree_->keyToCoord(keyFromCode(code)) - origin).normalized();
+    const octomap::point3d end = origin + direction * static_cast<float>(config_.max_range);
+    OcTreeKey end_key;
+    if (!tree_->coordToKeyChecked(end, end_key)) continue;  // OctoMap casts no ray there either
+    miss_ends.push_back(end);
+    grow(end_key);
+  }
+  if (hits.empty() && miss_ends.empty()) return stats;
 
-  // Marks per cell of the box: 1 free, 2 occupied (wins), and 4/8 "ray already cast" for ends.
+  // Marks per cell of the box: 1 free, 2 occupied (wins over free), 4 "ray to this hit cast".
   const size_t nx = hi[0] - lo[0] + 1, ny = hi[1] - lo[1] + 1, nz = hi[2] - lo[2] + 1;
   grid_.assign(nx * ny * nz, 0);
   auto cell = [&](const OcTreeKey& k) -> uint8_t& {
     return grid_[((k[0] - lo[0]) * ny + (k[1] - lo[1])) * nz + (k[2] - lo[2])];
   };
-  for (const auto& end : ends) {
-    if (end.second) cell(end.first) |= 2;
-  }
+  for (const OcTreeKey& k : hits) cell(k) |= 2;
   octomap::KeyRay ray;
-  for (const auto& end : ends) {
-    uint8_t& mark = cell(end.first);
-    if (mark & 4) continue;  // a ray to this end cell is cast already
+  for (const OcTreeKey& k : hits) {
+    uint8_t& mark = cell(k);
+    if (mark & 4) continue;
     mark |= 4;
-    if (!end.second) mark |= 1;
-    if (!tree_->computeRayKeys(origin, tree_->keyToCoord(end.first), ray)) continue;
-    for (const OcTreeKey& k : ray) cell(k) |= 1;
+    if (!tree_->computeRayKeys(origin, tree_->keyToCoord(k), ray)) continue;
+    for (const OcTreeKey& r : ray) cell(r) |= 1;
+  }
+  for (const octomap::point3d& end : miss_ends) {
+    if (!tree_->computeRayKeys(origin, end, ray)) continue;
+    for (const OcTreeKey& r : ray) cell(r) |= 1;
   }
 
   // Update in scan order, so that the path writer finishes each subtree once.

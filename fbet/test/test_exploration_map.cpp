@@ -44,17 +44,22 @@ std::map<uint64_t, CellState> expand(const fbet::ChangeSet& changes) {
   return cells;
 }
 
-// A random "room" scan: points on the walls of a box around the origin, with some missing.
-octomap::Pointcloud randomScan(std::mt19937* rng, const point3d& origin, int n) {
+// A scan of a room of half-extents (hx, hy, hz) around the origin, with some points missing.
+octomap::Pointcloud roomScan(std::mt19937* rng, const point3d& origin, int n, float hx, float hy, float hz) {
   std::uniform_real_distribution<float> u(-1.0f, 1.0f);
   octomap::Pointcloud cloud;
   for (int i = 0; i < n; ++i) {
     point3d dir(u(*rng), u(*rng), 0.5f * u(*rng));
     dir.normalize();
-    const float scale = 1.0f / std::max({std::abs(dir.x()) / 2.5f, std::abs(dir.y()) / 2.0f, std::abs(dir.z()) / 1.2f});
+    const float scale = 1.0f / std::max({std::abs(dir.x()) / hx, std::abs(dir.y()) / hy, std::abs(dir.z()) / hz});
     cloud.push_back(origin + dir * scale);
   }
   return cloud;
+}
+
+// A random scan of a 5 x 4 x 2.4 m room: every ray within testConfig's max_range.
+octomap::Pointcloud randomScan(std::mt19937* rng, const point3d& origin, int n) {
+  return roomScan(rng, origin, n, 2.5f, 2.0f, 1.2f);
 }
 
 TEST(MapConfig, InvalidParametersAreNamed) {
@@ -113,7 +118,9 @@ TEST(Insertion, RaysBeyondMaxRangeClearButMarkNothing) {
     max_x = std::max(max_x, map.centerOf(fbet::keyFromCode(cell.first)).x());
   }
   EXPECT_EQ(occupied, 0u);
-  EXPECT_NEAR(max_x, 4.05f, 1e-4);
+  // The ray is cast to the point at max_range (x = 4.05, a cell centre) and, as in OctoMap, the
+  // cell of that end is not updated.
+  EXPECT_NEAR(max_x, 3.95f, 1e-4);
 }
 
 TEST(Insertion, BadPointsAreDroppedAndCounted) {
@@ -141,42 +148,68 @@ TEST(Insertion, BadPointsAreDroppedAndCounted) {
   EXPECT_EQ(map.insertCloud(octomap::Pointcloud(), point3d(0, 0, 0)).inserted, 0u);
 }
 
-// The batch writer must leave the tree exactly as octomap's own discretized insertion does:
-// same leaves, same log-odds, same inner occupancy (with and without pruning).
+// Leaf by leaf in both trees' order: key, depth and log-odds alike; returns the leaves compared.
+size_t expectSameTree(const octomap::OcTree& a, const octomap::OcTree& b) {
+  EXPECT_EQ(a.size(), b.size());
+  size_t n = 0, differing = 0;
+  auto ia = a.begin_leafs(), ib = b.begin_leafs();
+  for (; ia != a.end_leafs() && ib != b.end_leafs(); ++ia, ++ib, ++n) {
+    differing += !(ia.getKey() == ib.getKey() && ia.getDepth() == ib.getDepth() &&
+                   ia->getLogOdds() == ib->getLogOdds());
+  }
+  EXPECT_TRUE(ia == a.end_leafs() && ib == b.end_leafs()) << "leaf counts differ";
+  EXPECT_EQ(differing, 0u);
+  if (a.getRoot() && b.getRoot()) EXPECT_EQ(a.getRoot()->getLogOdds(), b.getRoot()->getLogOdds());
+  return n;
+}
+
+struct RoomCase {
+  const char* name;
+  float hx, hy, hz;  // half-extents of the room, m
+  double min_range;
+};
+
+// The batch writer must leave the tree exactly as octomap's own discretized insertion does
+// (insertPointCloud(cloud, origin, max_range, lazy = false, discretize = true)): same leaves, same
+// log-odds, same pruning, with rays within max_range and beyond it. OctoMap has no min_range:
+// its cloud is the one fbet keeps after dropping the closer points.
 TEST(Insertion, MatchesOctomapDiscretizedInsertion) {
-  for (bool prune : {false, true}) {
-    MapConfig config = testConfig(0.1);
-    config.compress_map = prune;
-    ExplorationMap map(config);
-    octomap::OcTree reference(0.1);
-    reference.setClampingThresMin(config.clamp_min);
-    reference.setClampingThresMax(config.clamp_max);
-    std::mt19937 rng(7);
-    for (int frame = 0; frame < 30; ++frame) {
-      const point3d origin(0.3f * (frame % 4), 0.2f * (frame % 3), 1.0f);
-      const octomap::Pointcloud cloud = randomScan(&rng, origin, 3000);
-      map.insertCloud(cloud, origin);
-      reference.insertPointCloud(cloud, origin, -1.0, false, true);
+  const RoomCase rooms[] = {{"within max_range", 2.5f, 2.0f, 1.2f, 0.0},
+                            {"12 x 7 x 3 m room, max_range 4 m", 6.0f, 3.5f, 1.5f, 0.0},
+                            {"24 x 16 x 4 m hall, min_range 0.5 m", 12.0f, 8.0f, 2.0f, 0.5}};
+  for (const RoomCase& room : rooms) {
+    for (bool prune : {false, true}) {
+      SCOPED_TRACE(std::string(room.name) + (prune ? ", pruned" : ", unpruned"));
+      MapConfig config = testConfig(0.1);
+      config.compress_map = prune;
+      config.min_range = room.min_range;
+      ExplorationMap map(config);
+      octomap::OcTree reference(0.1);
+      reference.setClampingThresMin(config.clamp_min);
+      reference.setClampingThresMax(config.clamp_max);
+      std::mt19937 rng(7);
+      size_t beyond = 0;
+      for (int frame = 0; frame < 30; ++frame) {
+        const point3d origin(0.3f * (frame % 4) + 0.013f, 0.2f * (frame % 3) - 0.007f, 1.0f);
+        const octomap::Pointcloud cloud = roomScan(&rng, origin, 3000, room.hx, room.hy, room.hz);
+        map.insertCloud(cloud, origin);
+        octomap::Pointcloud kept;
+        for (const point3d& p : cloud) {
+          if ((p - origin).norm() >= config.min_range) kept.push_back(p);
+          beyond += (p - origin).norm() > config.max_range;
+        }
+        reference.insertPointCloud(kept, origin, config.max_range, false, true);
+      }
+      if (room.hx > 4.0f) EXPECT_GT(beyond, 10000u);  // the case is about truncated rays
+      if (prune) {
+        EXPECT_GT(expectSameTree(map.tree(), reference), 1000u);
+      } else {
+        // OctoMap prunes as it inserts; unpruned, every leaf of its tree is at fbet's leaves.
+        octomap::OcTree copy(map.tree());
+        copy.prune();
+        EXPECT_GT(expectSameTree(copy, reference), 1000u);
+      }
     }
-    if (prune) reference.prune();
-    size_t checked = 0;
-    for (auto it = reference.begin_leafs(), end = reference.end_leafs(); it != end; ++it) {
-      const octomap::OcTreeNode* node = map.tree().search(it.getKey());
-      ASSERT_NE(node, nullptr);
-      EXPECT_FLOAT_EQ(node->getLogOdds(), it->getLogOdds());
-      ++checked;
-    }
-    EXPECT_GT(checked, 1000u);
-    EXPECT_FLOAT_EQ(map.tree().getRoot()->getLogOdds(), reference.getRoot()->getLogOdds());
-    if (prune) {
-      EXPECT_EQ(map.tree().size(), reference.size());
-    }
-    EXPECT_EQ(snapshot(map).size(), [&] {
-      size_t n = 0;
-      for (auto it = reference.begin_leafs(), end = reference.end_leafs(); it != end; ++it)
-        n += size_t(1) << (3 * (16 - it.getDepth()));
-      return n;
-    }());
   }
 }
 

@@ -36,7 +36,8 @@ struct MapConfig {
   double prob_miss = 0.4;        ///< sensor_model/miss
   double clamp_min = 0.12;       ///< sensor_model/min
   double clamp_max = 0.97;       ///< sensor_model/max
-  double max_range = 5.0;        ///< sensor_model/max_range, m: longer rays clear free space only
+  double max_range = 5.0;        ///< sensor_model/max_range, m: a point whose cell centre is farther
+                                 ///< clears free space to this range, as in OctoMap
   double min_range = 0.0;        ///< sensor_model/min_range, m: closer points are dropped
   double pointcloud_min_z = -std::numeric_limits<double>::infinity();  ///< m, map frame
   double pointcloud_max_z = std::numeric_limits<double>::infinity();   ///< m, map frame
@@ -63,7 +64,7 @@ struct ChangeLogConfig {
 /// What happened to the points of one cloud.
 struct InsertStats {
   size_t points_in = 0;
-  size_t inserted = 0;            ///< points that updated the map (hits and range-clipped rays)
+  size_t inserted = 0;            ///< points that updated the map (hits and truncated rays)
   size_t dropped_nonfinite = 0;   ///< NaN or inf coordinates
   size_t dropped_filtered = 0;    ///< outside [pointcloud_min_z, pointcloud_max_z] or below min_range
   size_t dropped_out_of_map = 0;  ///< outside the octree's key range
@@ -186,7 +187,9 @@ class ExplorationMap {
   std::deque<uint64_t> journal_;
   uint64_t journal_start_ = 0;  ///< sequence number of journal_.front()
   std::vector<uint8_t> grid_;  ///< scratch for insertCloud: marks of the cloud's bounding box
-  std::vector<std::pair<octomap::OcTreeKey, bool>> ends_;  ///< scratch: end cells, whether a hit
+  std::vector<octomap::OcTreeKey> hits_;       ///< scratch for insertCloud: cells of rays within range
+  std::vector<uint64_t> misses_;               ///< scratch: codes of the cells beyond max_range
+  std::vector<octomap::point3d> miss_ends_;    ///< scratch: their rays' ends at max_range
   std::vector<std::pair<uint64_t, CellState>> changes_;  ///< scratch: this insertion's changes
   mutable std::map<int64_t, uint32_t> ball_sizes_;       ///< lattice points of a ball, by r^2
   /// Free and occupied cells below coarse inner nodes (by depth and base key), filled by sphere
