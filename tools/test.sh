@@ -8,15 +8,14 @@ bash "$repo/tools/install_deps.sh"
 bash "$repo/tools/build.sh"
 ws_env
 export ROS_HOME="$repo/ws/ros_home" ROS_LOG_DIR="$repo/ws/ros_home/log"
-tum="$repo/../shared/data/tum_fr3_cabinet"
-[ -d "$tum" ] || { echo "missing the TUM RGB-D test data at $tum" >&2; exit 1; }
-export FBET_TUM_DIR="$(cd "$tum" && pwd)"
 results="$repo/ws/build/test_results"
 rm -rf "$results"
 cd "$repo/ws"
 status=0
 # run_tests fails only when a test cannot be built or started; test failures are in the XML files.
 catkin_make run_tests -DPYTHON_EXECUTABLE=/usr/bin/python3 -j2 || { echo "catkin run_tests could not run" >&2; status=1; }
+# A failed pytest is in its XML; no XML at all fails the summary.
 /usr/bin/python3 -m pytest -q "$repo/fbet/test/python" --junitxml="$results/fbet/pytest-python.xml" || true
-/usr/bin/python3 "$repo/tools/summarize_tests.py" "$results" || status=1
+/usr/bin/python3 "$repo/tools/summarize_tests.py" "$results" --expect-ctest "$repo/ws/build/fbet/CTestTestfile.cmake" \
+  --expect "$results/fbet/pytest-python.xml" || status=1
 exit $status

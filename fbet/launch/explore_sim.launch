@@ -8,8 +8,8 @@
   <arg name="world_file" default="$(find fbet)/worlds/$(arg world).yaml" doc="or any world file"/>
   <arg name="strategy" default="fbet" doc="fbet (Eq. 1, depth-first), paper (as published), nearest or gain"/>
   <arg name="interface" default="action" doc="action: fbet_frontier sends its goals as the move_base action that sim_mav serves; topic: sim_mav follows ~goal and calls ~blacklist"/>
-  <arg name="autostart" default="true" doc="false: fbet_frontier starts paused, until ~resume"/>
-  <arg name="return_home" default="false" doc="fly back to the start once exploration is complete"/>
+  <arg name="autostart" default="" doc="false: fbet_frontier starts paused, until ~resume (empty: the node's default, true)"/>
+  <arg name="return_home" default="" doc="fly back to the start once exploration is complete (empty: the node's default, false)"/>
   <arg name="resolution" default="0.1" doc="map resolution, m"/>
   <arg name="width" default="160" doc="camera image width, px"/>
   <arg name="height" default="120" doc="camera image height, px"/>
@@ -33,58 +33,51 @@
   <arg name="obstacle_sightings" default="" doc="a cell the map showed occupied this often stays an obstacle for the MAV's planner once cleared (empty: sim_mav's default, 2 with depth or pose noise, else 1)"/>
   <arg name="forget_detached_obstacles" default="" doc="such a cell is passable again once no occupied cell is next to it, the specks of depth noise (empty: sim_mav's default, true with depth noise, else false)"/>
   <arg name="keep_way_in_view" default="" doc="the MAV turns before it flies a way outside its camera's horizontal field, and turns on the way no further than keeps it inside (empty: sim_mav's default, true with pose noise, else false)"/>
-  <arg name="sphere_radius_m" default="$(eval max_range_m if strategy == 'paper' else 1.5)" doc="R of Eq. (1), m (paper: the sensor range, max_range_m)"/>
-  <arg name="min_cluster_size" default="5" doc="smaller frontier clusters are ignored, cells"/>
-  <arg name="goal_retries" default="1" doc="how often a region of a goal given up is tried again once nothing else is left"/>
-  <arg name="keep_goal" default="false" doc="strategy fbet: keep the goal while it is a frontier (false: new candidates compete with it at every update)"/>
-  <arg name="min_goal_hold_s" default="$(eval 2.0 if strategy == 'fbet' else 0.0)" doc="strategy fbet: new candidates compete with the goal only once it is held this long, s (fbet: 2, others 0)"/>
-  <arg name="goal_shift_radius_m" default="$(eval 1.0 if strategy == 'fbet' else 0.0)" doc="strategy fbet: a goal that stops being a frontier moves to the nearest frontier cell of a big cluster within this distance, m (fbet: 1, others 0)"/>
-  <arg name="min_gain_fraction" default="$(eval 0.3 if strategy == 'fbet' else 0.0)" doc="strategies fbet and paper: a frontier whose Eq. (1) sphere has less than this share unknown waits while a richer one is left (0: off; fbet: 0.3, others 0)"/>
-  <arg name="path_distance" default="$(eval 'true' if strategy == 'fbet' else 'false')" doc="the distance term of Eq. (1) and the nearest frontier by path length through the known free space (false: straight line; fbet: true, others false)"/>
-  <arg name="visible_gain" default="false" doc="Eq. (1) counts only the unknown cells seen from the candidate (false: every unknown cell of the sphere)"/>
-  <arg name="cannot_see_cluster_radius_m" default="$(eval 1.5 if strategy == 'fbet' else 0.0)" doc="a goal aborted as cannot be seen also blacklists its frontier cluster within this distance, m (0: off; fbet: 1.5, others 0)"/>
+  <arg name="sphere_radius_m" default="" doc="R of Eq. (1), m (empty: the node's default, 1.5; paper: fbet_server's max_range_m)"/>
+  <arg name="min_cluster_size" default="" doc="smaller frontier clusters are ignored, cells (empty: the node's default, 5)"/>
+  <arg name="goal_retries" default="" doc="how often a region of a goal given up is tried again once nothing else is left (empty: the node's default, 1)"/>
+  <arg name="keep_goal" default="" doc="keep the goal while it is a frontier (empty: the node's default, false)"/>
+  <arg name="min_goal_hold_s" default="" doc="new candidates compete with the goal only once it is held this long, s (empty: the node's default, fbet 2, others 0)"/>
+  <arg name="goal_shift_radius_m" default="" doc="a goal that stops being a frontier moves to a frontier cell within this distance, m (empty: the node's default, fbet 1, others 0)"/>
+  <arg name="min_gain_fraction" default="" doc="a frontier whose Eq. (1) sphere has less than this share unknown waits while a richer one is left (empty: the node's default, fbet 0.3, others 0)"/>
+  <arg name="path_distance" default="" doc="distances by path length through the known free space (empty: the node's default, fbet true with bounds, others false)"/>
+  <arg name="visible_gain" default="" doc="Eq. (1) counts only the unknown cells seen from the candidate (empty: the node's default, false)"/>
+  <arg name="cannot_see_cluster_radius_m" default="" doc="a goal aborted as cannot be seen also blacklists its frontier cluster within this distance, m (empty: the node's default, fbet 1.5, others 0)"/>
+  <arg name="goal_timeout_s" default="" doc="a goal not come 0.1 m closer to for this long is given up, s (empty: the node's default, 20)"/>
   <arg name="realtime" default="false" doc="run in wall-clock time instead of lockstep simulated time"/>
   <arg name="output_dir" default="$(optenv PWD /tmp)/fbet_output" doc="where the report goes"/>
   <arg name="marker_max_z" default="2.9" doc="cells above are left out of the map markers (the ceiling), m"/>
   <arg name="end_launch" default="true" doc="the launch ends with the run (sim_mav is required); tools/demo.sh ends it itself"/>
   <arg name="robots" default="1" doc="how many MAVs explore together (1 to 4)"/>
-  <arg name="claim_radius_m" default="1.5" doc="with several MAVs: no goal within this distance of another's, m"/>
+  <arg name="claim_radius_m" default="" doc="with several MAVs: no goal within this distance of another's, m (empty: the node's default, 1.5)"/>
   <arg name="rviz" default="false"/>
 
   <param name="/use_sim_time" value="$(eval not realtime)"/>
   <param name="fbet_server/occupancy_max_z" value="$(arg marker_max_z)"/>
-  <include file="$(find fbet)/launch/fbet.launch">
+  <!-- The robot's launch file: one vehicle runs its fbet_frontier, with the world's bounds and
+       sim_mav as its move_base action server; the tuning arguments go through unchanged. -->
+  <include file="$(find fbet)/launch/fbet.launch" pass_all_args="true">
     <arg name="cloud_in" value="camera/depth/points"/>
-    <arg name="resolution" value="$(arg resolution)"/>
-    <arg name="max_range_m" value="$(arg max_range_m)"/>
-    <arg name="frontier" value="false"/>
-    <arg name="rviz" value="$(arg rviz)"/>
+    <arg name="frontier" value="$(eval robots == 1)"/>
+    <arg name="bounds_file" value="$(arg world_file)"/>
+    <arg name="move_base_action" value="$(eval 'move_base' if interface == 'action' else '')"/>
   </include>
-  <!-- roslaunch has no loops: one include per possible vehicle. -->
-  <include if="$(eval robots == 1)" file="$(find fbet)/launch/include/explore_sim_vehicle.launch" pass_all_args="true">
-    <arg name="ns" value="/"/>
-    <arg name="robot_frame" value="base_link"/>
-    <arg name="team_goals_topic" value=""/>
-  </include>
+  <!-- Several vehicles: one fbet_frontier each, in its namespace. roslaunch has no loops. -->
   <include if="$(eval robots >= 2)" file="$(find fbet)/launch/include/explore_sim_vehicle.launch" pass_all_args="true">
     <arg name="ns" value="mav0"/>
     <arg name="robot_frame" value="mav0/base_link"/>
-    <arg name="team_goals_topic" value="/team_goals"/>
   </include>
   <include if="$(eval robots >= 2)" file="$(find fbet)/launch/include/explore_sim_vehicle.launch" pass_all_args="true">
     <arg name="ns" value="mav1"/>
     <arg name="robot_frame" value="mav1/base_link"/>
-    <arg name="team_goals_topic" value="/team_goals"/>
   </include>
   <include if="$(eval robots >= 3)" file="$(find fbet)/launch/include/explore_sim_vehicle.launch" pass_all_args="true">
     <arg name="ns" value="mav2"/>
     <arg name="robot_frame" value="mav2/base_link"/>
-    <arg name="team_goals_topic" value="/team_goals"/>
   </include>
   <include if="$(eval robots >= 4)" file="$(find fbet)/launch/include/explore_sim_vehicle.launch" pass_all_args="true">
     <arg name="ns" value="mav3"/>
     <arg name="robot_frame" value="mav3/base_link"/>
-    <arg name="team_goals_topic" value="/team_goals"/>
   </include>
   <node pkg="fbet" type="sim_mav" name="sim_mav" output="screen" required="$(arg end_launch)">
     <param name="world" value="$(arg world_file)"/>
@@ -114,7 +107,7 @@
     <param name="lockstep" value="$(eval not realtime)"/>
     <param name="output_dir" value="$(arg output_dir)"/>
     <param name="robots" value="$(arg robots)"/>
-    <param name="claim_radius_m" value="$(arg claim_radius_m)"/>
+    <param name="claim_radius_m" value="$(arg claim_radius_m)" unless="$(eval claim_radius_m == '')"/>
     <remap from="map_updates" to="fbet_server/map_updates"/>
   </node>
 </launch>

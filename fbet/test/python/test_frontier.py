@@ -283,15 +283,41 @@ def test_goal_faces_the_unknown():
                                          ("~min_gain_fraction", -0.1), ("~min_gain_fraction", 1.5),
                                          ("~min_gain_fraction", float("nan"))])
 def test_invalid_frontier_parameters_are_refused_by_name(name, value):
-    from fbet.nodes.frontier_node import load_params
+    from fbet.core.frontier_params import load as load_params
     with pytest.raises(ValueError, match=name.lstrip("~").split("_")[0]):
         load_params(lambda n, default: value if n == name else default)
 
 
 def test_default_frontier_parameters():
-    from fbet.nodes.frontier_node import load_params
+    from fbet.core.frontier_params import load as load_params
     p = load_params(lambda n, default: default)
     assert (p["w1"], p["w2"], p["sphere_radius_m"], p["strategy"], p["bounds"]) == (1.0, 0.1, 1.5, "fbet", None)
+    assert p["goal_timeout_s"] == 20.0
+
+
+@pytest.mark.parametrize("strategy", ["fbet", "paper", "nearest", "gain"])
+def test_strategy_defaults_are_the_benchmarked_ones_and_a_given_value_wins(strategy):
+    from fbet.core.frontier_params import load as load_params
+    box = [0.0, 0.0, 0.0, 7.0, 6.0, 3.0]
+    given = {"~strategy": strategy, "~bounds": box, "fbet_server/sensor_model/max_range": 4.0}
+    p = load_params(lambda n, default: given.get(n, default))
+    fbet = strategy == "fbet"
+    assert (p["min_goal_hold_s"], p["goal_shift_radius_m"], p["min_gain_fraction"], p["path_distance"],
+            p["cannot_see_cluster_radius_m"]) == ((2.0, 1.0, 0.3, True, 1.5) if fbet else (0.0, 0.0, 0.0, False, 0.0))
+    assert p["sphere_radius_m"] == (4.0 if strategy == "paper" else 1.5)  # the paper's R: the sensor range
+    # Without bounds, path lengths (a grid over the bounds) are off; given values win over defaults.
+    del given["~bounds"]
+    given.update({"~min_gain_fraction": 0.1, "~sphere_radius_m": 2.5})
+    p = load_params(lambda n, default: given.get(n, default))
+    assert (p["path_distance"], p["min_gain_fraction"], p["sphere_radius_m"]) == (False, 0.1, 2.5)
+
+
+@pytest.mark.parametrize("name, value", [("~path_distance", "yes"), ("~min_cluster_size", 2.5),
+                                         ("~goal_timeout_s", "20"), ("~strategy", 3)])
+def test_frontier_parameters_of_the_wrong_type_are_refused_by_name(name, value):
+    from fbet.core.frontier_params import load as load_params
+    with pytest.raises(ValueError, match=name[1:]):
+        load_params(lambda n, default: value if n == name else default)
 
 
 def test_neighbors_in_box_match_checking_every_neighbour():

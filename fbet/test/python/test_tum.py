@@ -3,11 +3,9 @@ import os
 import numpy as np
 import pytest
 
-from conftest import SHARED
+from conftest import TUM_CABINET as CABINET
 from fbet.sim import camera
 from fbet.sim.tum import TumSequence, read_intrinsics
-
-CABINET = os.path.join(SHARED, "data", "tum_fr3_cabinet")
 
 
 @pytest.fixture(scope="module")
@@ -16,7 +14,7 @@ def seq():
 
 
 def test_reads_every_frame_with_a_pose(seq):
-    assert len(seq) == 58
+    assert len(seq) == 29
     stamp, t, q = seq.pose(0)
     assert stamp == pytest.approx(1341841278.8427)
     np.testing.assert_allclose(t, [-2.5508, 0.9872, 1.1019])

@@ -24,100 +24,15 @@ from std_msgs.msg import Bool, Header
 from std_srvs.srv import Empty, EmptyResponse, Trigger, TriggerResponse
 from visualization_msgs.msg import Marker, MarkerArray
 
-from fbet.core import coordination, decision, evaluation, frontier, grid, paths, visibility
+from fbet.core import coordination, decision, evaluation, frontier, frontier_params, grid, paths, visibility
 from fbet.nodes import conversions, markers
 from fbet.nodes.map_client import MapClient, merge
 
 
 
 def load_params(get=rospy.get_param):
-    """Every parameter, read (get(name, default), rospy.get_param by default) and checked in one
-    place; ValueError names a bad one."""
-    p = {
-        "w1": float(get("~w1", 1.0)),
-        "w2": float(get("~w2", 0.1)),
-        "sphere_radius_m": float(get("~sphere_radius_m", 1.5)),
-        "min_cluster_size": int(get("~min_cluster_size", 5)),
-        "strategy": get("~strategy", "fbet"),
-        "bounds": get("~bounds", None),
-        "frame_id": get("~frame_id", "map"),
-        "robot_frame": get("~robot_frame", "base_link"),
-        "require_free_neighbor": bool(get("~require_free_neighbor", False)),
-        "goal_timeout_s": float(get("~goal_timeout_s", 60.0)),
-        "blacklist_radius_m": float(get("~blacklist_radius_m", 0.5)),
-        "min_goal_distance_m": float(get("~min_goal_distance_m", 0.5)),
-        "keep_goal": bool(get("~keep_goal", False)),
-        "min_goal_hold_s": float(get("~min_goal_hold_s", 0.0)),
-        "goal_shift_radius_m": float(get("~goal_shift_radius_m", 0.0)),
-        "min_gain_fraction": float(get("~min_gain_fraction", 0.0)),
-        "goal_retries": int(get("~goal_retries", 1)),
-        "marker_rate_hz": float(get("~marker_rate_hz", 2.0)),
-        "idle_update_period_s": float(get("~idle_update_period_s", 1.0)),
-        "max_pose_age_s": float(get("~max_pose_age_s", 1.0)),
-        "goal_republish_period_s": float(get("~goal_republish_period_s", 5.0)),
-        "max_blacklist_radius_m": float(get("~max_blacklist_radius_m", 5.0)),
-        "max_map_cells": int(get("~max_map_cells", frontier.MAX_MAP_CELLS)),
-        "autostart": bool(get("~autostart", True)),
-        "return_home": bool(get("~return_home", False)),
-        "home_tolerance_m": float(get("~home_tolerance_m", 0.3)),
-        "move_base_action": get("~move_base_action", ""),
-        "server": get("~server", "fbet_server"),
-        "team_goals_topic": get("~team_goals_topic", ""),
-        "claim_radius_m": float(get("~claim_radius_m", 1.5)),
-        "claim_timeout_s": float(get("~claim_timeout_s", 5.0)),
-        "team_blacklist_topic": get("~team_blacklist_topic", ""),
-        "path_distance": bool(get("~path_distance", False)),
-        "path_resolution_m": float(get("~path_resolution_m", 0.4)),
-        "visible_gain": bool(get("~visible_gain", False)),
-        "cannot_see_cluster_radius_m": float(get("~cannot_see_cluster_radius_m", 0.0)),
-    }
-    for name in ("frame_id", "robot_frame"):
-        if not p[name].lstrip("/"):
-            raise ValueError("~%s must not be empty" % name)
-        if p[name].startswith("/"):
-            rospy.logwarn("fbet_frontier: ~%s '%s' has a leading slash, which tf2 does not use: taking '%s'" % (
-                name, p[name], p[name].lstrip("/")))
-            p[name] = p[name].lstrip("/")
-    check_weights(p)
-    if p["strategy"] not in evaluation.STRATEGIES:
-        raise ValueError("~strategy must be one of %s" % ", ".join(evaluation.STRATEGIES))
-    if p["bounds"] is not None:
-        b = np.asarray(p["bounds"], dtype=float).reshape(-1)
-        if b.size != 6 or np.any(b[:3] >= b[3:]):
-            raise ValueError("~bounds must be [xmin, ymin, zmin, xmax, ymax, zmax] with each min < max")
-        p["bounds"] = b
-    for name in ("goal_timeout_s", "blacklist_radius_m", "marker_rate_hz", "idle_update_period_s",
-                 "max_pose_age_s", "goal_republish_period_s", "max_blacklist_radius_m", "home_tolerance_m",
-                 "claim_timeout_s", "path_resolution_m"):
-        if not 0.0 < p[name] < float("inf"):
-            raise ValueError("~%s must be > 0 and finite" % name)
-    if p["blacklist_radius_m"] > p["max_blacklist_radius_m"]:
-        raise ValueError("~blacklist_radius_m must be <= ~max_blacklist_radius_m")
-    for name in ("path_distance", "visible_gain"):
-        if p[name] and p["bounds"] is None:
-            raise ValueError("~%s needs ~bounds: the map is kept on a grid over them" % name)
-    if p["max_map_cells"] < 1:
-        raise ValueError("~max_map_cells must be >= 1")
-    for name in ("min_goal_distance_m", "min_goal_hold_s", "goal_shift_radius_m"):
-        if not 0.0 <= p[name] < float("inf"):
-            raise ValueError("~%s must be >= 0 and finite" % name)
-    if p["goal_retries"] < 0:
-        raise ValueError("~goal_retries must be >= 0")
-    for name in ("claim_radius_m", "cannot_see_cluster_radius_m"):
-        if not 0.0 <= p[name] < float("inf"):
-            raise ValueError("~%s must be >= 0 and finite" % name)
-    if not 0.0 <= p["min_gain_fraction"] <= 1.0:
-        raise ValueError("~min_gain_fraction must be in [0, 1]")
-    return p
-
-
-def check_weights(p):
-    if p["w1"] < 0.0 or p["w2"] < 0.0:
-        raise ValueError("~w1 and ~w2 must be >= 0")
-    if not p["sphere_radius_m"] > 0.0:
-        raise ValueError("~sphere_radius_m must be > 0")
-    if p["min_cluster_size"] < 1:
-        raise ValueError("~min_cluster_size must be >= 1")
+    """fbet_frontier's parameters from the parameter server (frontier_params has the rules)."""
+    return frontier_params.load(get, warn=rospy.logwarn)
 
 
 class FrontierNode:
@@ -202,6 +117,10 @@ class FrontierNode:
         if self.p["min_gain_fraction"] > 0.0:
             rospy.loginfo("fbet_frontier: frontiers whose Eq. (1) sphere is less than %g %% unknown wait while a richer "
                           "one is left" % (100.0 * self.p["min_gain_fraction"]))
+        # dynamic_reconfigure starts from the parameter server, or else from its cfg's defaults:
+        # the values in force go there first (the paper's R, from the server's range, among them).
+        for name in ("w1", "w2", "sphere_radius_m", "min_cluster_size"):
+            rospy.set_param("~" + name, self.p[name])
         self.reconfigure = ReconfigureServer(FrontierConfig, self.on_reconfigure)
         self.diagnostics = diagnostic_updater.Updater()
         self.diagnostics.setHardwareID("fbet_frontier")
@@ -240,7 +159,7 @@ class FrontierNode:
         proposed = dict(self.p, w1=config.w1, w2=config.w2, sphere_radius_m=config.sphere_radius_m,
                         min_cluster_size=config.min_cluster_size)
         try:
-            check_weights(proposed)
+            frontier_params.check_weights(proposed)
         except ValueError as e:
             rospy.logerr("fbet_frontier: refused %s", e)
             config.w1, config.w2 = self.p["w1"], self.p["w2"]
