@@ -84,6 +84,9 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(test/server_restart.test)
   add_rostest(test/navigation_action.test)
   add_rostest(test/explore_control.test)
+  add_rostest(test/robot_launch.test)
+  add_rostest(test/launch_files.test)
+  add_rostest(test/claims.test)
 
   # Each launch file here (launch/include through the files that include it); launch/examples name
   # driver and SLAM packages fbet does not depend on,

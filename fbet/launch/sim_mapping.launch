@@ -18,9 +18,8 @@
   <arg name="rviz" default="false"/>
 
   <param name="/use_sim_time" value="true"/>
-  <!-- The world's bounds become fbet_frontier's exploration box (~bounds). -->
-  <rosparam command="load" file="$(arg world_file)" ns="fbet_frontier"/>
   <include file="$(find fbet)/launch/fbet.launch">
+    <arg name="bounds_file" value="$(arg world_file)"/>  <!-- the world's bounds: the exploration box -->
     <arg name="cloud_in" value="camera/depth/points"/>
     <arg name="resolution" value="$(arg resolution)"/>
     <arg name="frontier" value="$(arg frontier)"/>

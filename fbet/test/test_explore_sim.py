@@ -66,6 +66,14 @@ class ExploreSim(unittest.TestCase):
         self.assertTrue(np.all((rows[:, 2:5] >= [0, 0, 0]) & (rows[:, 2:5] <= [4.0, 3.0, 2.4])))
         self.assertEqual(report["vehicles"][0]["pose_drift_max_m"], [0.0, 0.0, 0.0])
 
+    def test_a_run_where_nothing_goes_wrong_logs_no_warning(self):
+        """Goals given up because the camera cannot see them, and the regions blacklisted for them,
+        are expected: INFO lines, counted in /diagnostics, never WARN or ERROR."""
+        for i in (0, 2, 3):  # the defaults on the action and the topic interface, a generated world
+            with open(os.path.join(self.dirs[i], "roslaunch.log")) as f:
+                noisy = [line for line in f if "[WARN]" in line or "[ERROR]" in line]
+            self.assertEqual(noisy, [], "run %d" % i)
+
     def test_with_a_drifting_pose_the_small_room_is_explored_all_the_same(self):
         report, rows = self.runs[6]
         drift = np.asarray(report["vehicles"][0]["pose_drift_max_m"])

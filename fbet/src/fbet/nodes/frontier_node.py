@@ -79,6 +79,7 @@ class FrontierNode:
         self.nav_handles = collections.deque(maxlen=8)
         self.nav_results = collections.deque()  # (goal code, centre, state, text), from actionlib's thread
         self.nav_succeeded = 0
+        self.goals_given_up = 0  # aborted, rejected or without progress: expected, so INFO lines
         # ~return_home: the robot's first pose (position, quaternion), and how the way back ended
         # through the action server (None: not ended).
         self.home, self.home_outcome = None, None
@@ -316,6 +317,7 @@ class FrontierNode:
             self.center(self.selector.goal)[0]))
         status.add("goal age (s)", "%.1f" % (now - self.goal_since))
         status.add("blacklisted regions", len(self.selector.blacklist))
+        status.add("goals given up", self.goals_given_up)
         if self.team_blacklist_pub is not None:
             status.add("blacklisted regions heard from other vehicles", self.blacklist_heard)
         others = self.others()
@@ -507,7 +509,9 @@ class FrontierNode:
                                  None if not self.p["path_distance"] else
                                  lambda points: self.free_space.distances(position, points))
         if d.blacklisted is not None:
-            rospy.logwarn("fbet_frontier: no progress towards (%.2f, %.2f, %.2f) for %.0f s: blacklisted" % (
+            # Expected while exploring (a goal behind an obstacle): INFO, counted in /diagnostics.
+            self.goals_given_up += 1
+            rospy.loginfo("fbet_frontier: no progress towards (%.2f, %.2f, %.2f) for %.0f s: blacklisted" % (
                 tuple(d.blacklisted[0]) + (self.p["goal_timeout_s"],)))
             self.share_blacklisted(*d.blacklisted)
         if d.complete is not None:
@@ -547,7 +551,8 @@ class FrontierNode:
             elif state == GoalStatus.SUCCEEDED:
                 self.nav_succeeded += 1
             elif state in (GoalStatus.ABORTED, GoalStatus.REJECTED):
-                rospy.logwarn("fbet_frontier: %s %s the goal (%.2f, %.2f, %.2f): %s; blacklisting %.2f m around it" % (
+                self.goals_given_up += 1
+                rospy.loginfo("fbet_frontier: %s %s the goal (%.2f, %.2f, %.2f): %s; blacklisting %.2f m around it" % (
                     self.p["move_base_action"], "aborted" if state == GoalStatus.ABORTED else "rejected",
                     centre[0], centre[1], centre[2], text or "no reason given", self.p["blacklist_radius_m"]))
                 retries = self.selector.blacklist.add(centre, self.p["blacklist_radius_m"], self.p["goal_retries"])
@@ -566,7 +571,7 @@ class FrontierNode:
                                                   self.p["cannot_see_cluster_radius_m"])
         for region in regions:
             self.share_blacklisted(*region)
-        rospy.logwarn("fbet_frontier: and %d regions over its frontier cluster within %.2f m" % (
+        rospy.loginfo("fbet_frontier: and %d regions over its frontier cluster within %.2f m" % (
             len(regions), self.p["cannot_see_cluster_radius_m"]))
 
     def navigate(self, goal, pose):

@@ -299,7 +299,7 @@ class Member:
             return None
         age = (stamp - goal.header.stamp).to_sec()
         if age > self.p["no_goal_timeout_s"]:
-            rospy.logwarn_throttle(10.0, "sim_mav: no goal for %s for %.0f s: holding position" % (self.label, age))
+            rospy.loginfo_throttle(10.0, "sim_mav: no goal for %s for %.0f s: holding position" % (self.label, age))
             return None
         q = goal.pose.orientation
         return np.array([goal.pose.position.x, goal.pose.position.y, goal.pose.position.z]), \
@@ -350,13 +350,13 @@ class Member:
         it), or, on the topic interface, ~blacklist is called (not for the start)."""
         what = "%s (%.2f, %.2f, %.2f)" % (why, goal[0], goal[1], goal[2])
         if self.nav is not None:
-            rospy.logwarn("sim_mav: %s: aborting the goal of %s" % (what, self.label))
+            rospy.loginfo("sim_mav: %s: aborting the goal of %s" % (what, self.label))
             self.nav.finish(False, what)
             return
         if to_point:
-            rospy.logwarn_throttle(10.0, "sim_mav: %s" % what)
+            rospy.loginfo_throttle(10.0, "sim_mav: %s" % what)
             return
-        rospy.logwarn("sim_mav: %s: blacklisting %.2f m around it" % (what, self.p["blacklist_radius_m"]))
+        rospy.loginfo("sim_mav: %s: blacklisting %.2f m around it" % (what, self.p["blacklist_radius_m"]))
         try:
             self.blacklist(center=Point(*goal), radius=self.p["blacklist_radius_m"], reason=what)
         except (rospy.ServiceException, rospy.ROSException) as e:
