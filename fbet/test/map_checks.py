@@ -13,6 +13,13 @@ from fbet.nodes import conversions
 SERVER = "/fbet_server/"
 
 
+def wall_points(x, n=20):
+    """A square of points 2 m wide at distance x ahead (sensor frame, z forward as an optical frame)."""
+    s = np.linspace(-1.0, 1.0, n)
+    u, v = np.meshgrid(s, s)
+    return np.stack([u.ravel(), v.ravel(), np.full(u.size, x)], axis=1).astype(np.float32)
+
+
 def wait_until_done(topic, timeout_s):
     done = threading.Event()
     sub = rospy.Subscriber(topic, Bool, lambda m: m.data and done.set())

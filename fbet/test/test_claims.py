@@ -5,6 +5,7 @@ says OK when all are inserted; fbet_frontier WARNs without a fresh robot pose an
 fails. A reset of the server's map clears fbet_frontier's blacklist, and a server started again
 with ~map_file answers the saved map at once (and its new epoch clears the blacklist too)."""
 import os
+import sys
 import subprocess
 import tempfile
 import time
@@ -23,13 +24,10 @@ from std_srvs.srv import Empty
 
 from fbet.nodes import conversions
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from map_checks import wall_points  # noqa: E402
+
 SENSOR = "sensor"
-
-
-def wall_points(x, n=20):
-    s = np.linspace(-1.0, 1.0, n)
-    u, v = np.meshgrid(s, s)
-    return np.stack([u.ravel(), v.ravel(), np.full(u.size, x)], axis=1).astype(np.float32)
 
 
 class Claims(unittest.TestCase):

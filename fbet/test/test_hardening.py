@@ -4,6 +4,7 @@ one is mapped; abusive requests get error answers in bounded time while mapping 
 one-off callers leave memory as it was; save_map refuses links and existing files; the clouds of
 several frames (vehicles) are queued and counted apart."""
 import os
+import sys
 import socket
 import struct
 import tempfile
@@ -26,6 +27,9 @@ from sensor_msgs.msg import PointField
 from std_msgs.msg import Header
 
 from fbet.nodes import conversions
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from map_checks import wall_points  # noqa: E402
 
 SERVER = "/fbet_server/"
 SENSOR = "sensor"
@@ -73,13 +77,6 @@ def raw_cloud(data, point_step, width, height=1, row_step=None, fields=None, big
     msg.is_bigendian = big_endian
     msg.data = data
     return msg
-
-
-def wall_points(x, n=20):
-    """A square of points 2 m wide at distance x ahead (sensor frame, z forward as an optical frame)."""
-    s = np.linspace(-1.0, 1.0, n)
-    u, v = np.meshgrid(s, s)
-    return np.stack([u.ravel(), v.ravel(), np.full(u.size, x)], axis=1).astype(np.float32)
 
 
 class Hardening(unittest.TestCase):
