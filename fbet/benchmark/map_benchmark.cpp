@@ -123,7 +123,7 @@ int main(int argc, char** argv) {
     }
   }
   const octomap::OcTree& tree = method == "fbet" ? map.tree() : reference;
-  std::printf("memory tree_bytes %zu leaves %zu map_rss_kib %ld\n", tree.memoryUsage(), tree.getNumLeafNodes(),
-              residentKib() - frames_kib);
+  std::printf("memory tree_bytes %zu leaves %zu map_rss_kib %ld\n", tree.memoryUsage(),
+              tree.getNumLeafNodes(), residentKib() - frames_kib);
   return 0;
 }

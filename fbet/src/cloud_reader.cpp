@@ -38,7 +38,8 @@ std::string checkCloudLayout(const sensor_msgs::PointCloud2& cloud, CloudLayout*
       if (f.name == names[a]) field = &f;
     }
     if (field == nullptr) return std::string("no ") + names[a] + " field";
-    if (field->datatype != sensor_msgs::PointField::FLOAT32 && field->datatype != sensor_msgs::PointField::FLOAT64) {
+    if (field->datatype != sensor_msgs::PointField::FLOAT32 &&
+        field->datatype != sensor_msgs::PointField::FLOAT64) {
       return std::string("field ") + names[a] + " has datatype " + std::to_string(field->datatype) +
              ", not FLOAT32 (7) or FLOAT64 (8)";
     }
@@ -64,8 +65,8 @@ std::string checkCloudLayout(const sensor_msgs::PointCloud2& cloud, CloudLayout*
   }
   const uint64_t expected = uint64_t(cloud.row_step) * layout->height;
   if (cloud.data.size() != expected) {
-    return "data holds " + std::to_string(cloud.data.size()) + " bytes, not row_step * height = " +
-           std::to_string(expected);
+    return "data holds " + std::to_string(cloud.data.size()) +
+           " bytes, not row_step * height = " + std::to_string(expected);
   }
   return "";
 }

@@ -244,9 +244,7 @@ bool ExplorationMap::cellsInBox(const octomap::point3d& min, const octomap::poin
   return true;
 }
 
-octomap::point3d ExplorationMap::centerOf(const OcTreeKey& key) const {
-  return tree_->keyToCoord(key);
-}
+octomap::point3d ExplorationMap::centerOf(const OcTreeKey& key) const { return tree_->keyToCoord(key); }
 
 CellState ExplorationMap::stateOfNode(const OcTreeNode* node) const {
   if (node == nullptr) return CellState::kUnknown;
@@ -255,8 +253,7 @@ CellState ExplorationMap::stateOfNode(const OcTreeNode* node) const {
 
 CellState ExplorationMap::state(const OcTreeKey& key) const { return stateOfNode(tree_->search(key)); }
 
-InsertStats ExplorationMap::insertCloud(const octomap::Pointcloud& points,
-                                        const octomap::point3d& origin) {
+InsertStats ExplorationMap::insertCloud(const octomap::Pointcloud& points, const octomap::point3d& origin) {
   InsertStats stats;
   stats.points_in = points.size();
   OcTreeKey origin_key;
@@ -385,7 +382,8 @@ void ExplorationMap::appendToJournal() {
   bool listening = false;
   for (const auto& entry : clients_) listening |= !entry.second.needs_full;
   if (!listening) return;  // every client gets a full answer next: nobody needs these changes
-  for (const auto& change : changes_) journal_.push_back(change.first << 2 | static_cast<uint64_t>(change.second));
+  for (const auto& change : changes_)
+    journal_.push_back(change.first << 2 | static_cast<uint64_t>(change.second));
   // Over the bound: forget the clients that lag most (a full answer next time) until the log fits,
   // but never one that was up to date before this insertion, whose changes are one cloud's.
   const uint64_t this_insertion = journal_start_ + journal_.size() - changes_.size();
@@ -452,8 +450,9 @@ ChangeSet ExplorationMap::collectChanges(const std::string& client_name, bool al
     std::vector<uint64_t> seen(journal_.begin() + static_cast<std::ptrdiff_t>(client.cursor - journal_start_),
                                journal_.end());
     std::stable_sort(seen.begin(), seen.end(), [](uint64_t a, uint64_t b) { return (a >> 2) < (b >> 2); });
-    seen.erase(std::unique(seen.begin(), seen.end(), [](uint64_t a, uint64_t b) { return (a >> 2) == (b >> 2); }),
-               seen.end());
+    seen.erase(
+        std::unique(seen.begin(), seen.end(), [](uint64_t a, uint64_t b) { return (a >> 2) == (b >> 2); }),
+        seen.end());
     out.keys.reserve(seen.size());
     out.states.reserve(seen.size());
     PathReader reader(*tree_);
@@ -630,7 +629,8 @@ void visitLeaves(const octomap::OcTree& tree, const OcTreeNode* node, int depth,
 
 }  // namespace
 
-void ExplorationMap::forEachKnownLeaf(const std::function<void(const OcTreeKey&, uint32_t, CellState)>& f) const {
+void ExplorationMap::forEachKnownLeaf(
+    const std::function<void(const OcTreeKey&, uint32_t, CellState)>& f) const {
   if (tree_->getRoot() == nullptr) return;
   const unsigned base[3] = {0, 0, 0};
   visitLeaves(*tree_, tree_->getRoot(), 0, base, [&](const OcTreeNode* node, int depth, const unsigned* b) {

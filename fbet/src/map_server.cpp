@@ -1,15 +1,14 @@
 #include "fbet/map_server.h"
 
 #include <fbet/MapUpdate.h>
-#include <tf2_eigen/tf2_eigen.h>
-#include <nav_msgs/OccupancyGrid.h>
-#include <sensor_msgs/point_cloud2_iterator.h>
-#include <visualization_msgs/MarkerArray.h>
-
 #include <fcntl.h>
 #include <malloc.h>
+#include <nav_msgs/OccupancyGrid.h>
+#include <sensor_msgs/point_cloud2_iterator.h>
 #include <sys/stat.h>
+#include <tf2_eigen/tf2_eigen.h>
 #include <unistd.h>
+#include <visualization_msgs/MarkerArray.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -88,7 +87,8 @@ void ServerConfig::validate() const {
   require(!map_dir.empty(), "map_dir", "must not be empty");
   require(marker_rate_hz > 0.0, "marker_rate_hz", "must be > 0");
   require(occupancy_min_z < occupancy_max_z, "occupancy_min_z", "must be < occupancy_max_z");
-  require(std::isfinite(transform_timeout_s) && transform_timeout_s >= 0.0, "transform_timeout_s", "must be >= 0");
+  require(std::isfinite(transform_timeout_s) && transform_timeout_s >= 0.0, "transform_timeout_s",
+          "must be >= 0");
   require(max_query_cells > 0, "max_query_cells", "must be > 0");
   require(cloud_queue_size > 0, "cloud_queue_size", "must be > 0");
   require(max_cloud_frames > 0, "max_cloud_frames", "must be > 0");
@@ -164,7 +164,8 @@ MapServer::MapServer(ros::NodeHandle nh, ros::NodeHandle pnh, const MapConfig& m
     ROS_INFO("Loaded %zu nodes from %s", map_.tree().size(), config_.map_file.c_str());
   }
   update_pub_ = pnh_.advertise<MapUpdate>("map_updates", 10);
-  occupied_pub_ = nh_.advertise<visualization_msgs::MarkerArray>("occupied_cells_vis_array", 1, config_.latch);
+  occupied_pub_ =
+      nh_.advertise<visualization_msgs::MarkerArray>("occupied_cells_vis_array", 1, config_.latch);
   free_pub_ = nh_.advertise<visualization_msgs::MarkerArray>("free_cells_vis_array", 1, config_.latch);
   projected_pub_ = nh_.advertise<nav_msgs::OccupancyGrid>("projected_map", 1, config_.latch);
   centers_pub_ = nh_.advertise<sensor_msgs::PointCloud2>("octomap_point_cloud_centers", 1, config_.latch);
@@ -174,14 +175,14 @@ MapServer::MapServer(ros::NodeHandle nh, ros::NodeHandle pnh, const MapConfig& m
   reset_srv_ = pnh_.advertiseService("reset", &MapServer::reset, this);
   save_srv_ = pnh_.advertiseService("save_map", &MapServer::saveMap, this);
   // Wall time: the bound is on compute, and simulated time may stand still.
-  marker_timer_ = nh_.createWallTimer(ros::WallDuration(1.0 / config_.marker_rate_hz), &MapServer::publishOutputs, this);
+  marker_timer_ =
+      nh_.createWallTimer(ros::WallDuration(1.0 / config_.marker_rate_hz), &MapServer::publishOutputs, this);
 
   diagnostics_.setHardwareID("fbet_server");
   diagnostics_.add("Mapping", this, &MapServer::diagnose);
   // Wall time: a simulated clock may stand still while the node is very much alive.
-  diagnostics_timer_ = nh_.createWallTimer(ros::WallDuration(1.0), [this](const ros::WallTimerEvent&) {
-    diagnostics_.force_update();
-  });
+  diagnostics_timer_ = nh_.createWallTimer(
+      ros::WallDuration(1.0), [this](const ros::WallTimerEvent&) { diagnostics_.force_update(); });
 
   inserter_ = std::thread(&MapServer::insertLoop, this);
   ros::NodeHandle cloud_nh(nh_);
@@ -209,7 +210,8 @@ CloudCounts* MapServer::frameCounts(const std::string& frame) {
   const auto known = frame_counts_.find(frame);
   if (known != frame_counts_.end()) return &known->second;
   // Frames come from the clouds: however many a publisher makes up, the counts stay bounded.
-  if (frame.empty() || frame_counts_.size() >= static_cast<size_t>(config_.max_cloud_frames)) return &other_frames_;
+  if (frame.empty() || frame_counts_.size() >= static_cast<size_t>(config_.max_cloud_frames))
+    return &other_frames_;
   return &frame_counts_[frame];
 }
 
@@ -253,8 +255,8 @@ void MapServer::insertLoop() {
   }
 }
 
-bool MapServer::waitForTransform(const std::string& frame, const ros::Time& stamp, Eigen::Isometry3f* sensor_to_map,
-                                 std::string* error) {
+bool MapServer::waitForTransform(const std::string& frame, const ros::Time& stamp,
+                                 Eigen::Isometry3f* sensor_to_map, std::string* error) {
   const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(config_.transform_timeout_s);
   while (!tf_buffer_.canTransform(config_.frame_id, frame, stamp, error)) {
     if (ros::WallTime::now() >= deadline || !ros::ok()) return false;
@@ -262,7 +264,8 @@ bool MapServer::waitForTransform(const std::string& frame, const ros::Time& stam
     error->clear();
   }
   try {
-    *sensor_to_map = tf2::transformToEigen(tf_buffer_.lookupTransform(config_.frame_id, frame, stamp)).cast<float>();
+    *sensor_to_map =
+        tf2::transformToEigen(tf_buffer_.lookupTransform(config_.frame_id, frame, stamp)).cast<float>();
   } catch (const tf2::TransformException& e) {
     *error = e.what();
     return false;
@@ -277,21 +280,24 @@ void MapServer::insertCloud(const sensor_msgs::PointCloud2& cloud, CloudCounts* 
   const std::string bad = checkCloudLayout(cloud, &layout);
   if (!bad.empty()) {
     skip(&CloudCounts::bad_layout);
-    ROS_WARN_THROTTLE(2.0, "fbet_server: skipped a cloud (frame %s): %s", cloud.header.frame_id.c_str(), bad.c_str());
+    ROS_WARN_THROTTLE(2.0, "fbet_server: skipped a cloud (frame %s): %s", cloud.header.frame_id.c_str(),
+                      bad.c_str());
     return;
   }
   const std::string frame = stripSlash(cloud.header.frame_id);
   if (frame != cloud.header.frame_id && !warned_slash_.exchange(true)) {
-    ROS_WARN("fbet_server: cloud frame '%s' has a leading slash, which tf2 does not use: taking '%s' (said once)",
-             cloud.header.frame_id.c_str(), frame.c_str());
+    ROS_WARN(
+        "fbet_server: cloud frame '%s' has a leading slash, which tf2 does not use: taking '%s' (said once)",
+        cloud.header.frame_id.c_str(), frame.c_str());
   }
   Eigen::Isometry3f sensor_to_map;
   std::string error;
   if (frame.empty() || !waitForTransform(frame, cloud.header.stamp, &sensor_to_map, &error)) {
     skip(&CloudCounts::no_transform);
-    ROS_WARN_THROTTLE(2.0, "fbet_server: skipped a cloud: no transform from '%s' to '%s' at t = %.3f within %.2f s: %s",
-                      frame.c_str(), config_.frame_id.c_str(), cloud.header.stamp.toSec(),
-                      config_.transform_timeout_s, frame.empty() ? "the cloud has no frame_id" : error.c_str());
+    ROS_WARN_THROTTLE(
+        2.0, "fbet_server: skipped a cloud: no transform from '%s' to '%s' at t = %.3f within %.2f s: %s",
+        frame.c_str(), config_.frame_id.c_str(), cloud.header.stamp.toSec(), config_.transform_timeout_s,
+        frame.empty() ? "the cloud has no frame_id" : error.c_str());
     return;
   }
   try {
@@ -307,7 +313,8 @@ void MapServer::insertCloud(const sensor_msgs::PointCloud2& cloud, CloudCounts* 
     map_stamp_ = cloud.header.stamp;
     count(frame_counts, &CloudCounts::inserted);
     if (stats.dropped_out_of_map > 0) {
-      ROS_WARN_THROTTLE(2.0, "fbet_server: dropped %zu points outside the octree's range", stats.dropped_out_of_map);
+      ROS_WARN_THROTTLE(2.0, "fbet_server: dropped %zu points outside the octree's range",
+                        stats.dropped_out_of_map);
     }
     const double insert_ms = (ros::WallTime::now() - start).toSec() * 1e3;
     {
@@ -392,8 +399,8 @@ void MapServer::diagnose(diagnostic_updater::DiagnosticStatusWrapper& status) {
     status.summaryf(diagnostic_msgs::DiagnosticStatus::WARN, "%llu of %llu clouds skipped in the last %.1f s",
                     static_cast<unsigned long long>(skipped), static_cast<unsigned long long>(received), dt);
   } else if (silent_s > 5.0) {
-    status.summaryf(diagnostic_msgs::DiagnosticStatus::WARN, "no cloud on %s for %.0f s", cloud_sub_.getTopic().c_str(),
-                    silent_s);
+    status.summaryf(diagnostic_msgs::DiagnosticStatus::WARN, "no cloud on %s for %.0f s",
+                    cloud_sub_.getTopic().c_str(), silent_s);
   } else {
     status.summary(diagnostic_msgs::DiagnosticStatus::OK, "mapping");
   }
@@ -409,8 +416,9 @@ void MapServer::diagnose(diagnostic_updater::DiagnosticStatusWrapper& status) {
   status.add("skipped: overtaken", now.overtaken);
   status.add("skipped: insertion failed", now.failed);
   auto per_frame = [&status](const std::string& key, const CloudCounts& c) {
-    status.addf(key, "received %llu, inserted %llu, skipped %llu", static_cast<unsigned long long>(c.received),
-                static_cast<unsigned long long>(c.inserted), static_cast<unsigned long long>(c.skipped()));
+    status.addf(key, "received %llu, inserted %llu, skipped %llu",
+                static_cast<unsigned long long>(c.received), static_cast<unsigned long long>(c.inserted),
+                static_cast<unsigned long long>(c.skipped()));
   };
   for (const auto& f : frames) per_frame("clouds from " + f.first, f.second);
   if (other.received > 0) per_frame("clouds from other frames", other);
@@ -447,7 +455,8 @@ bool MapServer::getChanges(ChangesEvent& event) {
   constexpr double kKeyOffset = 32768.0;  // key of the cell whose lower corner is the origin
   for (size_t i = 0; i < changes.keys.size(); ++i) {
     const double half = changes.full ? changes.sizes[i] / 2.0 : 0.5;
-    for (int a = 0; a < 3; ++a) res.points[3 * i + a] = static_cast<float>((changes.keys[i][a] - kKeyOffset + half) * resolution);
+    for (int a = 0; a < 3; ++a)
+      res.points[3 * i + a] = static_cast<float>((changes.keys[i][a] - kKeyOffset + half) * resolution);
     res.states[i] = static_cast<uint8_t>(changes.states[i]);
   }
   return true;
@@ -462,7 +471,8 @@ bool MapServer::toKeys(const std::vector<float>& points, std::vector<octomap::Oc
   keys->resize(points.size() / 3);
   for (size_t i = 0; i < keys->size(); ++i) {
     const octomap::point3d p(points[3 * i], points[3 * i + 1], points[3 * i + 2]);
-    if (!std::isfinite(p.x()) || !std::isfinite(p.y()) || !std::isfinite(p.z()) || !map_.keyOf(p, &(*keys)[i])) {
+    if (!std::isfinite(p.x()) || !std::isfinite(p.y()) || !std::isfinite(p.z()) ||
+        !map_.keyOf(p, &(*keys)[i])) {
       *error = "point " + std::to_string(i) + " is not finite or outside the map";
       return false;
     }
@@ -473,8 +483,10 @@ bool MapServer::toKeys(const std::vector<float>& points, std::vector<octomap::Oc
 bool MapServer::getNeighbors(GetNeighbors::Request& req, GetNeighbors::Response& res) {
   if (req.points.size() / 3 > static_cast<size_t>(config_.max_query_cells)) {
     res.success = false;
-    res.message = std::to_string(req.points.size() / 3) + " cells in one request, more than ~max_query_cells = " +
-                  std::to_string(config_.max_query_cells) + ": send them in parts";
+    res.message =
+        std::to_string(req.points.size() / 3) +
+        " cells in one request, more than ~max_query_cells = " + std::to_string(config_.max_query_cells) +
+        ": send them in parts";
     return true;
   }
   std::vector<octomap::OcTreeKey> keys;
@@ -498,7 +510,8 @@ bool MapServer::getSphereStats(GetSphereStats::Request& req, GetSphereStats::Res
   const double max_radius = map_.config().max_sphere_radius_m;
   if (req.centers.size() / 3 > static_cast<size_t>(config_.max_sphere_centers)) {
     res.success = false;
-    res.message = std::to_string(req.centers.size() / 3) + " centres in one request, more than ~max_sphere_centers = " +
+    res.message = std::to_string(req.centers.size() / 3) +
+                  " centres in one request, more than ~max_sphere_centers = " +
                   std::to_string(config_.max_sphere_centers) + ": send them in parts";
     return true;
   }
@@ -539,7 +552,8 @@ bool MapServer::reset(std_srvs::Empty::Request&, std_srvs::Empty::Response&) {
 
 bool MapServer::saveMap(SaveMap::Request& req, SaveMap::Response& res) {
   res.success = false;
-  const std::string path = !req.path.empty() && req.path[0] != '/' ? config_.map_dir + "/" + req.path : req.path;
+  const std::string path =
+      !req.path.empty() && req.path[0] != '/' ? config_.map_dir + "/" + req.path : req.path;
   struct stat st;
   if (path.size() < 3 || path.compare(path.size() - 3, 3, ".bt") != 0) {
     res.message = "path must end in .bt";
@@ -606,7 +620,8 @@ bool MapServer::OutputState::due(uint32_t now_subscribers, uint32_t now_revision
 void MapServer::publishOutputs(const ros::WallTimerEvent&) {
   std::unique_lock<std::mutex> lock = lockForQuery();
   const uint32_t revision = map_.revision();
-  if (markers_.due(occupied_pub_.getNumSubscribers() + free_pub_.getNumSubscribers(), revision)) publishMarkers();
+  if (markers_.due(occupied_pub_.getNumSubscribers() + free_pub_.getNumSubscribers(), revision))
+    publishMarkers();
   if (projected_.due(projected_pub_.getNumSubscribers(), revision)) publishProjectedMap();
   if (centers_.due(centers_pub_.getNumSubscribers(), revision)) publishOccupiedCenters();
 }
@@ -639,9 +654,10 @@ void MapServer::publishProjectedMap() {
   if (!columns.empty()) {
     const uint64_t width = std::llround((hi[0] - lo[0]) / res), height = std::llround((hi[1] - lo[1]) / res);
     if (width * height > kMaxProjectedCells) {
-      ROS_WARN_THROTTLE(10.0, "fbet_server: projected_map not published: the map spans %llu x %llu cells, more than %llu",
-                        static_cast<unsigned long long>(width), static_cast<unsigned long long>(height),
-                        static_cast<unsigned long long>(kMaxProjectedCells));
+      ROS_WARN_THROTTLE(
+          10.0, "fbet_server: projected_map not published: the map spans %llu x %llu cells, more than %llu",
+          static_cast<unsigned long long>(width), static_cast<unsigned long long>(height),
+          static_cast<unsigned long long>(kMaxProjectedCells));
       return;
     }
     grid.info.width = width;
@@ -669,7 +685,8 @@ void MapServer::publishProjectedMap() {
 void MapServer::publishOccupiedCenters() {
   std::vector<octomap::point3d> centers;
   map_.forEachLeaf([&](const octomap::point3d& c, double, bool occupied) {
-    if (occupied && c.z() >= config_.occupancy_min_z && c.z() <= config_.occupancy_max_z) centers.push_back(c);
+    if (occupied && c.z() >= config_.occupancy_min_z && c.z() <= config_.occupancy_max_z)
+      centers.push_back(c);
   });
   sensor_msgs::PointCloud2 cloud;
   cloud.header.frame_id = config_.frame_id;
@@ -708,7 +725,8 @@ void MapServer::publishMarkers() {
       for (const auto& p : m.points) z_lo = std::min(z_lo, p.z), z_hi = std::max(z_hi, p.z);
     }
     for (auto& m : occupied.markers) {
-      for (const auto& p : m.points) m.colors.push_back(heightColor((p.z - z_lo) / std::max(z_hi - z_lo, 1e-6)));
+      for (const auto& p : m.points)
+        m.colors.push_back(heightColor((p.z - z_lo) / std::max(z_hi - z_lo, 1e-6)));
     }
   }
   const ros::Time now = ros::Time::now();

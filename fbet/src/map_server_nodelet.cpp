@@ -1,9 +1,9 @@
 // fbet_server as a nodelet: the same MapServer and parameters, loaded into a manager beside a
 // camera driver's nodelets, so that its clouds arrive without being serialised.
 #include <nodelet/nodelet.h>
-#include <pluginlib/class_list_macros.hpp>
 
 #include <memory>
+#include <pluginlib/class_list_macros.hpp>
 #include <stdexcept>
 
 #include "fbet/map_server.h"
@@ -18,7 +18,8 @@ class MapServerNodelet : public nodelet::Nodelet {
     ServerConfig server_config;
     try {
       loadConfig(getPrivateNodeHandle(), &map_config, &log_config, &server_config);
-      server_.reset(new MapServer(getNodeHandle(), getPrivateNodeHandle(), map_config, log_config, server_config));
+      server_.reset(
+          new MapServer(getNodeHandle(), getPrivateNodeHandle(), map_config, log_config, server_config));
     } catch (const std::exception& e) {
       NODELET_FATAL("fbet_server: invalid parameter ~%s", e.what());
       throw;  // the manager reports the nodelet as failed to load

@@ -1,9 +1,9 @@
-#include "fbet/cloud_reader.h"
-
 #include <gtest/gtest.h>
 #include <sensor_msgs/PointField.h>
 
 #include <cstring>
+
+#include "fbet/cloud_reader.h"
 
 using sensor_msgs::PointField;
 
@@ -95,7 +95,8 @@ TEST(CloudReader, RefusesEveryBadLayoutWithItsReason) {
   const Case cases[] = {
       {[](sensor_msgs::PointCloud2* c) { c->fields.erase(c->fields.begin()); }, "no x field"},
       {[](sensor_msgs::PointCloud2* c) { c->fields[1].datatype = PointField::INT16; }, "datatype 3"},
-      {[](sensor_msgs::PointCloud2* c) { c->fields[2].datatype = PointField::FLOAT64; }, "different datatypes"},
+      {[](sensor_msgs::PointCloud2* c) { c->fields[2].datatype = PointField::FLOAT64; },
+       "different datatypes"},
       {[](sensor_msgs::PointCloud2* c) { c->fields[2].offset = 14; }, "does not fit in point_step"},
       {[](sensor_msgs::PointCloud2* c) { c->fields[0].offset = 0xFFFFFFFFu; }, "does not fit in point_step"},
       {[](sensor_msgs::PointCloud2* c) { c->point_step = 0, c->fields = {}; }, "no x field"},

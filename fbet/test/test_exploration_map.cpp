@@ -1,5 +1,3 @@
-#include "fbet/exploration_map.h"
-
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -8,6 +6,8 @@
 #include <map>
 #include <random>
 #include <stdexcept>
+
+#include "fbet/exploration_map.h"
 
 using fbet::CellState;
 using fbet::ExplorationMap;
@@ -27,12 +27,14 @@ MapConfig testConfig(double resolution = 0.1) {
 void expandLeaf(const OcTreeKey& k, uint32_t size, CellState s, std::map<uint64_t, CellState>* cells) {
   for (uint32_t x = 0; x < size; ++x)
     for (uint32_t y = 0; y < size; ++y)
-      for (uint32_t z = 0; z < size; ++z) (*cells)[fbet::keyCode(OcTreeKey(k[0] + x, k[1] + y, k[2] + z))] = s;
+      for (uint32_t z = 0; z < size; ++z)
+        (*cells)[fbet::keyCode(OcTreeKey(k[0] + x, k[1] + y, k[2] + z))] = s;
 }
 
 std::map<uint64_t, CellState> snapshot(const ExplorationMap& map) {
   std::map<uint64_t, CellState> cells;
-  map.forEachKnownLeaf([&](const OcTreeKey& k, uint32_t size, CellState s) { expandLeaf(k, size, s, &cells); });
+  map.forEachKnownLeaf(
+      [&](const OcTreeKey& k, uint32_t size, CellState s) { expandLeaf(k, size, s, &cells); });
   return cells;
 }
 
@@ -51,7 +53,8 @@ octomap::Pointcloud roomScan(std::mt19937* rng, const point3d& origin, int n, fl
   for (int i = 0; i < n; ++i) {
     point3d dir(u(*rng), u(*rng), 0.5f * u(*rng));
     dir.normalize();
-    const float scale = 1.0f / std::max({std::abs(dir.x()) / hx, std::abs(dir.y()) / hy, std::abs(dir.z()) / hz});
+    const float scale =
+        1.0f / std::max({std::abs(dir.x()) / hx, std::abs(dir.y()) / hy, std::abs(dir.z()) / hz});
     cloud.push_back(origin + dir * scale);
   }
   return cloud;
@@ -133,8 +136,8 @@ TEST(Insertion, BadPointsAreDroppedAndCounted) {
   octomap::Pointcloud cloud;
   cloud.push_back(nan, 0, 0);
   cloud.push_back(1, inf, 0);
-  cloud.push_back(1, 0, 2.5f);    // above pointcloud_max_z
-  cloud.push_back(0.1f, 0, 0);    // below min_range
+  cloud.push_back(1, 0, 2.5f);  // above pointcloud_max_z
+  cloud.push_back(0.1f, 0, 0);  // below min_range
   cloud.push_back(1, 0, 0);
   const auto stats = map.insertCloud(cloud, point3d(0, 0, 0));
   EXPECT_EQ(stats.points_in, 5u);
@@ -236,7 +239,8 @@ TEST(ChangeTracking, ReportsEveryChangeOncePerClient) {
         seen_a[code] = changes.states[i];
       }
       std::map<uint64_t, CellState> truth = snapshot(map);
-      for (auto it = seen_a.begin(); it != seen_a.end();) it = it->second == CellState::kUnknown ? seen_a.erase(it) : ++it;
+      for (auto it = seen_a.begin(); it != seen_a.end();)
+        it = it->second == CellState::kUnknown ? seen_a.erase(it) : ++it;
       EXPECT_EQ(seen_a, truth) << "step " << step;
     }
     if (step == 10 || (b_started && step % 4 == 1)) {
@@ -279,7 +283,8 @@ TEST(Neighbors, DocumentedOrderAndStates) {
   std::uniform_int_distribution<int> u(-30, 30);
   OcTreeKey center;
   map.keyOf(point3d(0, 0, 1), &center);
-  for (int i = 0; i < 500; ++i) queries.emplace_back(center[0] + u(rng), center[1] + u(rng), center[2] + u(rng) / 2);
+  for (int i = 0; i < 500; ++i)
+    queries.emplace_back(center[0] + u(rng), center[1] + u(rng), center[2] + u(rng) / 2);
   std::vector<CellState> states;
   map.neighborStates(queries, &states);
   ASSERT_EQ(states.size(), queries.size() * 26);
@@ -331,8 +336,8 @@ TEST(SphereCounts, MatchBruteForceWhileTheMapChanges) {
               const int state = static_cast<int>(map.state(key));
               ++n[state];
               const point3d p = map.centerOf(key);
-              if (p.x() >= box_min.x() && p.y() >= box_min.y() && p.z() >= box_min.z() && p.x() <= box_max.x() &&
-                  p.y() <= box_max.y() && p.z() <= box_max.z())
+              if (p.x() >= box_min.x() && p.y() >= box_min.y() && p.z() >= box_min.z() &&
+                  p.x() <= box_max.x() && p.y() <= box_max.y() && p.z() <= box_max.z())
                 ++in_box[state];
             }
         EXPECT_EQ(got.unknown, n[0]) << "radius " << radius << " round " << round;

@@ -27,10 +27,8 @@ GENERATED_SEED = 214  # the smallest of the first 300 generated worlds: one 6 x 
 
 def explore(output_dir, *args):
     """Runs explore_sim.launch on the small room to its end; returns (report, coverage.csv rows)."""
-    # The runs share this test's master, and a launch file sets only the parameters it is given:
-    # a value of an earlier run (its interface, an option) must not carry over.
-    if rospy.has_param("/fbet_frontier"):
-        rospy.delete_param("/fbet_frontier")
+    # The runs share this test's master: a value of an earlier run (its interface, an option)
+    # must not carry over (fbet_frontier.launch clears the node's parameters).
     cmd = ["roslaunch", "fbet", "explore_sim.launch", "world:=small_room", "output_dir:=" + output_dir] + list(args)
     with open(os.path.join(output_dir, "roslaunch.log"), "w") as log:
         subprocess.run(cmd, stdout=log, stderr=subprocess.STDOUT, timeout=600, check=False)

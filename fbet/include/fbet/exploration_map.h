@@ -31,17 +31,17 @@ void neighborOffset(int n, int* dx, int* dy, int* dz);
 
 /// Mapping parameters; names follow octomap_server. Lengths in metres, probabilities in (0, 1).
 struct MapConfig {
-  double resolution = 0.05;      ///< edge of a cell, m
-  double prob_hit = 0.7;         ///< sensor_model/hit
-  double prob_miss = 0.4;        ///< sensor_model/miss
-  double clamp_min = 0.12;       ///< sensor_model/min
-  double clamp_max = 0.97;       ///< sensor_model/max
-  double max_range = 5.0;        ///< sensor_model/max_range, m: a point whose cell centre is farther
-                                 ///< clears free space to this range, as in OctoMap
-  double min_range = 0.0;        ///< sensor_model/min_range, m: closer points are dropped
+  double resolution = 0.05;  ///< edge of a cell, m
+  double prob_hit = 0.7;     ///< sensor_model/hit
+  double prob_miss = 0.4;    ///< sensor_model/miss
+  double clamp_min = 0.12;   ///< sensor_model/min
+  double clamp_max = 0.97;   ///< sensor_model/max
+  double max_range = 5.0;    ///< sensor_model/max_range, m: a point whose cell centre is farther
+                             ///< clears free space to this range, as in OctoMap
+  double min_range = 0.0;    ///< sensor_model/min_range, m: closer points are dropped
   double pointcloud_min_z = -std::numeric_limits<double>::infinity();  ///< m, map frame
   double pointcloud_max_z = std::numeric_limits<double>::infinity();   ///< m, map frame
-  bool compress_map = true;      ///< prune identical siblings while inserting
+  bool compress_map = true;           ///< prune identical siblings while inserting
   double max_sphere_radius_m = 10.0;  ///< sphere queries refuse larger radii, m (<= 1000 cells)
 
   /// Throws std::invalid_argument naming the first bad parameter.
@@ -54,8 +54,8 @@ struct MapConfig {
 struct ChangeLogConfig {
   /// Changes kept for lagging clients (8 bytes each); one cloud's changes may go beyond it.
   size_t max_entries = size_t(1) << 22;
-  size_t max_clients = 32;               ///< clients remembered; the longest silent goes first
-  double client_timeout_s = 10.0;        ///< a client silent this long is forgotten, s
+  size_t max_clients = 32;         ///< clients remembered; the longest silent goes first
+  double client_timeout_s = 10.0;  ///< a client silent this long is forgotten, s
 
   /// Throws std::invalid_argument naming the first bad parameter.
   void validate() const;
@@ -88,10 +88,10 @@ struct KeyBox {
 
 /// Answer of collectChanges().
 struct ChangeSet {
-  bool full = false;                  ///< the whole known map as leaves, not a difference
+  bool full = false;                     ///< the whole known map as leaves, not a difference
   std::vector<octomap::OcTreeKey> keys;  ///< cells; in a full answer, each leaf's lowest key
-  std::vector<uint32_t> sizes;        ///< full answers: each leaf's edge in cells (a power of 2)
-  std::vector<CellState> states;      ///< the current state of each key (leaf)
+  std::vector<uint32_t> sizes;           ///< full answers: each leaf's edge in cells (a power of 2)
+  std::vector<CellState> states;         ///< the current state of each key (leaf)
 };
 
 /**
@@ -127,13 +127,13 @@ class ExplorationMap {
   uint32_t epoch() const { return epoch_; }
 
   /// The state of the 26 neighbours of each key, kNumNeighbors per key, appended to `states`.
-  void neighborStates(const std::vector<octomap::OcTreeKey>& keys,
-                      std::vector<CellState>* states) const;
+  void neighborStates(const std::vector<octomap::OcTreeKey>& keys, std::vector<CellState>* states) const;
 
   /// Exact counts of the cells of `clip` whose centre lies within `radius` (m, > 0 and at most
   /// max_sphere_radius_m) of `center`'s centre. Cost grows with the known leaves near the
   /// sphere's surface and with radius^2 / resolution^2 columns, not with its volume.
-  SphereCounts sphereCounts(const octomap::OcTreeKey& center, double radius, const KeyBox& clip = KeyBox()) const;
+  SphereCounts sphereCounts(const octomap::OcTreeKey& center, double radius,
+                            const KeyBox& clip = KeyBox()) const;
 
   CellState state(const octomap::OcTreeKey& key) const;
 
@@ -159,7 +159,7 @@ class ExplorationMap {
   class Tree;
   struct Client {
     bool needs_full = true;
-    uint64_t cursor = 0;    ///< sequence number of the first journal entry it has not seen
+    uint64_t cursor = 0;  ///< sequence number of the first journal entry it has not seen
     double last_seen_s = 0.0;
   };
 
@@ -185,11 +185,11 @@ class ExplorationMap {
   std::unordered_map<std::string, Client> clients_;
   /// Every change since the oldest client's cursor: key code << 2 | state before the change.
   std::deque<uint64_t> journal_;
-  uint64_t journal_start_ = 0;  ///< sequence number of journal_.front()
-  std::vector<uint8_t> grid_;  ///< scratch for insertCloud: marks of the cloud's bounding box
-  std::vector<octomap::OcTreeKey> hits_;       ///< scratch for insertCloud: cells of rays within range
-  std::vector<uint64_t> misses_;               ///< scratch: codes of the cells beyond max_range
-  std::vector<octomap::point3d> miss_ends_;    ///< scratch: their rays' ends at max_range
+  uint64_t journal_start_ = 0;               ///< sequence number of journal_.front()
+  std::vector<uint8_t> grid_;                ///< scratch for insertCloud: marks of the cloud's bounding box
+  std::vector<octomap::OcTreeKey> hits_;     ///< scratch for insertCloud: cells of rays within range
+  std::vector<uint64_t> misses_;             ///< scratch: codes of the cells beyond max_range
+  std::vector<octomap::point3d> miss_ends_;  ///< scratch: their rays' ends at max_range
   std::vector<std::pair<uint64_t, CellState>> changes_;  ///< scratch: this insertion's changes
   mutable std::map<int64_t, uint32_t> ball_sizes_;       ///< lattice points of a ball, by r^2
   /// Free and occupied cells below coarse inner nodes (by depth and base key), filled by sphere

@@ -3,18 +3,18 @@
  * @brief fbet_server: the ROS adapter around ExplorationMap (clouds in, services and markers out).
  *
  * Three threads: one receives clouds and keeps the newest cloud_queue_size of each frame waiting
- * (older ones are skipped and counted as overtaken; one vehicle's clouds never overtake another's), one inserts them, and the main thread answers services and builds
- * markers. Services work in chunks and let a waiting insertion in between, so that no query
- * stalls mapping for long.
+ * (older ones are skipped and counted as overtaken; one vehicle's clouds never overtake another's), one
+ * inserts them, and the main thread answers services and builds markers. Services work in chunks and let a
+ * waiting insertion in between, so that no query stalls mapping for long.
  */
 #ifndef FBET_MAP_SERVER_H
 #define FBET_MAP_SERVER_H
 
+#include <diagnostic_updater/diagnostic_updater.h>
 #include <fbet/GetChanges.h>
 #include <fbet/GetNeighbors.h>
 #include <fbet/GetSphereStats.h>
 #include <fbet/SaveMap.h>
-#include <diagnostic_updater/diagnostic_updater.h>
 #include <ros/callback_queue.h>
 #include <ros/ros.h>
 #include <sensor_msgs/PointCloud2.h>
@@ -23,7 +23,6 @@
 #include <tf2_ros/transform_listener.h>
 
 #include <Eigen/Geometry>
-
 #include <atomic>
 #include <condition_variable>
 #include <deque>
@@ -40,21 +39,21 @@ namespace fbet {
 
 /// Node parameters beyond the map's own (MapConfig, ChangeLogConfig).
 struct ServerConfig {
-  std::string frame_id = "map";      ///< fixed frame the map is built in
-  std::string map_file;              ///< .bt file loaded at start; empty: start with an empty map
-  std::string map_dir;               ///< relative save_map paths are taken from here
-  bool latch = true;                 ///< latch the marker topics
-  bool filter_speckles = false;      ///< hide occupied cells without occupied neighbours (markers)
-  bool height_map = true;            ///< occupied cells coloured by height, else in `color`
+  std::string frame_id = "map";               ///< fixed frame the map is built in
+  std::string map_file;                       ///< .bt file loaded at start; empty: start with an empty map
+  std::string map_dir;                        ///< relative save_map paths are taken from here
+  bool latch = true;                          ///< latch the marker topics
+  bool filter_speckles = false;               ///< hide occupied cells without occupied neighbours (markers)
+  bool height_map = true;                     ///< occupied cells coloured by height, else in `color`
   float color[4] = {0.0f, 0.0f, 1.0f, 1.0f};  ///< flat colour of occupied cells, r g b a in [0, 1]
-  double marker_rate_hz = 1.0;       ///< upper bound on marker rebuilds, Hz
+  double marker_rate_hz = 1.0;                ///< upper bound on marker rebuilds, Hz
   double occupancy_min_z = -std::numeric_limits<double>::infinity();  ///< markers only, m
   double occupancy_max_z = std::numeric_limits<double>::infinity();   ///< markers only, m
   double transform_timeout_s = 0.5;  ///< wall time a cloud waits for its tf, s
   int cloud_queue_size = 2;          ///< clouds of one frame waiting for insertion; an older one is skipped
-  int max_cloud_frames = 16;         ///< frames (vehicles) counted and queued apart; later frames share a count
-  int max_query_cells = 1000000;     ///< cells per get_neighbors request
-  int max_sphere_centers = 10000;    ///< centres per get_sphere_stats request
+  int max_cloud_frames = 16;       ///< frames (vehicles) counted and queued apart; later frames share a count
+  int max_query_cells = 1000000;   ///< cells per get_neighbors request
+  int max_sphere_centers = 10000;  ///< centres per get_sphere_stats request
 
   /// Throws std::invalid_argument naming the first bad parameter.
   void validate() const;
@@ -130,22 +129,22 @@ class MapServer {
   ros::NodeHandle nh_, pnh_;
   ServerConfig config_;
   ExplorationMap map_;
-  std::mutex map_mutex_;               ///< map_, map_stamp_, counts_ and the update publisher
+  std::mutex map_mutex_;  ///< map_, map_stamp_, counts_ and the update publisher
   std::atomic<int> inserts_waiting_{0};
   tf2_ros::Buffer tf_buffer_;
   tf2_ros::TransformListener tf_listener_;
-  ros::CallbackQueue cloud_queue_;     ///< clouds arrive here, on their own thread
+  ros::CallbackQueue cloud_queue_;  ///< clouds arrive here, on their own thread
   std::unique_ptr<ros::AsyncSpinner> cloud_spinner_;
   ros::Subscriber cloud_sub_;
-  std::mutex slot_mutex_;              ///< waiting_, stopping_ and the counts
+  std::mutex slot_mutex_;  ///< waiting_, stopping_ and the counts
   std::condition_variable slot_cv_;
-  std::deque<Waiting> waiting_;        ///< the newest clouds of each frame not taken yet, oldest first
+  std::deque<Waiting> waiting_;  ///< the newest clouds of each frame not taken yet, oldest first
   bool stopping_ = false;
   std::thread inserter_;
   CloudCounts counts_;
   std::map<std::string, CloudCounts> frame_counts_;  ///< per frame; the map keeps their addresses
-  CloudCounts other_frames_;           ///< frames beyond max_cloud_frames, and clouds without a frame
-  octomap::Pointcloud points_;         ///< the insertion thread's scratch: a cloud in the map frame
+  CloudCounts other_frames_;    ///< frames beyond max_cloud_frames, and clouds without a frame
+  octomap::Pointcloud points_;  ///< the insertion thread's scratch: a cloud in the map frame
   std::atomic<bool> warned_slash_{false};
   ros::Publisher update_pub_, occupied_pub_, free_pub_, projected_pub_, centers_pub_;
   ros::ServiceServer changes_srv_, neighbors_srv_, sphere_srv_, reset_srv_, save_srv_;
@@ -163,8 +162,9 @@ class MapServer {
   uint32_t epoch_base_;  ///< random per process: a restarted server's maps have new epochs
   diagnostic_updater::Updater diagnostics_;
   ros::WallTimer diagnostics_timer_;
-  CloudCounts diagnosed_;              ///< the counts at the last diagnosis
-  ros::WallTime diagnosed_at_, last_cloud_at_;  ///< the change log's largest size since memory was last handed back
+  CloudCounts diagnosed_;  ///< the counts at the last diagnosis
+  ros::WallTime diagnosed_at_,
+      last_cloud_at_;  ///< the change log's largest size since memory was last handed back
 };
 
 }  // namespace fbet

@@ -1,6 +1,7 @@
 <!-- fbet_frontier as both fbet.launch (a robot) and explore_sim.launch (the simulation) start it,
      so that both run it with the same parameters. Every tuning argument left empty gives the
-     node's own default, the one the benchmarks ran (docs/fbet_frontier.md). -->
+     node's own default, the one the benchmarks ran. clear_params: on a master that stays up, a
+     value set by an earlier launch does not carry over into this one. -->
 <launch>
   <arg name="frame_id" default="map" doc="fixed frame of the map"/>
   <arg name="robot_frame" default="base_link" doc="frame whose origin is P_O in Eq. (1)"/>
@@ -26,7 +27,7 @@
   <arg name="visible_gain" default="" doc="Eq. (1) counts only the unknown cells seen from the candidate (needs bounds)"/>
   <arg name="cannot_see_cluster_radius_m" default="" doc="a goal aborted as cannot be seen also blacklists its frontier cluster within this distance, m"/>
 
-  <node pkg="fbet" type="fbet_frontier" name="fbet_frontier" output="screen">
+  <node pkg="fbet" type="fbet_frontier" name="fbet_frontier" output="screen" clear_params="true">
     <param name="frame_id" value="$(arg frame_id)"/>
     <param name="robot_frame" value="$(arg robot_frame)"/>
     <param name="server" value="$(arg server)"/>
