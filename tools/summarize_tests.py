@@ -70,8 +70,10 @@ def read_file(path):
         unexplained = declared(suite, "errors") + declared(suite, "failures") - bad_cases
         if unexplained > 0:
             err = suite.find("system-err")
-            failed.append("%s: suite %s reports %d errors or failures outside its test cases%s" % (
-                name, suite.get("name"), unexplained, why(err if err is not None else suite)))
+            failed.append(
+                "%s: suite %s reports %d errors or failures outside its test cases%s"
+                % (name, suite.get("name"), unexplained, why(err if err is not None else suite))
+            )
         if not cases:
             failed.append("%s: suite %s ran no test case" % (name, suite.get("name")))
     return passed, failed, skipped
@@ -86,9 +88,13 @@ def expected_from_ctest(path):
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("root", help="folder holding the JUnit XML files")
-    parser.add_argument("--expect-ctest", help="catkin's CTestTestfile.cmake: each registered test's result file")
+    parser.add_argument(
+        "--expect-ctest", help="catkin's CTestTestfile.cmake: each registered test's result file"
+    )
     parser.add_argument("--expect", action="append", default=[], help="a result file that must exist")
     args = parser.parse_args(argv)
 

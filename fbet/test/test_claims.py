@@ -35,7 +35,9 @@ class Claims(unittest.TestCase):
     def setUpClass(cls):
         rospy.init_node("test_claims")
         cls.status = {}  # name -> latest DiagnosticStatus
-        rospy.Subscriber("/diagnostics", DiagnosticArray, lambda m: cls.status.update({s.name: s for s in m.status}))
+        rospy.Subscriber(
+            "/diagnostics", DiagnosticArray, lambda m: cls.status.update({s.name: s for s in m.status})
+        )
         cls.tf = tf2_ros.TransformBroadcaster()
         cls.pub = rospy.Publisher("/cloud", conversions.PointCloud2, queue_size=10)
         rospy.wait_for_service("/fbet_server/get_changes", 30.0)
@@ -53,14 +55,17 @@ class Claims(unittest.TestCase):
             if s is not None and s.level == level and text in s.message:
                 return s
             time.sleep(0.2)
-        self.fail("no %s status with level %d saying %r: %s" % (name, level, text, s and (s.level, s.message)))
+        self.fail(
+            "no %s status with level %d saying %r: %s" % (name, level, text, s and (s.level, s.message))
+        )
 
     def cloud(self, with_tf=True):
         self.x += 0.1
         stamp = rospy.Time.now()
         if with_tf:
-            self.tf.sendTransform(conversions.transform("map", SENSOR, stamp, (self.x, 0.0, 1.0),
-                                                        (-0.5, 0.5, -0.5, 0.5)))
+            self.tf.sendTransform(
+                conversions.transform("map", SENSOR, stamp, (self.x, 0.0, 1.0), (-0.5, 0.5, -0.5, 0.5))
+            )
             time.sleep(0.02)
         self.pub.publish(conversions.xyz_to_cloud(wall_points(3.0), Header(stamp=stamp, frame_id=SENSOR)))
 
@@ -69,13 +74,18 @@ class Claims(unittest.TestCase):
 
     def test_the_rules_in_the_order_a_run_meets_them(self):
         self.wait_for("fbet_server", DiagnosticStatus.WARN, "no cloud on /cloud for", timeout=30.0)
-        self.wait_for("fbet_server", DiagnosticStatus.ERROR, "clouds arrive but none is inserted",
-                      act=lambda: self.cloud(with_tf=False))
+        self.wait_for(
+            "fbet_server",
+            DiagnosticStatus.ERROR,
+            "clouds arrive but none is inserted",
+            act=lambda: self.cloud(with_tf=False),
+        )
         flip = [False]
 
         def mixed():
             flip[0] = not flip[0]
             self.cloud(with_tf=flip[0])
+
         self.wait_for("fbet_server", DiagnosticStatus.WARN, "clouds skipped in the last", act=mixed)
         self.wait_for("fbet_server", DiagnosticStatus.OK, "mapping", act=self.cloud)
         # fbet_frontier has a map but no tf for base_link: no decisions, said as a WARN.
@@ -103,17 +113,31 @@ class Claims(unittest.TestCase):
             self.cloud()
         time.sleep(1.0)
         path = os.path.join(tempfile.mkdtemp(prefix="fbet_claims_"), "map.bt")
-        self.assertTrue(rospy.ServiceProxy("/fbet_server/save_map", SaveMap)(path=path, overwrite=False).success)
+        self.assertTrue(
+            rospy.ServiceProxy("/fbet_server/save_map", SaveMap)(path=path, overwrite=False).success
+        )
         get_changes = rospy.ServiceProxy("/fbet_server/get_changes", conversions.numpy_service(GetChanges))
         saved = get_changes(all_known=True)
-        self.assertTrue(rospy.ServiceProxy("/fbet_frontier/blacklist", BlacklistRegion)(
-            center=Point(2.0, 0.0, 1.0), radius=0.5, reason="").success)
+        self.assertTrue(
+            rospy.ServiceProxy("/fbet_frontier/blacklist", BlacklistRegion)(
+                center=Point(2.0, 0.0, 1.0), radius=0.5, reason=""
+            ).success
+        )
         rosnode.kill_nodes(["/fbet_server"])
         self.wait_for("fbet_frontier", DiagnosticStatus.WARN, "get_changes failed")
 
         # Started again with ~map_file: the same map at once, a new epoch, the blacklist cleared.
-        server = subprocess.Popen(["rosrun", "fbet", "fbet_server", "__name:=fbet_server", "_resolution:=0.1",
-                                   "_map_file:=" + path, "cloud_in:=/cloud"])
+        server = subprocess.Popen(
+            [
+                "rosrun",
+                "fbet",
+                "fbet_server",
+                "__name:=fbet_server",
+                "_resolution:=0.1",
+                "_map_file:=" + path,
+                "cloud_in:=/cloud",
+            ]
+        )
         self.addCleanup(server.terminate)
         rospy.wait_for_service("/fbet_server/get_changes", 30.0)
         loaded = get_changes(all_known=True)

@@ -38,9 +38,17 @@ class ExploreControl(unittest.TestCase):
         rospy.Subscriber("/move_base/goal", MoveBaseActionGoal, cls.record("goals"))
         rospy.Subscriber("/move_base/cancel", GoalID, cls.record("cancels"))
         rospy.Subscriber("/move_base/result", MoveBaseActionResult, cls.record("results"))
-        cmd = ["roslaunch", "fbet", "explore_sim.launch", "world:=small_room", "output_dir:=" + cls.out,
-               "time_limit_s:=250", "autostart:=false", "return_home:=true",
-               "goal_retries:=0"]  # aborted regions for good: none may hold a later goal
+        cmd = [
+            "roslaunch",
+            "fbet",
+            "explore_sim.launch",
+            "world:=small_room",
+            "output_dir:=" + cls.out,
+            "time_limit_s:=250",
+            "autostart:=false",
+            "return_home:=true",
+            "goal_retries:=0",
+        ]  # aborted regions for good: none may hold a later goal
         cls.log = open(os.path.join(cls.out, "roslaunch.log"), "w")
         cls.launch = subprocess.Popen(cmd, stdout=cls.log, stderr=subprocess.STDOUT)
         cls.events = {}
@@ -58,6 +66,7 @@ class ExploreControl(unittest.TestCase):
         def callback(msg):
             with cls.lock:
                 getattr(cls, name).append((cls.clock, msg))
+
         return callback
 
     @classmethod
@@ -108,7 +117,9 @@ class ExploreControl(unittest.TestCase):
 
     def test_aborted_goals_are_blacklisted_and_exploration_goes_on_to_completion(self):
         sent = {g.goal_id.id: g for _, g in self.goals}
-        aborted = [sent[r.status.goal_id.id] for _, r in self.results if r.status.status == GoalStatus.ABORTED]
+        aborted = [
+            sent[r.status.goal_id.id] for _, r in self.results if r.status.status == GoalStatus.ABORTED
+        ]
         self.assertTrue(aborted, "sim_mav aborted no goal: nothing to check")
         home = self.goals[-1][1]  # the way back to the start
         for a in aborted:
@@ -116,8 +127,11 @@ class ExploreControl(unittest.TestCase):
             for _, g in self.goals:
                 q = g.goal.target_pose.pose.position
                 if g.header.stamp > a.header.stamp and g is not home:
-                    self.assertGreater(np.linalg.norm([q.x - p.x, q.y - p.y, q.z - p.z]), 0.5,
-                                       "a goal in the region of an aborted one")
+                    self.assertGreater(
+                        np.linalg.norm([q.x - p.x, q.y - p.y, q.z - p.z]),
+                        0.5,
+                        "a goal in the region of an aborted one",
+                    )
         self.assertEqual(self.report["stop_reason"], "exploration complete")
 
     def test_the_mav_returns_to_its_start_and_state_follows(self):
@@ -134,8 +148,15 @@ class ExploreControl(unittest.TestCase):
         # The MAV had left its start.
         self.assertGreater(np.linalg.norm(self.rows[:, 2:5] - start, axis=1).max(), 1.0)
         sequence = [m.state for _, m in self.states]
-        self.assertEqual(sequence[:4], [ExplorationState.PAUSED, ExplorationState.EXPLORING,
-                                        ExplorationState.PAUSED, ExplorationState.EXPLORING])
+        self.assertEqual(
+            sequence[:4],
+            [
+                ExplorationState.PAUSED,
+                ExplorationState.EXPLORING,
+                ExplorationState.PAUSED,
+                ExplorationState.EXPLORING,
+            ],
+        )
         self.assertEqual(sequence[-2:], [ExplorationState.RETURNING, ExplorationState.COMPLETE])
         self.assertIn("back at the start", self.states[-1][1].reason)
 

@@ -29,7 +29,13 @@ def explore(output_dir, *args):
     """Runs explore_sim.launch on the small room to its end; returns (report, coverage.csv rows)."""
     # The runs share this test's master: a value of an earlier run (its interface, an option)
     # must not carry over (fbet_frontier.launch clears the node's parameters).
-    cmd = ["roslaunch", "fbet", "explore_sim.launch", "world:=small_room", "output_dir:=" + output_dir] + list(args)
+    cmd = [
+        "roslaunch",
+        "fbet",
+        "explore_sim.launch",
+        "world:=small_room",
+        "output_dir:=" + output_dir,
+    ] + list(args)
     with open(os.path.join(output_dir, "roslaunch.log"), "w") as log:
         subprocess.run(cmd, stdout=log, stderr=subprocess.STDOUT, timeout=600, check=False)
     with open(os.path.join(output_dir, "report.json")) as f:
@@ -42,16 +48,38 @@ class ExploreSim(unittest.TestCase):
     def setUpClass(cls):
         rospy.init_node("test_explore_sim")
         cls.dirs = [tempfile.mkdtemp(prefix="fbet_explore_") for _ in range(7)]
-        cls.runs = [explore(d, "time_limit_s:=150", *args) for d, args in zip(cls.dirs, ([], [], ["interface:=topic"]))]
+        cls.runs = [
+            explore(d, "time_limit_s:=150", *args)
+            for d, args in zip(cls.dirs, ([], [], ["interface:=topic"]))
+        ]
         cls.generated = worldgen.generate(GENERATED_SEED)
         world_file = os.path.join(cls.dirs[3], "world.yaml")
         worldgen.write(world_file, cls.generated)
         cls.runs.append(explore(cls.dirs[3], "world_file:=" + world_file, "time_limit_s:=300"))
-        cls.runs.append(explore(cls.dirs[4], "world_file:=" + world_file, "time_limit_s:=300", "path_distance:=false",
-                                "min_goal_hold_s:=0", "cannot_see_cluster_radius_m:=0", "min_gain_fraction:=0"))
-        cls.runs.append(explore(cls.dirs[5], "world_file:=" + world_file, "time_limit_s:=300", "visible_gain:=true"))
-        cls.runs.append(explore(cls.dirs[6], "time_limit_s:=150", "pose_drift_m:=0.005", "pose_drift_yaw_rad:=0.001",
-                                "pose_noise_m:=0.01", "pose_noise_yaw_rad:=0.005"))
+        cls.runs.append(
+            explore(
+                cls.dirs[4],
+                "world_file:=" + world_file,
+                "time_limit_s:=300",
+                "path_distance:=false",
+                "min_goal_hold_s:=0",
+                "cannot_see_cluster_radius_m:=0",
+                "min_gain_fraction:=0",
+            )
+        )
+        cls.runs.append(
+            explore(cls.dirs[5], "world_file:=" + world_file, "time_limit_s:=300", "visible_gain:=true")
+        )
+        cls.runs.append(
+            explore(
+                cls.dirs[6],
+                "time_limit_s:=150",
+                "pose_drift_m:=0.005",
+                "pose_drift_yaw_rad:=0.001",
+                "pose_noise_m:=0.01",
+                "pose_noise_yaw_rad:=0.005",
+            )
+        )
 
     def test_small_room_is_explored_to_95_percent_without_collisions(self):
         report, rows = self.runs[0]

@@ -65,7 +65,9 @@ class SensorClock(unittest.TestCase):
         cls.clock_pub.publish(Clock(clock=stamp))
         transforms = [conversions.transform("map", "sensor", stamp, (cls.x, 0.0, 1.0), OPTICAL)]
         if robot_tf:
-            transforms.append(conversions.transform("map", "base_link", stamp, (cls.x, 0.0, 1.0), (0, 0, 0, 1)))
+            transforms.append(
+                conversions.transform("map", "base_link", stamp, (cls.x, 0.0, 1.0), (0, 0, 0, 1))
+            )
         cls.tf.sendTransform(transforms)
         time.sleep(0.01)
         return stamp
@@ -95,7 +97,9 @@ class FrontierFaults(SensorClock):
             seen.append((msg, wall))
         stale = [m for m, _ in seen if m.pose_age_s > 1.0]
         self.assertGreater(len(stale), 15)
-        self.assertTrue(all(m.candidates == 0 for m in stale), "a decision on a pose older than ~max_pose_age_s")
+        self.assertTrue(
+            all(m.candidates == 0 for m in stale), "a decision on a pose older than ~max_pose_age_s"
+        )
         # No update waited for the missing tf (an update used to wait 0.2 s for it).
         self.assertLess(np.median([w for _, w in seen]), 0.15)
         after, _ = self.frame()
@@ -144,7 +148,12 @@ class FrontierFaults(SensorClock):
             sub.unregister()
         self.assertEqual(set(seen), {"fbet_server", "fbet_frontier"})
         self.assertGreater(int(seen["fbet_server"]["clouds inserted"]), 0)
-        for key in ("cloud rate (Hz)", "insertion time, mean (ms)", "skipped: no transform", "octree memory (MiB)"):
+        for key in (
+            "cloud rate (Hz)",
+            "insertion time, mean (ms)",
+            "skipped: no transform",
+            "octree memory (MiB)",
+        ):
             self.assertIn(key, seen["fbet_server"])
         for key in ("state", "update rate (Hz)", "frontier cells", "goal age (s)", "blacklisted regions"):
             self.assertIn(key, seen["fbet_frontier"])
@@ -172,7 +181,9 @@ class FrontierFaults(SensorClock):
         time.sleep(0.5)
         sub.unregister()
         paused = [s for s in states if s.state == ExplorationState.PAUSED]
-        self.assertTrue(paused and paused[-1].reason == "~pause called", [(s.state, s.reason) for s in states])
+        self.assertTrue(
+            paused and paused[-1].reason == "~pause called", [(s.state, s.reason) for s in states]
+        )
         self.assertEqual(states[-1].state, ExplorationState.EXPLORING)
 
     def test_zz_time_jumping_back_is_survived(self):

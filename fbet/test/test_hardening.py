@@ -57,7 +57,9 @@ def one_off_get_changes(service, caller_id):
     without starting a process per caller."""
     host, port = rospy.core.parse_rosrpc_uri(rosgraph.Master("/test_hardening").lookupService(service))
     fields = {"callerid": caller_id, "service": service, "md5sum": GetChanges._md5sum, "persistent": "0"}
-    header = b"".join(struct.pack("<I", len(f)) + f for f in (("%s=%s" % kv).encode() for kv in fields.items()))
+    header = b"".join(
+        struct.pack("<I", len(f)) + f for f in (("%s=%s" % kv).encode() for kv in fields.items())
+    )
     with socket.create_connection((host, port), timeout=30.0) as s:
         s.sendall(struct.pack("<I", len(header)) + header)
         recv_exactly(s, struct.unpack("<I", recv_exactly(s, 4))[0])
@@ -72,8 +74,14 @@ def raw_cloud(data, point_step, width, height=1, row_step=None, fields=None, big
     msg.header = Header(stamp=rospy.Time.now(), frame_id=frame)
     msg.width, msg.height, msg.point_step = width, height, point_step
     msg.row_step = point_step * width if row_step is None else row_step
-    msg.fields = fields if fields is not None else [
-        PointField(name=n, offset=4 * i, datatype=PointField.FLOAT32, count=1) for i, n in enumerate("xyz")]
+    msg.fields = (
+        fields
+        if fields is not None
+        else [
+            PointField(name=n, offset=4 * i, datatype=PointField.FLOAT32, count=1)
+            for i, n in enumerate("xyz")
+        ]
+    )
     msg.is_bigendian = big_endian
     msg.data = data
     return msg
@@ -92,7 +100,9 @@ class Hardening(unittest.TestCase):
         for name in ("get_changes", "get_neighbors", "get_sphere_stats", "save_map"):
             rospy.wait_for_service(SERVER + name, 30.0)
         cls.neighbors = rospy.ServiceProxy(SERVER + "get_neighbors", conversions.numpy_service(GetNeighbors))
-        cls.spheres = rospy.ServiceProxy(SERVER + "get_sphere_stats", conversions.numpy_service(GetSphereStats))
+        cls.spheres = rospy.ServiceProxy(
+            SERVER + "get_sphere_stats", conversions.numpy_service(GetSphereStats)
+        )
         cls.save = rospy.ServiceProxy(SERVER + "save_map", SaveMap)
         while cls.pub.get_num_connections() < 2:
             time.sleep(0.05)
@@ -127,7 +137,9 @@ class Hardening(unittest.TestCase):
     @classmethod
     def send_good(cls, distance=3.0, n=20):
         cls.x += 0.1
-        return cls.send(conversions.xyz_to_cloud(wall_points(distance, n), Header(frame_id=SENSOR)), (cls.x, 0.0, 1.0))
+        return cls.send(
+            conversions.xyz_to_cloud(wall_points(distance, n), Header(frame_id=SENSOR)), (cls.x, 0.0, 1.0)
+        )
 
     def state_at(self, p):
         """The state of the cell holding p: neighbour 0 of the cell at p + (1, 1, 1) cells."""
@@ -137,18 +149,32 @@ class Hardening(unittest.TestCase):
         return np.frombuffer(answer.states, np.uint8)[0]
 
     def test_every_malformed_cloud_is_skipped_counted_and_the_next_one_mapped(self):
-        xyz = [PointField(name=n, offset=4 * i, datatype=PointField.FLOAT32, count=1) for i, n in enumerate("xyz")]
+        xyz = [
+            PointField(name=n, offset=4 * i, datatype=PointField.FLOAT32, count=1)
+            for i, n in enumerate("xyz")
+        ]
         good12 = np.zeros(12, np.float32).tobytes()
         cases = {
             "no x field": raw_cloud(good12, 12, 1, fields=xyz[1:]),
             "data not a multiple of point_step": raw_cloud(bytes(13), 12, 1),
-            "offset beyond point_step": raw_cloud(good12, 12, 1, fields=xyz[:2] + [
-                PointField(name="z", offset=10, datatype=PointField.FLOAT32, count=1)]),
+            "offset beyond point_step": raw_cloud(
+                good12,
+                12,
+                1,
+                fields=xyz[:2] + [PointField(name="z", offset=10, datatype=PointField.FLOAT32, count=1)],
+            ),
             "point_step 0": raw_cloud(good12, 0, 1),
             "65535 x 65535 with 12 bytes": raw_cloud(good12, 12, 65535, 65535),
             "row_step too short": raw_cloud(bytes(48), 12, 2, 2, row_step=12),
-            "int16 coordinates": raw_cloud(bytes(6), 6, 1, fields=[
-                PointField(name=n, offset=2 * i, datatype=PointField.INT16, count=1) for i, n in enumerate("xyz")]),
+            "int16 coordinates": raw_cloud(
+                bytes(6),
+                6,
+                1,
+                fields=[
+                    PointField(name=n, offset=2 * i, datatype=PointField.INT16, count=1)
+                    for i, n in enumerate("xyz")
+                ],
+            ),
         }
         for name, cloud in cases.items():
             before = self.send_good()
@@ -161,29 +187,44 @@ class Hardening(unittest.TestCase):
 
     def test_float64_and_big_endian_clouds_land_where_their_points_are(self):
         for big in (False, True):
-            for dtype, code, size in ((np.float64, PointField.FLOAT64, 8), (np.float32, PointField.FLOAT32, 4)):
+            for dtype, code, size in (
+                (np.float64, PointField.FLOAT64, 8),
+                (np.float32, PointField.FLOAT32, 4),
+            ):
                 order = ">" if big else "<"
                 p = np.array([[0.25, 0.05, 2.03]], dtype=np.dtype(dtype).newbyteorder(order))
-                fields = [PointField(name=n, offset=size * i, datatype=code, count=1) for i, n in enumerate("xyz")]
+                fields = [
+                    PointField(name=n, offset=size * i, datatype=code, count=1) for i, n in enumerate("xyz")
+                ]
                 before = self.send_good()
                 origin = (self.x, 0.0, 1.0)
                 for _ in range(3):  # three hits make the cell occupied
-                    after = self.send(raw_cloud(p.tobytes(), 3 * size, 1, fields=fields, big_endian=big), origin)
+                    after = self.send(
+                        raw_cloud(p.tobytes(), 3 * size, 1, fields=fields, big_endian=big), origin
+                    )
                 self.assertEqual(after.clouds_bad_layout, before.clouds_bad_layout)
                 self.assertEqual(after.points_inserted, 1)
                 # Optical (x right, y down, z forward) to map: z -> x, -x -> y, -y -> z.
-                self.assertEqual(self.state_at([origin[0] + 2.03, -0.25, 0.95]), MapUpdate.OCCUPIED, (big, dtype))
+                self.assertEqual(
+                    self.state_at([origin[0] + 2.03, -0.25, 0.95]), MapUpdate.OCCUPIED, (big, dtype)
+                )
 
     def test_a_frame_with_a_leading_slash_is_mapped(self):
         before = self.send_good()
-        self.publish(conversions.xyz_to_cloud(wall_points(2.0), Header(frame_id="/" + SENSOR)), (self.x, 0, 1))
+        self.publish(
+            conversions.xyz_to_cloud(wall_points(2.0), Header(frame_id="/" + SENSOR)), (self.x, 0, 1)
+        )
         with self.cond:
-            self.assertTrue(self.cond.wait_for(lambda: self.updates[-1].clouds_inserted > before.clouds_inserted, 10))
+            self.assertTrue(
+                self.cond.wait_for(lambda: self.updates[-1].clouds_inserted > before.clouds_inserted, 10)
+            )
         self.assertEqual(self.updates[-1].clouds_no_transform, before.clouds_no_transform)
 
     def test_a_cloud_without_transform_is_counted_at_once(self):
         before = self.send_good()
-        self.pub.publish(conversions.xyz_to_cloud(wall_points(2.0), Header(stamp=rospy.Time.now(), frame_id="nowhere")))
+        self.pub.publish(
+            conversions.xyz_to_cloud(wall_points(2.0), Header(stamp=rospy.Time.now(), frame_id="nowhere"))
+        )
         time.sleep(0.3 + 0.5)  # transform_timeout_s, and a margin
         after = self.send_good()
         self.assertEqual(after.clouds_no_transform, before.clouds_no_transform + 1)
@@ -203,7 +244,11 @@ class Hardening(unittest.TestCase):
         answer = self.neighbors(points=np.tile(one, 1000001))
         self.assertFalse(answer.success)
         self.assertIn("max_query_cells", answer.message)
-        for bad in (np.array([np.nan, 0, 0], np.float32), np.ones(4, np.float32), np.array([1e30, 0, 0], np.float32)):
+        for bad in (
+            np.array([np.nan, 0, 0], np.float32),
+            np.ones(4, np.float32),
+            np.array([1e30, 0, 0], np.float32),
+        ):
             self.assertFalse(self.neighbors(points=bad).success)
             self.assertFalse(self.spheres(centers=bad, radius=1.0, bounds=none).success)
         # The largest sphere allowed: counts that add up, no overflow.
@@ -237,10 +282,14 @@ class Hardening(unittest.TestCase):
     def test_one_off_callers_leave_memory_as_it_was(self):
         """fbet_server and fbet_server_b map the same clouds, and this node calls both after each; only
         b also answers 100 one-off callers. After ~client_timeout_s both hold the same memory."""
-        steady = [rospy.ServiceProxy(s + "get_changes", conversions.numpy_service(GetChanges), persistent=True)
-                  for s in (SERVER, "/fbet_server_b/")]
+        steady = [
+            rospy.ServiceProxy(s + "get_changes", conversions.numpy_service(GetChanges), persistent=True)
+            for s in (SERVER, "/fbet_server_b/")
+        ]
         for i in range(100):
-            self.assertTrue(one_off_get_changes("/fbet_server_b/get_changes", "/rosservice_%d_%d" % (os.getpid(), i)))
+            self.assertTrue(
+                one_off_get_changes("/fbet_server_b/get_changes", "/rosservice_%d_%d" % (os.getpid(), i))
+            )
             if i % 10 == 0:
                 for call in steady:
                     call(all_known=False)
@@ -251,7 +300,9 @@ class Hardening(unittest.TestCase):
             time.sleep(0.05)
         a, b = rss_mib("/fbet_server"), rss_mib("/fbet_server_b")
         print("resident memory: %.1f MiB with the one-off callers, %.1f MiB without" % (b, a))
-        self.assertLess(b, 1.1 * a, "resident memory %.1f MiB with the one-off callers, %.1f MiB without" % (b, a))
+        self.assertLess(
+            b, 1.1 * a, "resident memory %.1f MiB with the one-off callers, %.1f MiB without" % (b, a)
+        )
 
     def test_clouds_of_several_frames_are_queued_and_counted_apart(self):
         """A flood of large clouds from one vehicle overtakes its own clouds, never another's; each
@@ -260,8 +311,12 @@ class Hardening(unittest.TestCase):
         static = tf2_ros.StaticTransformBroadcaster()
         optical = (-0.5, 0.5, -0.5, 0.5)
         frames = ["mav_a", "mav_b"] + ["made_up_%d" % i for i in range(20)]
-        static.sendTransform([conversions.transform("map", f, rospy.Time(0), (0.0, 4.0 + 0.2 * i, 1.0), optical)
-                              for i, f in enumerate(frames)])
+        static.sendTransform(
+            [
+                conversions.transform("map", f, rospy.Time(0), (0.0, 4.0 + 0.2 * i, 1.0), optical)
+                for i, f in enumerate(frames)
+            ]
+        )
         # 90,000 rays to an 8 x 8 m wall, inserted in some 10-20 ms; sent every 5 ms (a burst with no
         # gap at all overflows the transport's own queue, before fbet_server can count anything).
         big = wall_points(3.0, 300) * [4.0, 4.0, 1.0]
@@ -273,6 +328,7 @@ class Hardening(unittest.TestCase):
 
         def last(frame):
             return next((u for u in reversed(self.updates) if u.cloud_frame_id == frame), None)
+
         # Until fbet_server has the frames' tf (a cloud that comes first is skipped, no transform).
         for _ in range(20):
             send(small, "mav_b")
@@ -314,22 +370,34 @@ class Hardening(unittest.TestCase):
                 seen = len(self.updates)
                 self.cond.wait(timeout=3.0)
             a, b = last("mav_a"), last("mav_b")
-        self.assertEqual((b.frame_clouds_received - b0.frame_clouds_received,
-                          b.frame_clouds_inserted - b0.frame_clouds_inserted,
-                          b.frame_clouds_skipped - b0.frame_clouds_skipped), (5, 5, 0))
+        self.assertEqual(
+            (
+                b.frame_clouds_received - b0.frame_clouds_received,
+                b.frame_clouds_inserted - b0.frame_clouds_inserted,
+                b.frame_clouds_skipped - b0.frame_clouds_skipped,
+            ),
+            (5, 5, 0),
+        )
         self.assertGreater(a.frame_clouds_skipped, 0, "the flood overtook nothing: the test did not test")
         self.assertEqual(a.frame_clouds_inserted + a.frame_clouds_skipped, a.frame_clouds_received)
         status = {}  # one subscriber all along: fbet_server_b publishes on /diagnostics too
 
         def on_diagnostics(msg):
-            status.update({v.key: v.value for st in msg.status if st.name == "fbet_server: Mapping" for v in st.values})
+            status.update(
+                {v.key: v.value for st in msg.status if st.name == "fbet_server: Mapping" for v in st.values}
+            )
+
         sub = rospy.Subscriber("/diagnostics", DiagnosticArray, on_diagnostics)
         deadline = time.time() + 10.0
         while "clouds from other frames" not in status and time.time() < deadline:
             time.sleep(0.1)
         sub.unregister()
-        self.assertEqual(status.get("clouds from mav_b"), "received %d, inserted %d, skipped %d" % (
-            b.frame_clouds_received, b.frame_clouds_inserted, b.frame_clouds_skipped), status)
+        self.assertEqual(
+            status.get("clouds from mav_b"),
+            "received %d, inserted %d, skipped %d"
+            % (b.frame_clouds_received, b.frame_clouds_inserted, b.frame_clouds_skipped),
+            status,
+        )
         per_frame = [k for k in status if k.startswith("clouds from ") and k != "clouds from other frames"]
         self.assertEqual(len(per_frame), 16, per_frame)  # the first frames seen
         self.assertIn("clouds from other frames", status)

@@ -28,8 +28,9 @@ class MoveBase:
     def __init__(self):
         self.lock = threading.Lock()
         self.goals, self.cancelled, self.active = [], [], None
-        self.server = actionlib.ActionServer("/move_base", MoveBaseAction, self.on_goal, self.on_cancel,
-                                             auto_start=False)
+        self.server = actionlib.ActionServer(
+            "/move_base", MoveBaseAction, self.on_goal, self.on_cancel, auto_start=False
+        )
         self.server.start()
 
     def on_goal(self, handle):
@@ -100,7 +101,9 @@ class NavigationAction(SensorClock):
             self.assertEqual(self.done, [], "a cancelled goal was acknowledged on ~goal_done")
         aborted = self.move_base.abort(self.frame)
         with self.cond:
-            self.assertTrue(self.cond.wait_for(lambda: self.done, timeout=5.0), "the abort was not acknowledged")
+            self.assertTrue(
+                self.cond.wait_for(lambda: self.done, timeout=5.0), "the abort was not acknowledged"
+            )
             self.assertEqual(self.done[0].header.stamp, aborted.header.stamp)
             np.testing.assert_allclose(position(self.done[0]), position(aborted))
         with self.move_base.lock:
@@ -109,8 +112,11 @@ class NavigationAction(SensorClock):
         with self.move_base.lock:
             later = self.move_base.goals[count:]
         for pose in later:
-            self.assertGreater(np.linalg.norm(position(pose) - position(aborted)), 0.5,
-                               "a goal inside the aborted goal's blacklisted region")
+            self.assertGreater(
+                np.linalg.norm(position(pose) - position(aborted)),
+                0.5,
+                "a goal inside the aborted goal's blacklisted region",
+            )
 
 
 if __name__ == "__main__":

@@ -22,8 +22,11 @@ class RobotLaunch(unittest.TestCase):
         shutil.rmtree(output_dir, ignore_errors=True)  # a report only counts from this run
         cls.states, cls.diagnostics = [], []
         rospy.Subscriber("/fbet_frontier/state", ExplorationState, cls.states.append)
-        rospy.Subscriber("/diagnostics", DiagnosticArray, lambda m: cls.diagnostics.extend(
-            s for s in m.status if "fbet_frontier" in s.name))
+        rospy.Subscriber(
+            "/diagnostics",
+            DiagnosticArray,
+            lambda m: cls.diagnostics.extend(s for s in m.status if "fbet_frontier" in s.name),
+        )
         path, deadline = os.path.join(output_dir, "report.json"), time.time() + 540.0
         while not os.path.isfile(path) and time.time() < deadline:
             time.sleep(1.0)

@@ -28,11 +28,13 @@ def colour_counts(path):
     rgb = np.asarray(Image.open(path).convert("RGB")).astype(int)
     r, g, b = rgb[..., 0], rgb[..., 1], rgb[..., 2]
     # Occupied cells are coloured by height from blue (lowest) through cyan to green (highest).
-    return {"blue": int(np.sum((b > 120) & (r < 60) & (g < 60))),
-            "green": int(np.sum((g > 120) & (r < 60) & (b < 60))),
-            "red": int(np.sum((r > 120) & (g < 60) & (b < 60))),
-            "yellow": int(np.sum((r > 120) & (g > 120) & (b < 60))),
-            "magenta": int(np.sum((r > 120) & (b > 120) & (g < 60)))}
+    return {
+        "blue": int(np.sum((b > 120) & (r < 60) & (g < 60))),
+        "green": int(np.sum((g > 120) & (r < 60) & (b < 60))),
+        "red": int(np.sum((r > 120) & (g < 60) & (b < 60))),
+        "yellow": int(np.sum((r > 120) & (g > 120) & (b < 60))),
+        "magenta": int(np.sum((r > 120) & (b > 120) & (g < 60))),
+    }
 
 
 # The least number of pixels of each colour: the floor, occupied (blue); the tops of the walls
@@ -51,8 +53,11 @@ class Rviz(unittest.TestCase):
         try:
             time.sleep(1.0)
             config = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "rviz", "fbet.rviz")
-            procs.append(subprocess.Popen(["rviz", "-d", config], env=env, stdout=subprocess.DEVNULL,
-                                          stderr=subprocess.DEVNULL))
+            procs.append(
+                subprocess.Popen(
+                    ["rviz", "-d", config], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+                )
+            )
             deadline = time.time() + 120
             while not any(n.startswith("/rviz") for n in rosnode.get_node_names()):
                 self.assertLess(time.time(), deadline, "rviz did not start")
@@ -60,10 +65,22 @@ class Rviz(unittest.TestCase):
                 time.sleep(0.2)
             goals = []
             rospy.Subscriber("/fbet_frontier/goal", PoseStamped, goals.append)
-            procs.append(subprocess.Popen(
-                ["roslaunch", "fbet", "explore_sim.launch", "world:=small_room", "realtime:=true",
-                 "time_limit_s:=300", "marker_max_z:=2.3", "output_dir:=" + tempfile.mkdtemp(prefix="fbet_rviz_run_")],
-                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+            procs.append(
+                subprocess.Popen(
+                    [
+                        "roslaunch",
+                        "fbet",
+                        "explore_sim.launch",
+                        "world:=small_room",
+                        "realtime:=true",
+                        "time_limit_s:=300",
+                        "marker_max_z:=2.3",
+                        "output_dir:=" + tempfile.mkdtemp(prefix="fbet_rviz_run_"),
+                    ],
+                    stdout=subprocess.DEVNULL,
+                    stderr=subprocess.DEVNULL,
+                )
+            )
             deadline = time.time() + 120
             while not goals and time.time() < deadline:
                 time.sleep(0.1)
@@ -83,7 +100,11 @@ class Rviz(unittest.TestCase):
                 p.terminate()
                 p.wait()
         for colour, least in NEEDED.items():
-            self.assertGreater(best[colour], least, "too few %s pixels in every screenshot (most of each: %s)" % (colour, best))
+            self.assertGreater(
+                best[colour],
+                least,
+                "too few %s pixels in every screenshot (most of each: %s)" % (colour, best),
+            )
 
 
 if __name__ == "__main__":

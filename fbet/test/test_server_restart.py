@@ -39,8 +39,14 @@ class ServerRestart(unittest.TestCase):
         cls.out = tempfile.mkdtemp(prefix="fbet_restart_")
         cls.clock = Latest("/clock", Clock)
         cls.cells = Latest("/fbet_frontier/frontier_cells", conversions.PointCloud2)
-        cmd = ["roslaunch", "fbet", "explore_sim.launch", "world:=small_room", "time_limit_s:=200",
-               "output_dir:=" + cls.out]
+        cmd = [
+            "roslaunch",
+            "fbet",
+            "explore_sim.launch",
+            "world:=small_room",
+            "time_limit_s:=200",
+            "output_dir:=" + cls.out,
+        ]
         cls.log = open(os.path.join(cls.out, "roslaunch.log"), "w")
         cls.launch = subprocess.Popen(cmd, stdout=cls.log, stderr=subprocess.STDOUT)
         cls.wait_for_sim_time(20.0)
@@ -49,8 +55,11 @@ class ServerRestart(unittest.TestCase):
         while rosnode.rosnode_ping("/fbet_server", max_count=1):
             time.sleep(0.1)
         # The same node anew: its parameters are still on the parameter server.
-        cls.server = subprocess.Popen(["rosrun", "fbet", "fbet_server", "__name:=fbet_server",
-                                       "cloud_in:=camera/depth/points"], stdout=cls.log, stderr=subprocess.STDOUT)
+        cls.server = subprocess.Popen(
+            ["rosrun", "fbet", "fbet_server", "__name:=fbet_server", "cloud_in:=camera/depth/points"],
+            stdout=cls.log,
+            stderr=subprocess.STDOUT,
+        )
         cls.wait_for_sim_time(cls.killed_at + 15.0)
         cls.compared = cls.compare_frontiers()
         cls.launch.wait(timeout=600)
@@ -81,8 +90,10 @@ class ServerRestart(unittest.TestCase):
             answer = get_changes(all_known=True)
             msg = cls.cells.msg
             if msg is not None and msg.header.stamp == answer.stamp:
-                keys, states = grid.expand_leaves(*grid.leaves_of(answer.points, answer.sizes, answer.resolution),
-                                                  map_checks.states_of(answer))
+                keys, states = grid.expand_leaves(
+                    *grid.leaves_of(answer.points, answer.sizes, answer.resolution),
+                    map_checks.states_of(answer)
+                )
                 expected = frontier.full_frontiers(grid.codes_of(keys), states, answer.resolution, bounds)
                 return node_frontiers(msg, answer.resolution), set(expected), answer.stamp.to_sec()
             time.sleep(0.01)

@@ -98,7 +98,7 @@ class SimFrontier(unittest.TestCase):
         code = int(grid.codes_of(grid.keys_of(p, self.resolution))[0])
         self.assertIn(code, self.expected)  # a free cell with an unknown neighbour
         q = pose.pose.orientation
-        self.assertAlmostEqual(q.x ** 2 + q.y ** 2 + q.z ** 2 + q.w ** 2, 1.0, places=5)
+        self.assertAlmostEqual(q.x**2 + q.y**2 + q.z**2 + q.w**2, 1.0, places=5)
 
     def test_markers_have_the_documented_colours(self):
         cells = [m for m in self.cell_markers.msg.markers if m.points]
@@ -116,13 +116,23 @@ class SimFrontier(unittest.TestCase):
     def test_zz_blacklisting_everything_completes_exploration(self):
         rospy.wait_for_service("/fbet_frontier/blacklist", 10.0)
         blacklist = rospy.ServiceProxy("/fbet_frontier/blacklist", BlacklistRegion)
-        for center, radius in ((Point(1, 1, 1), 0.0), (Point(3.5, 3.0, 1.5), 20.0), (Point(1, 1, 1), float("inf")),
-                               (Point(float("nan"), 1, 1), 0.5), (Point(1, 1, 1), float("nan"))):
+        for center, radius in (
+            (Point(1, 1, 1), 0.0),
+            (Point(3.5, 3.0, 1.5), 20.0),
+            (Point(1, 1, 1), float("inf")),
+            (Point(float("nan"), 1, 1), 0.5),
+            (Point(1, 1, 1), float("nan")),
+        ):
             answer = blacklist(center=center, radius=radius)
             self.assertFalse(answer.success, (center, radius))
             self.assertTrue(answer.message)
         self.assertFalse(self.complete.msg.data)  # nothing refused took effect
-        for x, y in ((2.0, 2.0), (5.5, 2.0), (2.0, 5.0), (5.5, 5.0)):  # the office, within ~max_blacklist_radius_m
+        for x, y in (
+            (2.0, 2.0),
+            (5.5, 2.0),
+            (2.0, 5.0),
+            (5.5, 5.0),
+        ):  # the office, within ~max_blacklist_radius_m
             self.assertTrue(blacklist(center=Point(x, y, 1.5), radius=5.0).success)
         # The next map update makes the node re-select; nudge it with one more (tiny) cloud.
         map_checks.service("get_changes", map_checks.GetChanges)(all_known=False)
@@ -143,5 +153,8 @@ class SimFrontier(unittest.TestCase):
 
 if __name__ == "__main__":
     # Results under the test's own name (rostest passes it as the node name): two variants run.
-    rostest.rosrun("fbet", next((a.split(":=", 1)[1] for a in sys.argv if a.startswith("__name:=")), "sim_frontier"),
-                   SimFrontier)
+    rostest.rosrun(
+        "fbet",
+        next((a.split(":=", 1)[1] for a in sys.argv if a.startswith("__name:=")), "sim_frontier"),
+        SimFrontier,
+    )

@@ -30,7 +30,9 @@ def box_distance(points, boxes):
     """Distance from each point to the nearest box (0 inside one), and depth inside the deepest."""
     nearest = np.clip(points[:, None, :], boxes[None, :, :3], boxes[None, :, 3:])
     outside = np.sqrt(np.min(np.sum((nearest - points[:, None, :]) ** 2, axis=2), axis=1))
-    depth = np.min(np.minimum(points[:, None, :] - boxes[None, :, :3], boxes[None, :, 3:] - points[:, None, :]), axis=2)
+    depth = np.min(
+        np.minimum(points[:, None, :] - boxes[None, :, :3], boxes[None, :, 3:] - points[:, None, :]), axis=2
+    )
     return outside, np.max(depth, axis=1)
 
 
@@ -47,7 +49,9 @@ class SimMapping(unittest.TestCase):
         assert map_checks.wait_until_done("/sim_camera/done", 600.0), "the flight did not finish"
         # The test node's first call: every known cell, as for any new client.
         first = map_checks.service("get_changes", GetChanges)(all_known=False)
-        cls.first_full, cls.first_count = first.full, int(np.sum(np.asarray(first.sizes, dtype=np.int64) ** 3))
+        cls.first_full, cls.first_count = first.full, int(
+            np.sum(np.asarray(first.sizes, dtype=np.int64) ** 3)
+        )
         cls.resolution, cls.cells, cls.keys, cls.states = map_checks.full_map()
 
     def test_first_call_of_a_client_is_the_whole_map(self):
@@ -78,8 +82,14 @@ class SimMapping(unittest.TestCase):
         map_checks.check_spheres(self, self.resolution, self.cells, centers, 0.55)
         # Clipped to a box that cuts every sphere (the centres' cells lie in it).
         low = centers.min(axis=0) - 0.27
-        map_checks.check_spheres(self, self.resolution, self.cells, centers, 0.55,
-                                 np.concatenate([low, centers.max(axis=0) + 0.13]))
+        map_checks.check_spheres(
+            self,
+            self.resolution,
+            self.cells,
+            centers,
+            0.55,
+            np.concatenate([low, centers.max(axis=0) + 0.13]),
+        )
 
     def test_malformed_requests_get_an_error_answer(self):
         neighbors = map_checks.service("get_neighbors", GetNeighbors)
@@ -99,8 +109,10 @@ class SimMapping(unittest.TestCase):
         self.assertEqual(len(map_checks.full_map()[3]), len(self.states))  # nothing lost
 
     def test_markers_draw_every_known_cell_in_octomap_server_colours(self):
-        for topic, rgb, state in (("/occupied_cells_vis_array", (0, 0, 1), MapUpdate.OCCUPIED),
-                                  ("/free_cells_vis_array", (0, 1, 0), MapUpdate.FREE)):
+        for topic, rgb, state in (
+            ("/occupied_cells_vis_array", (0, 0, 1), MapUpdate.OCCUPIED),
+            ("/free_cells_vis_array", (0, 1, 0), MapUpdate.FREE),
+        ):
             msg = rospy.wait_for_message(topic, MarkerArray, timeout=30.0)
             drawn = [m for m in msg.markers if m.points]
             self.assertTrue(drawn, topic)
@@ -132,7 +144,9 @@ class SimMapping(unittest.TestCase):
         lo = self.keys[:, :2].min(axis=0)
         width, height = self.keys[:, 0].max() - lo[0] + 1, self.keys[:, 1].max() - lo[1] + 1
         self.assertEqual((grid_msg.info.width, grid_msg.info.height), (width, height))
-        self.assertAlmostEqual(grid_msg.info.origin.position.x, (lo[0] - map_checks.grid.KEY_OFFSET) * res, places=4)
+        self.assertAlmostEqual(
+            grid_msg.info.origin.position.x, (lo[0] - map_checks.grid.KEY_OFFSET) * res, places=4
+        )
         expected = np.full((height, width), -1, dtype=np.int8)
         for (kx, ky), value in columns.items():
             expected[ky - lo[1], kx - lo[0]] = 100 if value == 100 else 0
@@ -145,8 +159,10 @@ class SimMapping(unittest.TestCase):
         answer = map_checks.service("get_changes", GetChanges)(all_known=True)
         occupied = np.frombuffer(answer.states, np.uint8) == MapUpdate.OCCUPIED
         expected_centres = answer.points.reshape(-1, 3)[occupied]
-        self.assertEqual(sorted(map(tuple, np.round(conversions.cloud_to_xyz(cloud) / res * 2).tolist())),
-                         sorted(map(tuple, np.round(expected_centres / res * 2).tolist())))
+        self.assertEqual(
+            sorted(map(tuple, np.round(conversions.cloud_to_xyz(cloud) / res * 2).tolist())),
+            sorted(map(tuple, np.round(expected_centres / res * 2).tolist())),
+        )
 
     def test_save_map(self):
         path = os.path.join(tempfile.mkdtemp(), "office.bt")
@@ -159,7 +175,9 @@ class SimMapping(unittest.TestCase):
         pub = rospy.Publisher("/camera/depth/points", conversions.PointCloud2, queue_size=5)
         updates = []
         got = threading.Event()
-        sub = rospy.Subscriber("/fbet_server/map_updates", MapUpdate, lambda m: (updates.append(m), got.set()))
+        sub = rospy.Subscriber(
+            "/fbet_server/map_updates", MapUpdate, lambda m: (updates.append(m), got.set())
+        )
         while pub.get_num_connections() == 0:
             time.sleep(0.05)  # wall time: the simulated clock stopped with the flight
         before = len(map_checks.full_map()[3])
@@ -185,5 +203,8 @@ class SimMapping(unittest.TestCase):
 
 if __name__ == "__main__":
     # Results under the test's own name (rostest passes it as the node name): two variants run.
-    rostest.rosrun(PKG, next((a.split(":=", 1)[1] for a in sys.argv if a.startswith("__name:=")), "sim_mapping"),
-                   SimMapping)
+    rostest.rosrun(
+        PKG,
+        next((a.split(":=", 1)[1] for a in sys.argv if a.startswith("__name:=")), "sim_mapping"),
+        SimMapping,
+    )

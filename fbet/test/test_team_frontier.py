@@ -23,8 +23,12 @@ class TeamFrontier(unittest.TestCase):
     def test_goals_stay_apart_and_a_claimed_goal_is_given_up(self):
         rospy.init_node("test_team_frontier")
         static = tf2_ros.StaticTransformBroadcaster()
-        static.sendTransform([conversions.transform("base_link", v, rospy.Time(0), (0, 0, 0), (0, 0, 0, 1))
-                              for v in ("mav_a", "mav_b")])
+        static.sendTransform(
+            [
+                conversions.transform("base_link", v, rospy.Time(0), (0, 0, 0), (0, 0, 0, 1))
+                for v in ("mav_a", "mav_b")
+            ]
+        )
         radius = rospy.get_param("/mav_a/fbet_frontier/claim_radius_m", 1.5)
         latest, lock, samples = {}, threading.Lock(), []
 
@@ -32,6 +36,7 @@ class TeamFrontier(unittest.TestCase):
             with lock:
                 p = msg.pose.position
                 latest[vehicle] = np.array([p.x, p.y, p.z])
+
         for v in ("mav_a", "mav_b"):
             rospy.Subscriber("/%s/fbet_frontier/goal" % v, PoseStamped, lambda msg, v=v: on_goal(v, msg))
         # Sampled every 0.2 s while both have goals: (a's goal, b's goal).
@@ -41,7 +46,9 @@ class TeamFrontier(unittest.TestCase):
             with lock:
                 if len(latest) == 2:
                     samples.append((latest["mav_a"].copy(), latest["mav_b"].copy()))
-        self.assertGreaterEqual(len(samples), 150, "both vehicles had goals for %.1f s" % (0.2 * len(samples)))
+        self.assertGreaterEqual(
+            len(samples), 150, "both vehicles had goals for %.1f s" % (0.2 * len(samples))
+        )
         # From one pose both may choose the same new goal at once; mav_b, sorting later, gives it
         # up at its next update, having heard mav_a's. So while mav_a keeps a goal, mav_b holds
         # one within claim_radius_m of it for a moment at most (without sharing: all along).
@@ -51,8 +58,12 @@ class TeamFrontier(unittest.TestCase):
             close = np.linalg.norm(a - b) <= radius
             run = (run + 1 if same_a else 1) if close else 0
             longest = max(longest, run)
-        self.assertLessEqual(0.2 * longest, 2.0, "mav_b held a goal within %.1f m of mav_a's, which stood, for "
-                                                 "%.1f s" % (radius, 0.2 * longest))
+        self.assertLessEqual(
+            0.2 * longest,
+            2.0,
+            "mav_b held a goal within %.1f m of mav_a's, which stood, for "
+            "%.1f s" % (radius, 0.2 * longest),
+        )
 
         # A third vehicle (mav_0, sorting first) claims mav_b's goal: mav_b gives it up.
         pub = rospy.Publisher("/team_goals", TeamGoal, queue_size=10)
@@ -72,8 +83,15 @@ class TeamFrontier(unittest.TestCase):
         status = {}  # one subscriber all along: three nodes publish on /diagnostics
 
         def on_diagnostics(msg):
-            status.update({v.key: v.value for st in msg.status if st.name.startswith("mav_b/fbet_frontier")
-                           for v in st.values})
+            status.update(
+                {
+                    v.key: v.value
+                    for st in msg.status
+                    if st.name.startswith("mav_b/fbet_frontier")
+                    for v in st.values
+                }
+            )
+
         sub = rospy.Subscriber("/diagnostics", DiagnosticArray, on_diagnostics)
         deadline = time.time() + 10.0
         while "mav_0" not in status.get("other vehicles' claims", "") and time.time() < deadline:
@@ -93,6 +111,7 @@ class TeamFrontier(unittest.TestCase):
             m.header.frame_id = frame
             m.center.x, m.center.y, m.center.z = centre
             return m
+
         for bad in (region((np.nan, 0, 0), 1.0), region((1, 1, 1), 1e9), region((1, 1, 1), 0.5, "odom")):
             blacklist_pub.publish(bad)
         with lock:

@@ -31,8 +31,10 @@ class TeamSim(unittest.TestCase):
         rospy.init_node("test_team_sim")
         cls.heard = collections.Counter()  # messages on /team_goals per vehicle (its robot_frame)
         cls.blacklisted = collections.Counter()  # regions shared on /team_blacklist per vehicle
-        subs = [rospy.Subscriber("/team_goals", TeamGoal, lambda m: cls.heard.update([m.vehicle])),
-                rospy.Subscriber("/team_blacklist", TeamBlacklist, lambda m: cls.blacklisted.update([m.vehicle]))]
+        subs = [
+            rospy.Subscriber("/team_goals", TeamGoal, lambda m: cls.heard.update([m.vehicle])),
+            rospy.Subscriber("/team_blacklist", TeamBlacklist, lambda m: cls.blacklisted.update([m.vehicle])),
+        ]
         cls.dirs = [tempfile.mkdtemp(prefix="fbet_team_") for _ in range(2)]
         cls.team = explore(cls.dirs[0], "robots:=2", "time_limit_s:=150")
         for sub in subs:

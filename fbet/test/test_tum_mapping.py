@@ -39,7 +39,9 @@ class TumMapping(unittest.TestCase):
 
     def test_free_space_lies_above_the_floor(self):
         free = self.centers[self.states == MapUpdate.FREE]
-        self.assertGreater(len(free), 2 * np.sum(self.states == MapUpdate.OCCUPIED))  # rays clear more than they hit
+        self.assertGreater(
+            len(free), 2 * np.sum(self.states == MapUpdate.OCCUPIED)
+        )  # rays clear more than they hit
         self.assertLess(np.mean(free[:, 2] < -0.2), 0.01)
 
     def test_queries_are_exact_on_real_data(self):

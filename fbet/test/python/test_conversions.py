@@ -14,11 +14,20 @@ def test_cloud_round_trip_keeps_nan_and_organisation():
 
 def test_reads_clouds_with_extra_fields():
     from sensor_msgs.msg import PointCloud2, PointField
+
     rows = np.zeros(3, dtype=[("x", "<f4"), ("y", "<f4"), ("z", "<f4"), ("rgb", "<f4")])
     rows["x"], rows["y"], rows["z"] = [1, 2, 3], [4, 5, 6], [7, 8, 9]
-    msg = PointCloud2(width=3, height=1, point_step=16, row_step=48, data=rows.tobytes(),
-                      fields=[PointField(name=n, offset=4 * i, datatype=PointField.FLOAT32, count=1)
-                              for i, n in enumerate(["x", "y", "z", "rgb"])])
+    msg = PointCloud2(
+        width=3,
+        height=1,
+        point_step=16,
+        row_step=48,
+        data=rows.tobytes(),
+        fields=[
+            PointField(name=n, offset=4 * i, datatype=PointField.FLOAT32, count=1)
+            for i, n in enumerate(["x", "y", "z", "rgb"])
+        ],
+    )
     np.testing.assert_array_equal(conversions.cloud_to_xyz(msg), [[1, 4, 7], [2, 5, 8], [3, 6, 9]])
 
 

@@ -31,7 +31,9 @@ def test_claimed_cells_and_the_share_others_will_see():
     share = coordination.seen_by_others(points, goals, 1.0)
     assert share[3] == pytest.approx(1.0) and share[2] == 0.0  # the same sphere; 3 m > 2 r apart
     # Two unit spheres 1 m apart share 5 pi / 12 of the 4 pi / 3 of one: 5/16.
-    assert share[0] > share[1] > 0 and coordination.seen_by_others([[1, 0, 0]], goals, 1.0)[0] == pytest.approx(5 / 16)
+    assert share[0] > share[1] > 0 and coordination.seen_by_others([[1, 0, 0]], goals, 1.0)[
+        0
+    ] == pytest.approx(5 / 16)
     assert coordination.seen_by_others(points, np.array([[0, 0, 0], [0.1, 0, 0]]), 1.0)[3] == 1.0  # capped
 
 
@@ -46,17 +48,28 @@ def test_a_vehicle_takes_no_goal_another_claims_and_gives_up_one_it_must():
     near, far = cluster(0), cluster(40)  # 4 m apart
     s = decision.GoalSelector(params(w2=0.0))
     # Without the others, the better candidate (near); claimed by mav_a, the other one.
-    d = s.decide(frontiers(near, far), near + far, RES, FAR, 0.0, gain_of({near[1]: 0.9, far[1]: 0.5}),
-                 others=(["mav_a"], center(near[1])[None, :]))
+    d = s.decide(
+        frontiers(near, far),
+        near + far,
+        RES,
+        FAR,
+        0.0,
+        gain_of({near[1]: 0.9, far[1]: 0.5}),
+        others=(["mav_a"], center(near[1])[None, :]),
+    )
     assert d.goal == far[1]
     # The claim lapses (no others): the better one again.
     d = s.decide(frontiers(near, far), near + far, RES, FAR, 1.0, gain_of({near[1]: 0.9, far[1]: 0.5}))
     assert d.goal == near[1]
     # mav_a (sorting first) picks a goal next to it: this vehicle gives it up.
-    d = s.decide(frontiers(near, far), [], RES, FAR, 2.0, gain_of({}), others=(["mav_a"], center(near[0])[None, :]))
+    d = s.decide(
+        frontiers(near, far), [], RES, FAR, 2.0, gain_of({}), others=(["mav_a"], center(near[0])[None, :])
+    )
     assert d.goal in far
     # Every frontier claimed: no goal, and exploration is not complete.
-    d = s.decide(frontiers(near), [], RES, FAR, 3.0, gain_of({}), others=(["mav_a"], center(near[1])[None, :]))
+    d = s.decide(
+        frontiers(near), [], RES, FAR, 3.0, gain_of({}), others=(["mav_a"], center(near[1])[None, :])
+    )
     assert d.goal is None and d.complete is False and "claimed" in d.reason
 
 
@@ -65,8 +78,15 @@ def test_the_gain_others_will_see_does_not_count():
     s = decision.GoalSelector(params(w2=0.0, claim_radius_m=0.5, sphere_radius_m=1.5))
     # a scores higher alone, but another vehicle's goal 1 m away will see most of its sphere.
     other = center(a[1]) + [0, -1.0, 0]
-    d = s.decide(frontiers(a, b), a + b, RES, FAR, 0.0, gain_of({a[1]: 0.8, b[1]: 0.6}),
-                 others=(["mav_a"], other[None, :]))
+    d = s.decide(
+        frontiers(a, b),
+        a + b,
+        RES,
+        FAR,
+        0.0,
+        gain_of({a[1]: 0.8, b[1]: 0.6}),
+        others=(["mav_a"], other[None, :]),
+    )
     assert d.goal == b[1]
     share = coordination.seen_by_others(center(a[1])[None, :], other[None, :], 1.5)[0]
     assert sorted(d.scores.tolist()) == pytest.approx(sorted([0.8 * (1 - share), 0.6]))

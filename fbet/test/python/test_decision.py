@@ -11,10 +11,24 @@ FAR = np.array([100.0, 100.0, 100.0])  # a robot far from every cell: every cell
 
 
 def params(**changes):
-    p = {"strategy": "fbet", "w1": 1.0, "w2": 0.1, "min_cluster_size": 3, "min_goal_distance_m": 0.5,
-         "blacklist_radius_m": 0.5, "goal_timeout_s": 10.0, "max_blacklist_radius_m": 5.0, "keep_goal": False, "goal_retries": 0,
-         "min_goal_hold_s": 0.0, "goal_shift_radius_m": 0.0, "min_gain_fraction": 0.0,
-         "robot_frame": "mav_b", "claim_radius_m": 1.0, "sphere_radius_m": 1.5}
+    p = {
+        "strategy": "fbet",
+        "w1": 1.0,
+        "w2": 0.1,
+        "min_cluster_size": 3,
+        "min_goal_distance_m": 0.5,
+        "blacklist_radius_m": 0.5,
+        "goal_timeout_s": 10.0,
+        "max_blacklist_radius_m": 5.0,
+        "keep_goal": False,
+        "goal_retries": 0,
+        "min_goal_hold_s": 0.0,
+        "goal_shift_radius_m": 0.0,
+        "min_gain_fraction": 0.0,
+        "robot_frame": "mav_b",
+        "claim_radius_m": 1.0,
+        "sphere_radius_m": 1.5,
+    }
     p.update(changes)
     return p
 
@@ -34,9 +48,11 @@ def frontiers(*clusters):
 
 def gain_of(table):
     """A gain callable: the unknown share of each candidate from a {code: share} table."""
+
     def gain(codes):
         share = np.array([table.get(int(c), 0.0) for c in codes])
         return share * 100, np.full(len(codes), 100)
+
     return gain
 
 
@@ -58,8 +74,14 @@ def test_new_frontiers_come_before_the_history():
     old, fresh = cluster(0), cluster(30)
     s = decision.GoalSelector(params())
     # The old cluster is nearer and has more unknown space, but only the new one is evaluated.
-    d = s.decide(frontiers(old, fresh), fresh, RES, center(old[1]) + [0, 0, 1.0], 0.0,
-                 gain_of({old[1]: 0.9, fresh[1]: 0.1}))
+    d = s.decide(
+        frontiers(old, fresh),
+        fresh,
+        RES,
+        center(old[1]) + [0, 0, 1.0],
+        0.0,
+        gain_of({old[1]: 0.9, fresh[1]: 0.1}),
+    )
     assert d.goal == fresh[1]
 
 
@@ -242,8 +264,12 @@ def test_a_goal_is_held_for_min_goal_hold_s_and_what_came_meanwhile_competes_the
 def test_a_goal_seen_moves_to_the_nearest_frontier_cell_within_goal_shift_radius_m():
     a, b = cluster(0, n=9), cluster(30)
     gains = gain_of({a[4]: 0.9, b[1]: 0.1})
-    for radius, seen, expected in ((0.5, a[:4] + a[5:], (a[3], a[5])), (0.0, a[:4] + a[5:], (b[1],)),
-                                   (0.15, a[:3] + a[6:], (b[1],)), (0.25, a[:2] + a[6:7], (b[1],))):
+    for radius, seen, expected in (
+        (0.5, a[:4] + a[5:], (a[3], a[5])),
+        (0.0, a[:4] + a[5:], (b[1],)),
+        (0.15, a[:3] + a[6:], (b[1],)),
+        (0.25, a[:2] + a[6:7], (b[1],)),
+    ):
         s = decision.GoalSelector(params(min_goal_hold_s=2.0, goal_shift_radius_m=radius))
         assert s.decide(frontiers(a), a, RES, FAR, 0.0, gains).goal == a[4]
         # The goal cell is seen and b is new. Within the radius, the goal moves to the nearest
@@ -276,6 +302,7 @@ def strip(x, y0, n, z=0):
 
 def test_a_search_within_reach_stays_in_the_cluster_and_the_ball():
     from fbet.core import clustering
+
     line = strip(0, 0, 40)  # 4 m along y
     hook = strip(2, 0, 40)  # 0.2 m beside it, joined to it only at its far end, 4 m away
     joint = [int(grid.codes_of(np.array([[1, 39, 0]]) + BASE)[0])]

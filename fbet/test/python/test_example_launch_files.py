@@ -14,8 +14,11 @@ EXAMPLES = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", 
 def stand_in(root, name, launch=None):
     os.makedirs(os.path.join(root, name, "launch"))
     with open(os.path.join(root, name, "package.xml"), "w") as f:
-        f.write('<package format="2"><name>%s</name><version>0.0.1</version><description>stand-in'
-                '</description><maintainer email="stand-in@example.org">stand-in</maintainer><license>BSD</license></package>' % name)
+        f.write(
+            '<package format="2"><name>%s</name><version>0.0.1</version><description>stand-in'
+            '</description><maintainer email="stand-in@example.org">stand-in</maintainer>'
+            "<license>BSD</license></package>" % name
+        )
     if launch:
         with open(os.path.join(root, name, "launch", launch), "w") as f:
             f.write('<launch><arg name="camera"/><arg name="depth_registration"/></launch>')

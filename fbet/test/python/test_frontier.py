@@ -57,8 +57,9 @@ def test_unknown_beyond_the_bounds_makes_no_frontier():
     # An unknown neighbour inside the box makes it a frontier again.
     del cells[code(1, 1, 1)]
     n = [tuple(o) for o in frontier.OFFSETS.tolist()].index((1, 1, 1))
-    assert frontier.full_frontiers(np.array(list(cells)), np.array(list(cells.values())), RES, bounds) == \
-        {code(0, 0, 0): 1 << n}
+    assert frontier.full_frontiers(np.array(list(cells)), np.array(list(cells.values())), RES, bounds) == {
+        code(0, 0, 0): 1 << n
+    }
 
 
 def test_the_original_rule_also_needs_a_free_neighbour():
@@ -90,11 +91,13 @@ def test_incremental_update_equals_full_recomputation(seed, require_free_neighbo
             if new != old:
                 changes[c] = new
         new = step(tracker, cells, changes)
-        expected = frontier.full_frontiers(np.array(list(cells)), np.array(list(cells.values())), RES, bounds,
-                                           require_free_neighbor)
+        expected = frontier.full_frontiers(
+            np.array(list(cells)), np.array(list(cells.values())), RES, bounds, require_free_neighbor
+        )
         assert tracker.frontiers == expected
-        assert sorted(rebuilt.rebuild(np.array(list(cells)), np.array(list(cells.values()))).tolist()) == \
-            sorted(new.tolist())
+        assert sorted(
+            rebuilt.rebuild(np.array(list(cells)), np.array(list(cells.values()))).tolist()
+        ) == sorted(new.tolist())
         assert rebuilt.frontiers == expected
 
 
@@ -117,8 +120,14 @@ def test_leaves_give_the_frontiers_of_their_cells(bounds):
     """A full answer's pruned leaves give the same frontiers as the cells they hold."""
     rng = np.random.default_rng(1)
     base = grid.KEY_OFFSET
-    keys = np.array([[base - 4, base - 4, base - 4], [base, base - 4, base - 4], [base - 4, base, base],
-                     [base + 4, base, base]])
+    keys = np.array(
+        [
+            [base - 4, base - 4, base - 4],
+            [base, base - 4, base - 4],
+            [base - 4, base, base],
+            [base + 4, base, base],
+        ]
+    )
     sizes = np.array([4, 4, 2, 1])
     states = np.array([frontier.FREE, frontier.OCCUPIED, frontier.FREE, frontier.FREE], dtype=np.uint8)
     extra = np.unique(rng.integers(-3, 3, size=(40, 3)), axis=0) + base + 8  # cells beside the leaves
@@ -141,14 +150,23 @@ def test_a_hostile_map_is_refused_not_expanded():
         frontier.full_frontiers(grid.codes_of(keys), np.full(8, frontier.FREE), RES, sizes=np.full(8, 32768))
     # Within bounds, only the box is painted: the frontiers are the box's free cells next to the
     # unknown... of which there is none inside the box.
-    assert frontier.full_frontiers(grid.codes_of(keys), np.full(8, frontier.FREE), RES, [0, 0, 0, 1, 1, 1],
-                                   sizes=np.full(8, 32768)) == {}
+    assert (
+        frontier.full_frontiers(
+            grid.codes_of(keys), np.full(8, frontier.FREE), RES, [0, 0, 0, 1, 1, 1], sizes=np.full(8, 32768)
+        )
+        == {}
+    )
 
 
 def test_paint_leaves_clips_to_the_array():
     target = np.zeros((4, 4, 4), dtype=np.uint8)
-    grid.paint_leaves(target, np.array([10, 10, 10]), np.array([[8, 8, 8], [13, 10, 10], [10, 10, 13]]),
-                      np.array([4, 1, 16]), np.array([1, 2, 3]))
+    grid.paint_leaves(
+        target,
+        np.array([10, 10, 10]),
+        np.array([[8, 8, 8], [13, 10, 10], [10, 10, 13]]),
+        np.array([4, 1, 16]),
+        np.array([1, 2, 3]),
+    )
     assert target[:2, :2, :2].tolist() == np.ones((2, 2, 2)).tolist()
     assert target[3, 0, 0] == 2
     assert np.all(target[:, :, 3] == 3)
@@ -252,8 +270,14 @@ def test_blacklist():
     assert b.allowed([[0, 0, 0]]).tolist() == [True]
     b.add([1, 1, 1], 0.5)
     assert b.allowed([[1.2, 1, 1], [2, 2, 2]]).tolist() == [False, True]
-    for center, radius in (([0, 0, 0], 0.0), ([0, 0, 0], float("inf")), ([0, 0, 0], float("nan")),
-                           ([0, 0, 0], 5.01), ([float("nan"), 0, 0], 0.5), ([0, float("inf"), 0], 0.5)):
+    for center, radius in (
+        ([0, 0, 0], 0.0),
+        ([0, 0, 0], float("inf")),
+        ([0, 0, 0], float("nan")),
+        ([0, 0, 0], 5.01),
+        ([float("nan"), 0, 0], 0.5),
+        ([0, float("inf"), 0], 0.5),
+    ):
         with pytest.raises(ValueError):
             b.add(center, radius)
     assert len(b) == 1  # nothing refused was kept
@@ -271,39 +295,69 @@ def test_goal_faces_the_unknown():
     assert evaluation.facing_yaw(1 << n, frontier.OFFSETS) == pytest.approx(np.pi / 2)
 
 
-@pytest.mark.parametrize("name, value", [("~w1", -1.0), ("~w2", -0.5), ("~sphere_radius_m", 0.0),
-                                         ("~min_cluster_size", 0), ("~strategy", "random"),
-                                         ("~bounds", [0, 0, 0, 1, 1]), ("~bounds", [0, 0, 0, -1, 1, 1]),
-                                         ("~goal_timeout_s", 0.0), ("~claim_radius_m", -1.0),
-                                         ("~claim_timeout_s", float("inf")), ("~goal_retries", -1),
-                                         ("~min_goal_hold_s", -1.0), ("~min_goal_hold_s", float("nan")),
-                                         ("~goal_shift_radius_m", -0.5), ("~goal_shift_radius_m", float("inf")),
-                                         ("~path_distance", True), ("~path_resolution_m", 0.0),
-                                         ("~visible_gain", True), ("~cannot_see_cluster_radius_m", -1.0),
-                                         ("~min_gain_fraction", -0.1), ("~min_gain_fraction", 1.5),
-                                         ("~min_gain_fraction", float("nan"))])
+@pytest.mark.parametrize(
+    "name, value",
+    [
+        ("~w1", -1.0),
+        ("~w2", -0.5),
+        ("~sphere_radius_m", 0.0),
+        ("~min_cluster_size", 0),
+        ("~strategy", "random"),
+        ("~bounds", [0, 0, 0, 1, 1]),
+        ("~bounds", [0, 0, 0, -1, 1, 1]),
+        ("~goal_timeout_s", 0.0),
+        ("~claim_radius_m", -1.0),
+        ("~claim_timeout_s", float("inf")),
+        ("~goal_retries", -1),
+        ("~min_goal_hold_s", -1.0),
+        ("~min_goal_hold_s", float("nan")),
+        ("~goal_shift_radius_m", -0.5),
+        ("~goal_shift_radius_m", float("inf")),
+        ("~path_distance", True),
+        ("~path_resolution_m", 0.0),
+        ("~visible_gain", True),
+        ("~cannot_see_cluster_radius_m", -1.0),
+        ("~min_gain_fraction", -0.1),
+        ("~min_gain_fraction", 1.5),
+        ("~min_gain_fraction", float("nan")),
+    ],
+)
 def test_invalid_frontier_parameters_are_refused_by_name(name, value):
     from fbet.core.frontier_params import load as load_params
+
     with pytest.raises(ValueError, match=name.lstrip("~").split("_")[0]):
         load_params(lambda n, default: value if n == name else default)
 
 
 def test_default_frontier_parameters():
     from fbet.core.frontier_params import load as load_params
+
     p = load_params(lambda n, default: default)
-    assert (p["w1"], p["w2"], p["sphere_radius_m"], p["strategy"], p["bounds"]) == (1.0, 0.1, 1.5, "fbet", None)
+    assert (p["w1"], p["w2"], p["sphere_radius_m"], p["strategy"], p["bounds"]) == (
+        1.0,
+        0.1,
+        1.5,
+        "fbet",
+        None,
+    )
     assert p["goal_timeout_s"] == 20.0
 
 
 @pytest.mark.parametrize("strategy", ["fbet", "paper", "nearest", "gain"])
 def test_strategy_defaults_are_the_benchmarked_ones_and_a_given_value_wins(strategy):
     from fbet.core.frontier_params import load as load_params
+
     box = [0.0, 0.0, 0.0, 7.0, 6.0, 3.0]
     given = {"~strategy": strategy, "~bounds": box, "fbet_server/sensor_model/max_range": 4.0}
     p = load_params(lambda n, default: given.get(n, default))
     fbet = strategy == "fbet"
-    assert (p["min_goal_hold_s"], p["goal_shift_radius_m"], p["min_gain_fraction"], p["path_distance"],
-            p["cannot_see_cluster_radius_m"]) == ((2.0, 1.0, 0.3, True, 1.5) if fbet else (0.0, 0.0, 0.0, False, 0.0))
+    assert (
+        p["min_goal_hold_s"],
+        p["goal_shift_radius_m"],
+        p["min_gain_fraction"],
+        p["path_distance"],
+        p["cannot_see_cluster_radius_m"],
+    ) == ((2.0, 1.0, 0.3, True, 1.5) if fbet else (0.0, 0.0, 0.0, False, 0.0))
     assert p["sphere_radius_m"] == (4.0 if strategy == "paper" else 1.5)  # the paper's R: the sensor range
     # Without bounds, path lengths (a grid over the bounds) are off; given values win over defaults.
     del given["~bounds"]
@@ -312,10 +366,13 @@ def test_strategy_defaults_are_the_benchmarked_ones_and_a_given_value_wins(strat
     assert (p["path_distance"], p["min_gain_fraction"], p["sphere_radius_m"]) == (False, 0.1, 2.5)
 
 
-@pytest.mark.parametrize("name, value", [("~path_distance", "yes"), ("~min_cluster_size", 2.5),
-                                         ("~goal_timeout_s", "20"), ("~strategy", 3)])
+@pytest.mark.parametrize(
+    "name, value",
+    [("~path_distance", "yes"), ("~min_cluster_size", 2.5), ("~goal_timeout_s", "20"), ("~strategy", 3)],
+)
 def test_frontier_parameters_of_the_wrong_type_are_refused_by_name(name, value):
     from fbet.core.frontier_params import load as load_params
+
     with pytest.raises(ValueError, match=name[1:]):
         load_params(lambda n, default: value if n == name else default)
 
@@ -337,7 +394,7 @@ def test_blacklist_with_many_regions_and_radii_matches_brute_force():
         b.add(c, r)
     points = rng.uniform(0, 10, (5000, 3))
     d2 = np.sum((points[:, None, :] - centers[None, :, :]) ** 2, axis=2)
-    assert np.array_equal(b.allowed(points), np.all(d2 > radii ** 2, axis=1))
+    assert np.array_equal(b.allowed(points), np.all(d2 > radii**2, axis=1))
 
 
 def test_a_goal_without_progress_fails_after_the_timeout():
@@ -380,8 +437,9 @@ def test_big_clusters_answer_as_a_full_clustering_would(seed):
         # clustering neither splits nor shrinks a cluster.
         keep = rng.random(len(codes)) < 0.7
         allowed = dict(zip(codes.tolist(), keep.tolist()))
-        history = clustering.BigClusters(set(codes.tolist()), min_size,
-                                         lambda cs: np.array([allowed[int(c)] for c in cs], dtype=bool))
+        history = clustering.BigClusters(
+            set(codes.tolist()), min_size, lambda cs: np.array([allowed[int(c)] for c in cs], dtype=bool)
+        )
         assert [history.holds(c) for c in codes[keep]] == big[keep].tolist()
         assert not any(history.holds(c) for c in codes[~keep])
 

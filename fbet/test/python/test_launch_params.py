@@ -23,15 +23,20 @@ print(json.dumps({k: p.value for k, p in config.params.items()}))
 
 def params(launch, *args):
     """{name: value} of every parameter under /fbet_frontier/ that the launch file sets."""
-    env = dict(os.environ, ROS_PACKAGE_PATH=os.pathsep.join(
-        [PACKAGE] + [p for p in os.environ.get("ROS_PACKAGE_PATH", "/usr/share").split(os.pathsep) if p]))
+    env = dict(
+        os.environ,
+        ROS_PACKAGE_PATH=os.pathsep.join(
+            [PACKAGE] + [p for p in os.environ.get("ROS_PACKAGE_PATH", "/usr/share").split(os.pathsep) if p]
+        ),
+    )
     code = LOAD.replace("LAUNCH", repr(os.path.join(PACKAGE, "launch", launch)))
-    result = subprocess.run(["/usr/bin/python3", "-c", code, "-"] + list(args), env=env,
-                            capture_output=True, text=True)
+    result = subprocess.run(
+        ["/usr/bin/python3", "-c", code, "-"] + list(args), env=env, capture_output=True, text=True
+    )
     assert result.returncode == 0, result.stderr
     everything = json.loads(result.stdout.strip().splitlines()[-1])
     prefix = "/fbet_frontier/"
-    return {k[len(prefix):]: v for k, v in everything.items() if k.startswith(prefix)}
+    return {k[len(prefix) :]: v for k, v in everything.items() if k.startswith(prefix)}
 
 
 def effective(p, server_range_m):
@@ -43,7 +48,9 @@ def effective(p, server_range_m):
 @pytest.mark.parametrize("strategy", ["fbet", "paper", "nearest", "gain"])
 def test_the_robot_and_the_simulation_give_fbet_frontier_the_same_parameters(strategy):
     sim = params("explore_sim.launch", "world:=office", "strategy:=" + strategy)
-    robot = params("fbet.launch", "bounds_file:=" + OFFICE, "move_base_action:=move_base", "strategy:=" + strategy)
+    robot = params(
+        "fbet.launch", "bounds_file:=" + OFFICE, "move_base_action:=move_base", "strategy:=" + strategy
+    )
     assert sim == robot
     assert {"bounds", "strategy", "move_base_action"} <= set(sim)
     # No tuning value set by either launch file: the node's defaults are the only source.
@@ -60,8 +67,14 @@ def test_the_robot_with_a_bounds_argument_runs_the_same_configuration():
     for k in a:
         assert str(a[k]) == str(b[k]), k
     # The benchmarked fbet defaults (docs/benchmarks.md).
-    assert (a["min_goal_hold_s"], a["goal_shift_radius_m"], a["min_gain_fraction"], a["path_distance"],
-            a["cannot_see_cluster_radius_m"], a["goal_timeout_s"]) == (2.0, 1.0, 0.3, True, 1.5, 20.0)
+    assert (
+        a["min_goal_hold_s"],
+        a["goal_shift_radius_m"],
+        a["min_gain_fraction"],
+        a["path_distance"],
+        a["cannot_see_cluster_radius_m"],
+        a["goal_timeout_s"],
+    ) == (2.0, 1.0, 0.3, True, 1.5, 20.0)
 
 
 def test_a_tuning_argument_reaches_fbet_frontier_on_both_paths():

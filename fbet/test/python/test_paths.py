@@ -54,16 +54,28 @@ def test_path_lengths_are_computed_again_only_when_passability_changes():
     origin, points = [3.0, 3.0, 0.6], [[5.2, 3.0, 0.6], [1.0, 1.0, 0.2]]
     space.distances(origin, points)
     field = space.field[2]
-    one = lambda point: grid.keys_of(np.array([point]), RES)
+
+    def one(point):
+        return grid.keys_of(np.array([point]), RES)
+
     # A free cell unknown again, its coarse cell still passable: the same path lengths, kept.
-    space.paint(one([2.05, 2.05, 0.65]), np.ones(1, dtype=np.int64), np.array([frontier.UNKNOWN], np.uint8), False)
+    space.paint(
+        one([2.05, 2.05, 0.65]), np.ones(1, dtype=np.int64), np.array([frontier.UNKNOWN], np.uint8), False
+    )
     space.distances(origin, points)
     assert space.field[2] is field
     # An obstacle in the only door: computed again, as a whole map with it gives.
-    door = (grid.centers_of(keys, RES)[:, 0] > 4.0) & (grid.centers_of(keys, RES)[:, 0] < 4.2) & \
-        (states == frontier.FREE)
-    space.paint(keys[door], np.ones(int(door.sum()), dtype=np.int64),
-                np.full(int(door.sum()), frontier.OCCUPIED, dtype=np.uint8), False)
+    door = (
+        (grid.centers_of(keys, RES)[:, 0] > 4.0)
+        & (grid.centers_of(keys, RES)[:, 0] < 4.2)
+        & (states == frontier.FREE)
+    )
+    space.paint(
+        keys[door],
+        np.ones(int(door.sum()), dtype=np.int64),
+        np.full(int(door.sum()), frontier.OCCUPIED, dtype=np.uint8),
+        False,
+    )
     d = space.distances(origin, points)
     assert space.field[2] is not field
     whole, _, _ = room_with_wall(door=False)
@@ -79,7 +91,9 @@ def test_changes_give_what_a_whole_map_gives():
     twice = np.concatenate([np.full(int(door.sum()), frontier.UNKNOWN, dtype=np.uint8), states[door]])
     whole.paint(batch, np.ones(len(batch), dtype=np.int64), twice, full=False)
     points = [[5.2, 3.0, 0.6], [7.5, 0.3, 1.0], [1.0, 1.0, 0.2]]
-    np.testing.assert_allclose(whole.distances([3.0, 3.0, 0.6], points), space.distances([3.0, 3.0, 0.6], points))
+    np.testing.assert_allclose(
+        whole.distances([3.0, 3.0, 0.6], points), space.distances([3.0, 3.0, 0.6], points)
+    )
 
 
 def test_an_origin_far_from_the_free_space_gives_straight_lines():
@@ -99,13 +113,31 @@ def test_the_nearest_history_frontier_is_the_nearest_by_path():
     through_wall = grid.codes_of(grid.keys_of([[4.55 + 0.1 * i, 3.05, 0.65] for i in range(3)], RES))
     same_room = grid.codes_of(grid.keys_of([[0.55, 0.55 + 0.1 * i, 0.65] for i in range(3)], RES))
     cells = {int(c): 1 for c in np.concatenate([through_wall, same_room])}
-    p = {"strategy": "fbet", "w1": 1.0, "w2": 0.1, "min_cluster_size": 3, "min_goal_distance_m": 0.5,
-         "blacklist_radius_m": 0.5, "goal_timeout_s": 10.0, "max_blacklist_radius_m": 5.0, "keep_goal": False,
-         "goal_retries": 0, "min_goal_hold_s": 0.0, "goal_shift_radius_m": 0.0, "min_gain_fraction": 0.0, "robot_frame": "a", "claim_radius_m": 1.0,
-         "sphere_radius_m": 1.5}
-    no_gain = lambda codes: None
+    p = {
+        "strategy": "fbet",
+        "w1": 1.0,
+        "w2": 0.1,
+        "min_cluster_size": 3,
+        "min_goal_distance_m": 0.5,
+        "blacklist_radius_m": 0.5,
+        "goal_timeout_s": 10.0,
+        "max_blacklist_radius_m": 5.0,
+        "keep_goal": False,
+        "goal_retries": 0,
+        "min_goal_hold_s": 0.0,
+        "goal_shift_radius_m": 0.0,
+        "min_gain_fraction": 0.0,
+        "robot_frame": "a",
+        "claim_radius_m": 1.0,
+        "sphere_radius_m": 1.5,
+    }
+
+    def no_gain(codes):
+        return None
+
     straight = decision.GoalSelector(p).decide(cells, [], RES, position, 0.0, no_gain)
     assert straight.goal in through_wall.tolist() and straight.reason == "nearest history frontier"
-    by_path = decision.GoalSelector(p).decide(cells, [], RES, position, 0.0, no_gain,
-                                              distances=lambda points: space.distances(position, points))
+    by_path = decision.GoalSelector(p).decide(
+        cells, [], RES, position, 0.0, no_gain, distances=lambda points: space.distances(position, points)
+    )
     assert by_path.goal in same_room.tolist()

@@ -47,7 +47,9 @@ def test_a_slab_once_seen_occupied_stays_an_obstacle():
 def test_with_two_obstacle_sightings_a_slab_seen_occupied_once_is_passable_again():
     m, centers = room(obstacle_sightings=2)
     slab = centers[np.abs(centers[:, 0] - 1.05) < 1e-6]
-    occupied, free = np.full(len(slab), frontier.OCCUPIED, np.uint8), np.full(len(slab), frontier.FREE, np.uint8)
+    occupied, free = np.full(len(slab), frontier.OCCUPIED, np.uint8), np.full(
+        len(slab), frontier.FREE, np.uint8
+    )
     m.apply(slab, occupied, False)
     assert plan(m) is None
     # Cleared after one sighting: it may have been a speck of depth noise.
@@ -60,7 +62,9 @@ def test_with_two_obstacle_sightings_a_slab_seen_occupied_once_is_passable_again
 
 
 def seen_twice_then_cleared(m, cells):
-    occupied, free = np.full(len(cells), frontier.OCCUPIED, np.uint8), np.full(len(cells), frontier.FREE, np.uint8)
+    occupied, free = np.full(len(cells), frontier.OCCUPIED, np.uint8), np.full(
+        len(cells), frontier.FREE, np.uint8
+    )
     for states in (occupied, free, occupied, free):
         m.apply(cells, states, False)
 
@@ -94,33 +98,50 @@ def test_with_forget_detached_only_remembered_cells_next_to_an_occupied_one_stay
     assert slab_passable[slab[:, 2] < 0.8].all()
     assert plan(m) is not None
     m.apply(top, np.full(len(top), frontier.FREE, np.uint8), False)
-    assert m.passable(tuple(slice(0, n) for n in m.shape))[idx[:, 0], idx[:, 1], idx[:, 2]][slab[:, 2] < 0.9].all()
+    assert m.passable(tuple(slice(0, n) for n in m.shape))[idx[:, 0], idx[:, 1], idx[:, 2]][
+        slab[:, 2] < 0.9
+    ].all()
 
 
 @pytest.mark.parametrize("name", ("forget_detached_obstacles", "keep_way_in_view"))
 def test_the_obstacle_and_view_options_must_be_bools(name):
     from fbet.sim.sim_mav import load_params
+
     with pytest.raises(ValueError, match=name):
         load_params(lambda n, default: 1 if n == "~" + name else default)
 
 
 def test_obstacle_sightings_must_be_an_integer_from_1():
     from fbet.sim.sim_mav import load_params
+
     for value in (0, -1, 1.5, "2", True, 256):
         with pytest.raises(ValueError, match="obstacle_sightings"):
             load_params(lambda n, default: value if n == "~obstacle_sightings" else default)
 
 
-NOISE = ("~noise_stddev_m", "~pose_drift_m", "~pose_drift_z_m", "~pose_drift_yaw_rad", "~pose_noise_m", "~pose_noise_yaw_rad")
+NOISE = (
+    "~noise_stddev_m",
+    "~pose_drift_m",
+    "~pose_drift_z_m",
+    "~pose_drift_yaw_rad",
+    "~pose_noise_m",
+    "~pose_noise_yaw_rad",
+)
 
 
 @pytest.mark.parametrize("noise", NOISE)
-def test_with_noise_the_planner_forgets_what_was_seen_occupied_once_and_with_depth_noise_detached_cells(noise):
+def test_with_noise_the_planner_forgets_what_was_seen_occupied_once_and_with_depth_noise_detached_cells(
+    noise,
+):
     from fbet.sim.sim_mav import load_params
+
     clean = load_params(lambda n, default: default)
     assert (clean["obstacle_sightings"], clean["forget_detached_obstacles"]) == (1, False)
     noisy = load_params(lambda n, default: 0.01 if n == noise else default)
-    assert (noisy["obstacle_sightings"], noisy["forget_detached_obstacles"]) == (2, noise == "~noise_stddev_m")
+    assert (noisy["obstacle_sightings"], noisy["forget_detached_obstacles"]) == (
+        2,
+        noise == "~noise_stddev_m",
+    )
     chosen = {"~obstacle_sightings": 3, "~forget_detached_obstacles": False}
     both = load_params(lambda n, default: chosen.get(n, 0.01 if n == noise else default))
     assert (both["obstacle_sightings"], both["forget_detached_obstacles"]) == (3, False)
@@ -129,14 +150,20 @@ def test_with_noise_the_planner_forgets_what_was_seen_occupied_once_and_with_dep
 @pytest.mark.parametrize("noise", NOISE)
 def test_with_pose_noise_the_mav_keeps_the_way_in_view(noise):
     from fbet.sim.sim_mav import load_params
+
     assert not load_params(lambda n, default: default)["keep_way_in_view"]
-    assert load_params(lambda n, default: 0.01 if n == noise else default)["keep_way_in_view"] == (noise != "~noise_stddev_m")
-    chosen = load_params(lambda n, default: False if n == "~keep_way_in_view" else 0.01 if n == noise else default)
+    assert load_params(lambda n, default: 0.01 if n == noise else default)["keep_way_in_view"] == (
+        noise != "~noise_stddev_m"
+    )
+    chosen = load_params(
+        lambda n, default: False if n == "~keep_way_in_view" else 0.01 if n == noise else default
+    )
     assert chosen["keep_way_in_view"] is False
 
 
 def test_the_margins_and_the_noise_must_be_finite_and_not_negative():
     from fbet.sim.sim_mav import load_params
+
     for name in ("~clearance_margin_m", "~vertical_margin_m") + NOISE:
         assert load_params(lambda n, default: 0.3 if n == name else default)[name[1:]] == 0.3
         for value in (-0.1, float("nan"), float("inf"), "a lot"):
@@ -146,6 +173,7 @@ def test_the_margins_and_the_noise_must_be_finite_and_not_negative():
 
 def test_view_max_m_must_not_be_below_view_min_m():
     from fbet.sim.sim_mav import load_params
+
     assert load_params(lambda n, default: 0.8 if n == "~view_max_m" else default)["view_max_m"] == 0.8
     with pytest.raises(ValueError, match="view_max_m"):
         load_params(lambda n, default: 0.5 if n == "~view_max_m" else default)
@@ -212,7 +240,9 @@ def test_a_mav_that_the_map_shows_too_near_an_obstacle_can_still_leave():
     m = hall()
     start = np.array([2.05, 0.25, 0.45])
     # Specks just above and below it: every neighbouring cell is nearer one than the radius.
-    m.apply(np.array([start + [0, 0, RES], start - [0, 0, RES]]), np.full(2, frontier.OCCUPIED, np.uint8), False)
+    m.apply(
+        np.array([start + [0, 0, RES], start - [0, 0, RES]]), np.full(2, frontier.OCCUPIED, np.uint8), False
+    )
     p = planner.Planner(m, 0.15)
     path = p.plan_to(start, [1.0, 0.25, 0.45], 0.05)
     assert path is not None and np.linalg.norm(path[-1] - [1.0, 0.25, 0.45]) <= 0.05 + 1e-9
@@ -262,15 +292,20 @@ def test_coverage_is_kept_count_of_the_tracked_cells_known():
     for full in (False, False, True, False):
         cells = rng.integers(0, m.shape[0], size=(200, 3))
         cells = cells[np.unique(cells, axis=0, return_index=True)[1]]
-        states = rng.choice([frontier.UNKNOWN, frontier.FREE, frontier.OCCUPIED], size=len(cells)).astype(np.uint8)
+        states = rng.choice([frontier.UNKNOWN, frontier.FREE, frontier.OCCUPIED], size=len(cells)).astype(
+            np.uint8
+        )
         m.apply(m.center(cells), states, full)
         assert m.coverage() == np.count_nonzero(mask & (m.states != frontier.UNKNOWN)) / mask.sum()
 
 
 def test_the_view_looks_through_the_goal_into_the_unknown_beside_it():
     m, centers = room()
-    patch = centers[(np.abs(centers[:, 0] - 1.65) < 1e-6) & (np.abs(centers[:, 1] - 0.55) < 0.11) &
-                    (np.abs(centers[:, 2] - 0.55) < 0.11)]
+    patch = centers[
+        (np.abs(centers[:, 0] - 1.65) < 1e-6)
+        & (np.abs(centers[:, 1] - 0.55) < 0.11)
+        & (np.abs(centers[:, 2] - 0.55) < 0.11)
+    ]
     m.apply(patch, np.full(len(patch), frontier.UNKNOWN, np.uint8), False)
     goal = np.array([1.55, 0.55, 0.55])
     np.testing.assert_allclose(m.unknown_direction(goal), [1.0, 0.0], atol=1e-9)
@@ -321,7 +356,10 @@ def test_a_mav_shut_in_searches_only_the_first_window_and_finds_no_way_out(monke
     assert len(windows) == 1 and windows[0][0] < p.grid_shape()[0]
     # Not shut in, the same goal is found through the windows the search grows to.
     windows.clear()
-    assert planner.Planner(hall(), 0.15).plan([0.5, 0.25, 0.5], [3.0, 0.25, 0.5], 0.0, 0.2, 1.5, 0.05) is not None
+    assert (
+        planner.Planner(hall(), 0.15).plan([0.5, 0.25, 0.5], [3.0, 0.25, 0.5], 0.0, 0.2, 1.5, 0.05)
+        is not None
+    )
 
 
 def test_shut_in_the_fallback_is_the_reachable_cell_nearest_the_goal_as_over_the_whole_map(monkeypatch):
@@ -331,6 +369,11 @@ def test_shut_in_the_fallback_is_the_reachable_cell_nearest_the_goal_as_over_the
     # The nearest cell the MAV may reach: its radius (0.15 m) off the wall's face at x = 1.0 m.
     assert 0.8 < path[-1][0] < 0.9 and np.linalg.norm(path[-1] - [1.5, 0.5, 0.5]) <= 0.8
     # A first window as large as the map: the search over the whole map.
-    monkeypatch.setattr(p, "_plan", lambda start, goal, targets, margin_m, tolerance: planner.Planner._plan(
-        p, start, goal, targets, 100.0, tolerance))
+    monkeypatch.setattr(
+        p,
+        "_plan",
+        lambda start, goal, targets, margin_m, tolerance: planner.Planner._plan(
+            p, start, goal, targets, 100.0, tolerance
+        ),
+    )
     np.testing.assert_array_equal(p.plan_to([0.5, 0.5, 0.5], [1.5, 0.5, 0.5], 0.8), path)

@@ -44,19 +44,23 @@ def test_the_same_seed_gives_the_same_error_and_bad_values_are_refused():
 
 
 def test_with_an_altitude_reference_the_height_does_not_drift_and_the_rest_drifts_as_before():
-    level, free = PoseError(drift_m=0.01, drift_yaw_rad=0.002, seed=7, drift_z_m=0.0), \
-        PoseError(drift_m=0.01, drift_yaw_rad=0.002, seed=7)
+    level, free = PoseError(drift_m=0.01, drift_yaw_rad=0.002, seed=7, drift_z_m=0.0), PoseError(
+        drift_m=0.01, drift_yaw_rad=0.002, seed=7
+    )
     for _ in range(1000):
         level.step(0.1)
         free.step(0.1)
     assert level.offset[2] == 0.0 and free.offset[2] != 0.0
-    np.testing.assert_array_equal(level.offset[[0, 1, 3]], free.offset[[0, 1, 3]])  # the same seed, the same walk
+    np.testing.assert_array_equal(
+        level.offset[[0, 1, 3]], free.offset[[0, 1, 3]]
+    )  # the same seed, the same walk
     with pytest.raises(ValueError):
         PoseError(drift_m=0.01, drift_z_m=-0.01)
 
 
 def test_sim_mav_s_height_does_not_drift_unless_set():
     from fbet.sim.sim_mav import load_params
+
     params = {"~pose_drift_m": 0.005}
     assert load_params(lambda n, default: params.get(n, default))["pose_drift_z_m"] == 0.0
     params["~pose_drift_z_m"] = 0.005

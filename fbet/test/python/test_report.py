@@ -7,23 +7,49 @@ from fbet.sim import report
 
 
 def vehicle(name, path, goals, switches, idle=0.0, sent=0.0, drift=(0.0, 0.0, 0.0)):
-    return {"name": name, "path_length_m": path, "goals": goals, "goal_switches": switches, "collisions": 0,
-            "vehicle_collisions": 0, "idle_s": idle, "waited_s": 0.0, "sent_bytes_per_s": sent,
-            "pose_drift_max_m": list(drift)}
+    return {
+        "name": name,
+        "path_length_m": path,
+        "goals": goals,
+        "goal_switches": switches,
+        "collisions": 0,
+        "vehicle_collisions": 0,
+        "idle_s": idle,
+        "waited_s": 0.0,
+        "sent_bytes_per_s": sent,
+        "pose_drift_max_m": list(drift),
+    }
 
 
 def test_milestones_and_per_update_tenths(tmp_path):
     times = np.arange(100) * 0.1
     coverage = np.linspace(0.0, 0.96, 100)
-    run = {"world": "office", "strategy": "fbet", "interface": "action", "times": times, "coverage": coverage,
-           "trajectory": np.zeros((100, 4)), "path_length_m": 3.0, "goals": 4, "goal_switches": 2,
-           "stop_reason": "time limit",
-           "collisions": 0, "wall_s": 2.0, "map_file": None, "resolution": 0.1, "camera": "160 x 120 at 10 Hz",
-           # fbet_frontier: two stages per update, the updates getting dearer; sim_mav: plans now and then
-           "stages": {"fbet_frontier": {"a": np.linspace(1.0, 2.0, 100), "b": np.ones(100)},
-                      "sim_mav": {"render": np.ones(100), "plan": np.ones(7)}},
-           "peak_memory_mib": {"fbet_frontier": 50.0}, "robots": 1, "goals_within_claim_radius": 0.0,
-           "vehicles": [vehicle("mav", 3.0, 4, 2)]}
+    run = {
+        "world": "office",
+        "strategy": "fbet",
+        "interface": "action",
+        "times": times,
+        "coverage": coverage,
+        "trajectory": np.zeros((100, 4)),
+        "path_length_m": 3.0,
+        "goals": 4,
+        "goal_switches": 2,
+        "stop_reason": "time limit",
+        "collisions": 0,
+        "wall_s": 2.0,
+        "map_file": None,
+        "resolution": 0.1,
+        "camera": "160 x 120 at 10 Hz",
+        # fbet_frontier: two stages per update, the updates getting dearer; sim_mav: plans now and then
+        "stages": {
+            "fbet_frontier": {"a": np.linspace(1.0, 2.0, 100), "b": np.ones(100)},
+            "sim_mav": {"render": np.ones(100), "plan": np.ones(7)},
+        },
+        "peak_memory_mib": {"fbet_frontier": 50.0},
+        "robots": 1,
+        "goals_within_claim_radius": 0.0,
+        "vehicles": [vehicle("mav", 3.0, 4, 2)],
+    }
     text = report.write(str(tmp_path), run)
     r = json.load(open(tmp_path / "report.json"))
     assert r["time_to"]["90%"] == pytest.approx(times[np.argmax(coverage >= 0.9)])
@@ -31,8 +57,10 @@ def test_milestones_and_per_update_tenths(tmp_path):
     tenth = r["per_update"]["fbet_frontier"]
     assert tenth["first_tenth_ms"] == pytest.approx(1.0 + np.median(np.linspace(1.0, 2.0, 100)[:10]))
     assert tenth["last_tenth_ms"] == pytest.approx(1.0 + np.median(np.linspace(1.0, 2.0, 100)[-10:]))
-    assert tenth["first_tenth_by_stage_ms"] == {"a": pytest.approx(np.median(np.linspace(1.0, 2.0, 100)[:10])),
-                                                "b": 1.0}
+    assert tenth["first_tenth_by_stage_ms"] == {
+        "a": pytest.approx(np.median(np.linspace(1.0, 2.0, 100)[:10])),
+        "b": 1.0,
+    }
     assert tenth["last_tenth_by_stage_ms"]["a"] == pytest.approx(np.median(np.linspace(1.0, 2.0, 100)[-10:]))
     assert r["per_update"]["sim_mav"] is None
     assert "first tenth" in text
@@ -46,13 +74,31 @@ def test_milestones_and_per_update_tenths(tmp_path):
 
 def test_a_team_report_has_each_vehicle_and_its_trajectory_columns(tmp_path):
     times = np.arange(10) * 0.1
-    run = {"world": "office", "strategy": "fbet", "interface": "action", "times": times,
-           "coverage": np.linspace(0.0, 1.0, 10), "trajectory": np.arange(10 * 2 * 4).reshape(10, 2, 4),
-           "robots": 2, "vehicles": [vehicle("mav0", 2.0, 3, 1, 0.5, 120e3),
-                                     vehicle("mav1", 1.0, 2, 0, 0.0, 121e3, drift=(0.1, 0.02, 0.305))],
-           "goals_within_claim_radius": 0.02, "path_length_m": 3.0, "goals": 5, "goal_switches": 1,
-           "stop_reason": "exploration complete", "collisions": 0, "wall_s": 2.0, "map_file": None,
-           "resolution": 0.1, "camera": "160 x 120 at 10 Hz", "stages": {}, "peak_memory_mib": {}}
+    run = {
+        "world": "office",
+        "strategy": "fbet",
+        "interface": "action",
+        "times": times,
+        "coverage": np.linspace(0.0, 1.0, 10),
+        "trajectory": np.arange(10 * 2 * 4).reshape(10, 2, 4),
+        "robots": 2,
+        "vehicles": [
+            vehicle("mav0", 2.0, 3, 1, 0.5, 120e3),
+            vehicle("mav1", 1.0, 2, 0, 0.0, 121e3, drift=(0.1, 0.02, 0.305)),
+        ],
+        "goals_within_claim_radius": 0.02,
+        "path_length_m": 3.0,
+        "goals": 5,
+        "goal_switches": 1,
+        "stop_reason": "exploration complete",
+        "collisions": 0,
+        "wall_s": 2.0,
+        "map_file": None,
+        "resolution": 0.1,
+        "camera": "160 x 120 at 10 Hz",
+        "stages": {},
+        "peak_memory_mib": {},
+    }
     text = report.write(str(tmp_path), run)
     header = open(tmp_path / "coverage.csv").readline().strip().split(",")
     assert header[:3] == ["sim_time_s", "coverage", "mav0_x_m"] and header[-1] == "mav1_yaw_rad"

@@ -6,7 +6,8 @@ import pytest
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 spec = importlib.util.spec_from_file_location(
-    "summarize_tests", os.path.join(HERE, "..", "..", "..", "tools", "summarize_tests.py"))
+    "summarize_tests", os.path.join(HERE, "..", "..", "..", "tools", "summarize_tests.py")
+)
 summarize = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(summarize)
 
@@ -33,7 +34,9 @@ def test_passing_cases_pass(tmp_path, capsys):
 
 
 def test_a_suite_that_errored_before_its_first_case_fails_and_is_named(tmp_path, capsys):
-    code, out = run(tmp_path, {"rosunit-tum_mapping.xml": ERRORED, "rostest-test_tum_mapping.xml": WRAPPER}, capsys)
+    code, out = run(
+        tmp_path, {"rosunit-tum_mapping.xml": ERRORED, "rostest-test_tum_mapping.xml": WRAPPER}, capsys
+    )
     assert code == 1
     assert out[-1] == "0 passed, 2 failed, 0 skipped"  # 1 error outside the cases, and no case ran
     assert any("rosunit-tum_mapping.xml" in line and "outside its test cases" in line for line in out)
@@ -66,9 +69,13 @@ def test_registered_tests_come_from_ctest(tmp_path, capsys):
     (build / "test_results" / "fbet").mkdir(parents=True)
     (build / "fbet" / "CTestTestfile.cmake").write_text(
         'add_test(_ctest_fbet_gtest_a "run_tests.py" "%s/test_results/fbet/gtest-a.xml")\n'
-        'add_test(_ctest_fbet_rostest_b "run_tests.py" "%s/test_results/fbet/rostest-test_b.xml")\n' % (build, build))
+        'add_test(_ctest_fbet_rostest_b "run_tests.py" "%s/test_results/fbet/rostest-test_b.xml")\n'
+        % (build, build)
+    )
     (build / "test_results" / "fbet" / "gtest-a.xml").write_text(GOOD)
-    code = summarize.main([str(build / "test_results"), "--expect-ctest", str(build / "fbet" / "CTestTestfile.cmake")])
+    code = summarize.main(
+        [str(build / "test_results"), "--expect-ctest", str(build / "fbet" / "CTestTestfile.cmake")]
+    )
     out = capsys.readouterr().out
     assert code == 1 and "rostest-test_b.xml: missing" in out
 

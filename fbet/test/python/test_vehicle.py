@@ -8,8 +8,19 @@ from fbet.sim.vehicle import Vehicle
 from fbet.sim.world import World
 
 RES = 0.1
-P = {"max_speed_mps": 0.5, "yaw_rate_radps": 0.75, "radius_m": 0.2, "hfov_deg": 58.0, "vfov_deg": 45.0, "view_min_m": 0.8, "view_max_m": 2.0,
-     "view_dwell_s": 1.0, "replan_distance_m": 0.5, "goal_tolerance_m": 1.0, "keep_way_in_view": False}
+P = {
+    "max_speed_mps": 0.5,
+    "yaw_rate_radps": 0.75,
+    "radius_m": 0.2,
+    "hfov_deg": 58.0,
+    "vfov_deg": 45.0,
+    "view_min_m": 0.8,
+    "view_max_m": 2.0,
+    "view_dwell_s": 1.0,
+    "replan_distance_m": 0.5,
+    "goal_tolerance_m": 1.0,
+    "keep_way_in_view": False,
+}
 
 
 def vehicle(pose_error=None, keep_out_m=0.0, pillar=(1.8, 1.2, 0.0, 2.2, 1.8, 2.4), **p):
@@ -81,7 +92,11 @@ def test_it_collides_where_it_truly_is():
     error = PoseError()
     error.offset[:] = [-1.2, 0.0, 0.0, 0.0]  # truly 1.2 m further along x than it believes
     v = vehicle(error)
-    target = (np.array([1.0, 1.5, 1.2]), 0.0, True)  # towards the pillar's west face, as it is truly 1.2 m east
+    target = (
+        np.array([1.0, 1.5, 1.2]),
+        0.0,
+        True,
+    )  # towards the pillar's west face, as it is truly 1.2 m east
     hit = next(s for s in (v.fly(target, 0.1 * i, 0.1) for i in range(100)) if s.collided)
     assert hit.failures == ["collided on the way to"] and hit.moved == 0.0
     assert not v.world.collides(v.true_pose()[:3], P["radius_m"])  # the step was refused
@@ -137,7 +152,9 @@ def test_it_waits_for_a_vehicle_that_blocks_the_only_way_and_goes_once_it_moved(
 def test_a_step_into_another_vehicle_is_refused_as_a_collision():
     v = vehicle()  # no keep-out: it plans through the other vehicle, whose true position differs
     hit = fly_until_arrived(v, (np.array([2.0, 0.8, 1.2]), 0.0, True), [], [[1.4, 0.8, 1.2]])[-1]
-    assert hit.collided == "another vehicle" and hit.failures == ["collided on the way to"] and hit.moved == 0.0
+    assert (
+        hit.collided == "another vehicle" and hit.failures == ["collided on the way to"] and hit.moved == 0.0
+    )
     assert np.linalg.norm(v.true_pose()[:3] - [1.4, 0.8, 1.2]) >= 2 * P["radius_m"]
 
 

@@ -15,8 +15,10 @@ def grid_of(state):
 
 
 def cells_within(radius):
-    g = np.mgrid[-int(radius):int(radius) + 1, -int(radius):int(radius) + 1, -int(radius):int(radius) + 1]
-    return int(np.sum(np.sum(g.reshape(3, -1) ** 2, axis=0) <= radius ** 2))
+    g = np.mgrid[
+        -int(radius) : int(radius) + 1, -int(radius) : int(radius) + 1, -int(radius) : int(radius) + 1
+    ]
+    return int(np.sum(np.sum(g.reshape(3, -1) ** 2, axis=0) <= radius**2))
 
 
 @pytest.mark.parametrize("radius", [0.0, 1.0, 1.5, 4.0, R])
@@ -76,8 +78,11 @@ def test_cells_outside_the_bounds_are_neither_counted_nor_seen_through():
 
 def test_many_centres_in_batches_count_as_one_at_a_time():
     rng = np.random.default_rng(5)
-    cells = rng.choice(np.array([frontier.UNKNOWN, frontier.FREE, frontier.OCCUPIED], dtype=np.uint8),
-                       size=SHAPE, p=[0.3, 0.6, 0.1])
+    cells = rng.choice(
+        np.array([frontier.UNKNOWN, frontier.FREE, frontier.OCCUPIED], dtype=np.uint8),
+        size=SHAPE,
+        p=[0.3, 0.6, 0.1],
+    )
     sphere = visibility.Sphere(R)
     keys = rng.integers(0, 60, size=(3 * sphere.batch + 1, 3)) % np.array(SHAPE)
     together = visibility.visible_counts(cells, SHAPE, keys, sphere)
@@ -95,6 +100,7 @@ def test_the_decision_no_longer_goes_for_the_inside_of_a_box():
     the robot: counting the whole sphere, the box's never-seen inside wins; counting what can be
     seen from the candidate, the pocket does."""
     from fbet.core import decision, grid
+
     res, base = 0.1, np.array([32768, 32768, 32768])
     cells = np.full((60, 30, 20), frontier.FREE, dtype=np.uint8)
     cells[10:20, 10:20, 0:10] = frontier.OCCUPIED
@@ -107,17 +113,33 @@ def test_the_decision_no_longer_goes_for_the_inside_of_a_box():
 
     def whole_sphere(codes):
         keys = frontier.keys_from_codes(np.asarray(codes)) - base
-        return visibility.visible_counts(np.where(cells == frontier.OCCUPIED, frontier.FREE, cells),
-                                         cells.shape, keys, sphere)
+        return visibility.visible_counts(
+            np.where(cells == frontier.OCCUPIED, frontier.FREE, cells), cells.shape, keys, sphere
+        )
 
     def seen(codes):
-        return visibility.visible_counts(cells, cells.shape, frontier.keys_from_codes(np.asarray(codes)) - base,
-                                         sphere)
+        return visibility.visible_counts(
+            cells, cells.shape, frontier.keys_from_codes(np.asarray(codes)) - base, sphere
+        )
 
-    params = {"strategy": "fbet", "w1": 1.0, "w2": 0.1, "min_cluster_size": 3, "min_goal_distance_m": 0.5,
-              "blacklist_radius_m": 0.5, "goal_timeout_s": 10.0, "max_blacklist_radius_m": 5.0, "keep_goal": False,
-              "goal_retries": 0, "min_goal_hold_s": 0.0, "goal_shift_radius_m": 0.0, "min_gain_fraction": 0.0, "robot_frame": "mav", "claim_radius_m": 1.0,
-              "sphere_radius_m": R * res}
+    params = {
+        "strategy": "fbet",
+        "w1": 1.0,
+        "w2": 0.1,
+        "min_cluster_size": 3,
+        "min_goal_distance_m": 0.5,
+        "blacklist_radius_m": 0.5,
+        "goal_timeout_s": 10.0,
+        "max_blacklist_radius_m": 5.0,
+        "keep_goal": False,
+        "goal_retries": 0,
+        "min_goal_hold_s": 0.0,
+        "goal_shift_radius_m": 0.0,
+        "min_gain_fraction": 0.0,
+        "robot_frame": "mav",
+        "claim_radius_m": 1.0,
+        "sphere_radius_m": R * res,
+    }
     cells_of = {c: 1 for c in by_box + by_pocket}
     for gain, winner in ((whole_sphere, by_box[1]), (seen, by_pocket[1])):
         d = decision.GoalSelector(params).decide(cells_of, by_box + by_pocket, res, robot, 0.0, gain)

@@ -25,21 +25,40 @@ def test_distance_to_the_nearest_box():
     assert w.distance([5.5, 5.0, 1.0]) == 0.0
 
 
-@pytest.mark.parametrize("bad, message", [
-    ({"bounds": [0, 0, 0, 1, 1], "start": [0, 0, 0, 0]}, "bounds"),
-    ({"bounds": [0, 0, 0, -1, 1, 1], "start": [0, 0, 0, 0]}, "bounds"),
-    ({"bounds": [0, 0, 0, 5, 5, 5], "start": [9, 0, 0, 0]}, "outside"),
-    ({"bounds": [0, 0, 0, 5, 5, 5], "start": [1, 1, 1, 0], "boxes": [[0, 0, 0, 2, 2, 2]]}, "inside a box"),
-    ({"bounds": [0, 0, 0, 5, 5, 5], "start": [1, 1, 1, 0], "boxes": [[3, 3, 3, 2, 4, 4]]}, r"boxes\[0\]"),
-    ({"bounds": [0, 0, 0, 5, 5, 5], "start": [1, 1, 1, 0], "starts": [[2, 2, 1, 0]]}, r"starts\[0\].*must be start"),
-    ({"bounds": [0, 0, 0, 5, 5, 5], "starts": [[1, 1, 1, 0], [1.5, 1, 1, 0]]}, r"starts\[1\].*0.50 m from another"),
-    ({"bounds": [0, 0, 0, 5, 5, 5], "starts": [[1, 1, 1, 0], [3, 3, 3, 0]], "boxes": [[2.5, 2.5, 2.5, 4, 4, 4]]},
-     r"starts\[1\].*inside a box"),
-    ({"bounds": [0, 0, 0, 5, 5, 5], "starts": [[1, 1, 1, 0], [3, 3, 3]]}, r"starts\[1\]: expected 4"),
-    ({"bounds": [0, 0, 0, 5, 5, 5], "start": [1, 1, 1, 0], "starts": 3}, "must be a list"),
-])
+@pytest.mark.parametrize(
+    "bad, message",
+    [
+        ({"bounds": [0, 0, 0, 1, 1], "start": [0, 0, 0, 0]}, "bounds"),
+        ({"bounds": [0, 0, 0, -1, 1, 1], "start": [0, 0, 0, 0]}, "bounds"),
+        ({"bounds": [0, 0, 0, 5, 5, 5], "start": [9, 0, 0, 0]}, "outside"),
+        (
+            {"bounds": [0, 0, 0, 5, 5, 5], "start": [1, 1, 1, 0], "boxes": [[0, 0, 0, 2, 2, 2]]},
+            "inside a box",
+        ),
+        ({"bounds": [0, 0, 0, 5, 5, 5], "start": [1, 1, 1, 0], "boxes": [[3, 3, 3, 2, 4, 4]]}, r"boxes\[0\]"),
+        (
+            {"bounds": [0, 0, 0, 5, 5, 5], "start": [1, 1, 1, 0], "starts": [[2, 2, 1, 0]]},
+            r"starts\[0\].*must be start",
+        ),
+        (
+            {"bounds": [0, 0, 0, 5, 5, 5], "starts": [[1, 1, 1, 0], [1.5, 1, 1, 0]]},
+            r"starts\[1\].*0.50 m from another",
+        ),
+        (
+            {
+                "bounds": [0, 0, 0, 5, 5, 5],
+                "starts": [[1, 1, 1, 0], [3, 3, 3, 0]],
+                "boxes": [[2.5, 2.5, 2.5, 4, 4, 4]],
+            },
+            r"starts\[1\].*inside a box",
+        ),
+        ({"bounds": [0, 0, 0, 5, 5, 5], "starts": [[1, 1, 1, 0], [3, 3, 3]]}, r"starts\[1\]: expected 4"),
+        ({"bounds": [0, 0, 0, 5, 5, 5], "start": [1, 1, 1, 0], "starts": 3}, "must be a list"),
+    ],
+)
 def test_bad_worlds_are_refused_with_the_reason(tmp_path, bad, message):
     import yaml
+
     path = tmp_path / "w.yaml"
     path.write_text(yaml.safe_dump(bad))
     with pytest.raises(ValueError, match=message):
@@ -99,17 +118,24 @@ def test_camera_fov_and_range_limits():
 
 def test_depth_noise_is_seeded():
     w = one_box_world()
-    a = camera.DepthCamera(width=32, height=24, max_range=8, noise_stddev=0.01, seed=3).render(w, [1, 5, 1], 0.0)
-    b = camera.DepthCamera(width=32, height=24, max_range=8, noise_stddev=0.01, seed=3).render(w, [1, 5, 1], 0.0)
+    a = camera.DepthCamera(width=32, height=24, max_range=8, noise_stddev=0.01, seed=3).render(
+        w, [1, 5, 1], 0.0
+    )
+    b = camera.DepthCamera(width=32, height=24, max_range=8, noise_stddev=0.01, seed=3).render(
+        w, [1, 5, 1], 0.0
+    )
     clean = camera.DepthCamera(width=32, height=24, max_range=8).render(w, [1, 5, 1], 0.0)
     np.testing.assert_array_equal(a, b)
     assert np.nanmax(np.abs(a - clean)) > 0.0
 
 
 def test_body_optical_quaternion_matches_the_matrix():
-    np.testing.assert_allclose(camera.quaternion_matrix(camera.Q_BODY_OPTICAL), camera.R_BODY_OPTICAL, atol=1e-12)
-    np.testing.assert_allclose(camera.quaternion_matrix((0, 0, np.sin(0.3), np.cos(0.3))), camera.yaw_matrix(0.6),
-                               atol=1e-12)
+    np.testing.assert_allclose(
+        camera.quaternion_matrix(camera.Q_BODY_OPTICAL), camera.R_BODY_OPTICAL, atol=1e-12
+    )
+    np.testing.assert_allclose(
+        camera.quaternion_matrix((0, 0, np.sin(0.3), np.cos(0.3))), camera.yaw_matrix(0.6), atol=1e-12
+    )
 
 
 def test_sampled_path_respects_speed_and_yaw_rate():
@@ -121,8 +147,9 @@ def test_sampled_path_respects_speed_and_yaw_rate():
     np.testing.assert_allclose(poses[-1], wp[-1])
 
 
-@pytest.mark.parametrize("world, path", [("office", "office_path"), ("floor", "floor_path"),
-                                         ("floor", "floor_scan_tour")])
+@pytest.mark.parametrize(
+    "world, path", [("office", "office_path"), ("floor", "floor_path"), ("floor", "floor_scan_tour")]
+)
 def test_scripted_paths_are_collision_free(world, path):
     w = world_mod.load_world(world)
     wp = trajectory.load_waypoints(world_mod.world_path(path))
@@ -134,7 +161,7 @@ def test_free_cells_and_coverage():
     w = one_box_world()
     free = w.free_cell_centers(0.5)
     assert len(free) == 20 * 20 * 6 - 2 * 4 * 4
-    assert grid.coverage(free[:len(free) // 2], free, 0.5) == pytest.approx(0.5, abs=1e-3)
+    assert grid.coverage(free[: len(free) // 2], free, 0.5) == pytest.approx(0.5, abs=1e-3)
 
 
 def test_keys_round_trip_like_octomap():

@@ -30,9 +30,24 @@ def run_one(job):
         os.makedirs(out, exist_ok=True)
         env = dict(os.environ, ROS_MASTER_URI="http://localhost:%d" % port)
         with open(os.path.join(out, "roslaunch.log"), "w") as log:
-            subprocess.run(["roslaunch", "-p", str(port), "fbet", "explore_sim.launch", "world_file:=" + world_file,
-                            "strategy:=" + strategy, "time_limit_s:=%g" % time_limit_s, "output_dir:=" + out] + extra,
-                           stdout=log, stderr=subprocess.STDOUT, env=env, check=False)
+            subprocess.run(
+                [
+                    "roslaunch",
+                    "-p",
+                    str(port),
+                    "fbet",
+                    "explore_sim.launch",
+                    "world_file:=" + world_file,
+                    "strategy:=" + strategy,
+                    "time_limit_s:=%g" % time_limit_s,
+                    "output_dir:=" + out,
+                ]
+                + extra,
+                stdout=log,
+                stderr=subprocess.STDOUT,
+                env=env,
+                check=False,
+            )
     if not os.path.exists(report):
         return None
     with open(report) as f:
@@ -66,7 +81,9 @@ def distribution(values):
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--out", default="fbet_family")
     parser.add_argument("--worlds", type=int, default=20, help="generated worlds")
     parser.add_argument("--first-seed", type=int, default=0)
@@ -80,19 +97,33 @@ def main():
     if "nearest" not in args.strategies:
         parser.error("the ratios are to nearest: --strategies must include it")
     family = worlds(args)
-    jobs = [(path, strategy, os.path.join(args.out, "%s_%s" % (name, strategy)), args.time_limit_s,
-             args.port + i, args.extra) for i, ((name, path), strategy) in
-            enumerate((w, s) for w in family for s in args.strategies)]
+    jobs = [
+        (
+            path,
+            strategy,
+            os.path.join(args.out, "%s_%s" % (name, strategy)),
+            args.time_limit_s,
+            args.port + i,
+            args.extra,
+        )
+        for i, ((name, path), strategy) in enumerate((w, s) for w in family for s in args.strategies)
+    ]
     with concurrent.futures.ThreadPoolExecutor(args.jobs) as pool:
         results = list(pool.map(run_one, jobs))
-    runs = {(name, s): r for ((name, _), s), r in zip(((w, s) for w in family for s in args.strategies), results)}
+    runs = {
+        (name, s): r for ((name, _), s), r in zip(((w, s) for w in family for s in args.strategies), results)
+    }
     print(table(family, args, runs))
 
 
 def table(family, args, runs):
-    lines = ["| world | strategy | coverage | to 95 % | / nearest | path | goals | switches/min | collisions |",
-             "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
-    rows = {s: [] for s in args.strategies}  # (generated, ratio or None, coverage, switches, collisions, curve)
+    lines = [
+        "| world | strategy | coverage | to 95 % | / nearest | path | goals | switches/min | collisions |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    rows = {
+        s: [] for s in args.strategies
+    }  # (generated, ratio or None, coverage, switches, collisions, curve)
     failed = []
     for name, _ in family:
         base = runs.get((name, "nearest"))
@@ -108,59 +139,122 @@ def table(family, args, runs):
                 # A run short of 95 % counts as the time limit: a bound on the ratio, not its value.
                 if reached or reached_b:
                     ratio = t / tb
-                    shown = {(True, True): "", (False, True): "> ", (True, False): "< "}[reached, reached_b] + \
-                        "%.2f" % ratio
+                    shown = {(True, True): "", (False, True): "> ", (True, False): "< "}[
+                        reached, reached_b
+                    ] + "%.2f" % ratio
             minutes = max(r["sim_time_s"], 1e-9) / 60.0
-            rows[s].append((name.startswith("gen"), ratio, r["final_coverage"], r["goal_switches"] / minutes,
-                            r["collisions"], r["curve"]))
-            lines.append("| %s | %s | %.1f %% | %s%.0f s | %s | %.0f m | %d | %.1f | %d |" % (
-                name, s, 100 * r["final_coverage"], "" if reached else "> ", t, shown, r["path_length_m"], r["goals"],
-                r["goal_switches"] / minutes, r["collisions"]))
+            rows[s].append(
+                (
+                    name.startswith("gen"),
+                    ratio,
+                    r["final_coverage"],
+                    r["goal_switches"] / minutes,
+                    r["collisions"],
+                    r["curve"],
+                )
+            )
+            lines.append(
+                "| %s | %s | %.1f %% | %s%.0f s | %s | %.0f m | %d | %.1f | %d |"
+                % (
+                    name,
+                    s,
+                    100 * r["final_coverage"],
+                    "" if reached else "> ",
+                    t,
+                    shown,
+                    r["path_length_m"],
+                    r["goals"],
+                    r["goal_switches"] / minutes,
+                    r["collisions"],
+                )
+            )
 
     def summary(s, generated):
         picked = [row for row in rows[s] if row[0] == generated]
         ratios = [row[1] for row in picked if row[1] is not None]
-        return (len(picked), distribution(ratios) if ratios else (float("nan"),) * 3,
-                [row[2] for row in picked], [row[3] for row in picked], sum(row[4] for row in picked))
+        return (
+            len(picked),
+            distribution(ratios) if ratios else (float("nan"),) * 3,
+            [row[2] for row in picked],
+            [row[3] for row in picked],
+            sum(row[4] for row in picked),
+        )
 
-    lines += ["", "Time to 95 % as a ratio to nearest on the same world (median / 80th percentile / worst):", "",
-              "| worlds | strategy | t95 / nearest | final coverage (median / worst) | switches per minute (median) | "
-              "collisions |", "| --- | --- | --- | --- | --- | --- |"]
+    lines += [
+        "",
+        "Time to 95 % as a ratio to nearest on the same world (median / 80th percentile / worst):",
+        "",
+        "| worlds | strategy | t95 / nearest | final coverage (median / worst) | "
+        "switches per minute (median) | collisions |",
+        "| --- | --- | --- | --- | --- | --- |",
+    ]
     for generated in (True, False):
         for s in args.strategies:
             n, d, coverage, switches, collisions = summary(s, generated)
             if n:
-                lines.append("| %d %s | %s | %.2f / %.2f / %.2f | %.1f %% / %.1f %% | %.1f | %d |" % (
-                    n, "generated" if generated else "built-in", s, d[0], d[1], d[2], 100 * np.median(coverage),
-                    100 * min(coverage), np.median(switches), collisions))
+                lines.append(
+                    "| %d %s | %s | %.2f / %.2f / %.2f | %.1f %% / %.1f %% | %.1f | %d |"
+                    % (
+                        n,
+                        "generated" if generated else "built-in",
+                        s,
+                        d[0],
+                        d[1],
+                        d[2],
+                        100 * np.median(coverage),
+                        100 * min(coverage),
+                        np.median(switches),
+                        collisions,
+                    )
+                )
     if "fbet" in args.strategies and rows["fbet"]:
         n, d, _, switches, _ = summary("fbet", True)
         coverage = [row[2] for row in rows["fbet"]]
         collisions = sum(row[4] for row in rows["fbet"])
-        checks = [("median time to 95 % over the generated worlds <= 0.8 x nearest's", d[0] <= 0.8, "%.3f" % d[0]),
-                  ("no generated world above 1.2 x nearest's", d[2] <= 1.2, "worst %.2f" % d[2]),
-                  ("median goal switches <= 12 per minute", np.median(switches) <= 12.0, "%.1f" % np.median(switches)),
-                  (">= 99 % final coverage everywhere", min(coverage) >= 0.99, "worst %.1f %%" % (100 * min(coverage))),
-                  ("0 collisions", collisions == 0, "%d" % collisions)]
+        checks = [
+            ("median time to 95 % over the generated worlds <= 0.8 x nearest's", d[0] <= 0.8, "%.3f" % d[0]),
+            ("no generated world above 1.2 x nearest's", d[2] <= 1.2, "worst %.2f" % d[2]),
+            (
+                "median goal switches <= 12 per minute",
+                np.median(switches) <= 12.0,
+                "%.1f" % np.median(switches),
+            ),
+            (
+                ">= 99 % final coverage everywhere",
+                min(coverage) >= 0.99,
+                "worst %.1f %%" % (100 * min(coverage)),
+            ),
+            ("0 collisions", collisions == 0, "%d" % collisions),
+        ]
         lines += ["", "Targets (strategy fbet):", "", "| target | met | fbet |", "| --- | --- | --- |"]
         lines += ["| %s | %s | %s |" % (name, "yes" if ok else "no", value) for name, ok, value in checks]
     if failed:
         lines += ["", "runs without a report: %s" % ", ".join(failed)]
-    plot(os.path.join(args.out, "family_coverage.png"),
-         {s: [row[5] for row in rows[s] if row[0]] for s in args.strategies}, args.time_limit_s)
+    plot(
+        os.path.join(args.out, "family_coverage.png"),
+        {s: [row[5] for row in rows[s] if row[0]] for s in args.strategies},
+        args.time_limit_s,
+    )
     text = "\n".join(lines)
     with open(os.path.join(args.out, "family.md"), "w") as f:
         f.write(text + "\n")
     return text
 
 
-def plot(path, curves, limit, label=lambda s, n: "%s (%d worlds)" % (s, n),
-         title="generated worlds: median and 20-80 % band"):
+def plot(
+    path,
+    curves,
+    limit,
+    label=lambda s, n: "%s (%d worlds)" % (s, n),
+    title="generated worlds: median and 20-80 % band",
+):
     """Median coverage over time and its 20-80 % band across worlds, per key of curves (a
     strategy, or a team size), each line labelled label(key, worlds)."""
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
     grid = np.linspace(0.0, limit, 301)
     fig, ax = plt.subplots(figsize=(7, 4), dpi=100)
     for s, runs in curves.items():
@@ -168,9 +262,14 @@ def plot(path, curves, limit, label=lambda s, n: "%s (%d worlds)" % (s, n),
             continue
         # A run that ended (complete) keeps its last coverage.
         c = np.array([np.interp(grid, r[:, 0], r[:, 1]) for r in runs])
-        line, = ax.plot(grid, 100 * np.median(c, axis=0), label=label(s, len(runs)))
-        ax.fill_between(grid, 100 * np.percentile(c, 20, axis=0), 100 * np.percentile(c, 80, axis=0),
-                        color=line.get_color(), alpha=0.2)
+        (line,) = ax.plot(grid, 100 * np.median(c, axis=0), label=label(s, len(runs)))
+        ax.fill_between(
+            grid,
+            100 * np.percentile(c, 20, axis=0),
+            100 * np.percentile(c, 80, axis=0),
+            color=line.get_color(),
+            alpha=0.2,
+        )
     ax.set_xlabel("simulated time (s)")
     ax.set_ylabel("coverage of free space (%)")
     ax.set_ylim(0, 100)

@@ -33,9 +33,22 @@ from fbet.sim import camera, trajectory, world as world_mod
 from fbet.bench.map_benchmark import fmt, stats
 
 # Table I of the paper: (frontier cells, extraction time in s) on the authors' EPIA-P910.
-PAPER_TABLE_I = [(6, 0.000198522), (11, 0.000479162), (22, 0.000711354), (35, 0.00101569), (45, 0.00207981),
-                 (57, 0.00671504), (68, 0.00245926), (78, 0.00624603), (86, 0.0107626), (96, 0.0106371),
-                 (117, 0.0146942), (133, 0.016315), (169, 0.0194044), (215, 0.0155885)]
+PAPER_TABLE_I = [
+    (6, 0.000198522),
+    (11, 0.000479162),
+    (22, 0.000711354),
+    (35, 0.00101569),
+    (45, 0.00207981),
+    (57, 0.00671504),
+    (68, 0.00245926),
+    (78, 0.00624603),
+    (86, 0.0107626),
+    (96, 0.0106371),
+    (117, 0.0146942),
+    (133, 0.016315),
+    (169, 0.0194044),
+    (215, 0.0155885),
+]
 
 
 class Run:
@@ -44,22 +57,41 @@ class Run:
     def __init__(self, world, resolution):
         b = world.bounds
         self.launch = subprocess.Popen(
-            ["roslaunch", "fbet", "fbet.launch", "cloud_in:=/bench/points", "resolution:=%s" % resolution,
-             "robot_frame:=bench_base", "bounds:=[%s]" % ", ".join("%g" % v for v in b)],
-            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            [
+                "roslaunch",
+                "fbet",
+                "fbet.launch",
+                "cloud_in:=/bench/points",
+                "resolution:=%s" % resolution,
+                "robot_frame:=bench_base",
+                "bounds:=[%s]" % ", ".join("%g" % v for v in b),
+            ],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
         self.bounds = b
         rospy.wait_for_service("/fbet_frontier/blacklist", 120.0)
-        self.get_changes = rospy.ServiceProxy("/fbet_server/get_changes", conversions.numpy_service(GetChanges),
-                                              persistent=True)
+        self.get_changes = rospy.ServiceProxy(
+            "/fbet_server/get_changes", conversions.numpy_service(GetChanges), persistent=True
+        )
         self.pub = rospy.Publisher("/bench/points", conversions.PointCloud2, queue_size=1)
         self.tf = tf2_ros.TransformBroadcaster()
         self.cond = threading.Condition()
         self.stats = {}  # stamp -> (FrontierStats, arrival time)
         self.subs = [rospy.Subscriber("/fbet_frontier/stats", FrontierStats, self._on_stats, queue_size=50)]
-        while self.pub.get_num_connections() == 0 or not _subscribed("/fbet_server/map_updates", "/fbet_frontier"):
+        while self.pub.get_num_connections() == 0 or not _subscribed(
+            "/fbet_server/map_updates", "/fbet_frontier"
+        ):
             # fbet_frontier starts once it knows where the robot is.
-            self.tf.sendTransform(conversions.transform("map", "bench_base", rospy.Time.now(), world.start[:3],
-                                                        conversions.yaw_quaternion(world.start[3])))
+            self.tf.sendTransform(
+                conversions.transform(
+                    "map",
+                    "bench_base",
+                    rospy.Time.now(),
+                    world.start[:3],
+                    conversions.yaw_quaternion(world.start[3]),
+                )
+            )
             time.sleep(0.1)
 
     def _on_stats(self, msg):
@@ -70,9 +102,14 @@ class Run:
     def frame(self, pose, points, width, height):
         """Publishes one frame; returns (its FrontierStats, cloud-to-decision seconds)."""
         stamp = rospy.Time.now()
-        self.tf.sendTransform([
-            conversions.transform("map", "bench_base", stamp, pose[:3], conversions.yaw_quaternion(pose[3])),
-            conversions.transform("bench_base", "bench_optical", stamp, (0, 0, 0), camera.Q_BODY_OPTICAL)])
+        self.tf.sendTransform(
+            [
+                conversions.transform(
+                    "map", "bench_base", stamp, pose[:3], conversions.yaw_quaternion(pose[3])
+                ),
+                conversions.transform("bench_base", "bench_optical", stamp, (0, 0, 0), camera.Q_BODY_OPTICAL),
+            ]
+        )
         time.sleep(0.01)  # let tf arrive first, as a camera driver's would
         cloud = conversions.xyz_to_cloud(points, Header(stamp=stamp, frame_id="bench_optical"), width, height)
         sent = time.perf_counter()
@@ -89,9 +126,14 @@ class Run:
         start = time.perf_counter()
         answer = self.get_changes(all_known=True)
         keys, sizes = grid.leaves_of(answer.points, answer.sizes, answer.resolution)
-        frontier.full_frontiers(grid.codes_of(keys), np.frombuffer(answer.states, np.uint8), answer.resolution,
-                                self.bounds, sizes=sizes)
-        return time.perf_counter() - start, int(np.sum(sizes ** 3))
+        frontier.full_frontiers(
+            grid.codes_of(keys),
+            np.frombuffer(answer.states, np.uint8),
+            answer.resolution,
+            self.bounds,
+            sizes=sizes,
+        )
+        return time.perf_counter() - start, int(np.sum(sizes**3))
 
     def close(self):
         for s in self.subs:
@@ -108,25 +150,44 @@ def _subscribed(topic, node):
 def flight(world_name, resolution, frames, full_every, width=640, height=480):
     world = world_mod.load_world(world_name)
     cam = camera.DepthCamera(width=width, height=height)
-    poses = trajectory.sample_path(trajectory.load_waypoints(world_mod.world_path(world_name + "_path")), 0.5, 0.75,
-                                   1 / 30.0)
+    poses = trajectory.sample_path(
+        trajectory.load_waypoints(world_mod.world_path(world_name + "_path")), 0.5, 0.75, 1 / 30.0
+    )
     poses = poses[np.linspace(0, len(poses) - 1, frames).astype(int)]
     run = Run(world, resolution)
     rows = []
     try:
         for i, pose in enumerate(poses):
             msg, latency = run.frame(pose, cam.render(world, pose[:3], pose[3]), width, height)
-            row = {"new": msg.new_frontier_cells, "frontier_cells": msg.frontier_cells, "changed": msg.changed_cells,
-                   "fetch_ms": msg.fetch_ms, "frontier_ms": msg.frontier_ms, "clustering_ms": msg.clustering_ms,
-                   "evaluation_ms": msg.evaluation_ms, "publish_ms": msg.publish_ms,
-                   "incremental_ms": msg.fetch_ms + msg.frontier_ms, "latency_ms": 1e3 * latency}
+            row = {
+                "new": msg.new_frontier_cells,
+                "frontier_cells": msg.frontier_cells,
+                "changed": msg.changed_cells,
+                "fetch_ms": msg.fetch_ms,
+                "frontier_ms": msg.frontier_ms,
+                "clustering_ms": msg.clustering_ms,
+                "evaluation_ms": msg.evaluation_ms,
+                "publish_ms": msg.publish_ms,
+                "incremental_ms": msg.fetch_ms + msg.frontier_ms,
+                "latency_ms": 1e3 * latency,
+            }
             if i % full_every == 0 or i == len(poses) - 1:
                 full_s, known = run.full_recomputation()
                 row.update(full_ms=1e3 * full_s, known=known)
             rows.append(row)
-            print("  %s %3d/%d  changed %6d  frontier %6d  incremental %7.2f ms%s" % (
-                world_name, i + 1, len(poses), row["changed"], row["frontier_cells"], row["incremental_ms"],
-                "  full %8.1f ms (%d known)" % (row["full_ms"], row["known"]) if "full_ms" in row else ""), flush=True)
+            print(
+                "  %s %3d/%d  changed %6d  frontier %6d  incremental %7.2f ms%s"
+                % (
+                    world_name,
+                    i + 1,
+                    len(poses),
+                    row["changed"],
+                    row["frontier_cells"],
+                    row["incremental_ms"],
+                    "  full %8.1f ms (%d known)" % (row["full_ms"], row["known"]) if "full_ms" in row else "",
+                ),
+                flush=True,
+            )
     finally:
         run.close()
     return rows
@@ -140,8 +201,12 @@ def compare(rows, part=0.2):
     for name, sel in (("first", measured[:k]), ("last", measured[-k:])):
         inc = [r["incremental_ms"] for r in sel]
         full = [r["full_ms"] for r in sel]
-        out[name] = {"incremental": stats(inc), "full": stats(full), "ratio": stats(np.array(full) / np.array(inc)),
-                     "known": stats([r["known"] for r in sel])}
+        out[name] = {
+            "incremental": stats(inc),
+            "full": stats(full),
+            "ratio": stats(np.array(full) / np.array(inc)),
+            "known": stats([r["known"] for r in sel]),
+        }
     return out
 
 
@@ -159,7 +224,9 @@ def table_i(rows):
 
 def main():
     rospy_args = rospy.myargv()
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--office-frames", type=int, default=120)
     parser.add_argument("--floor-frames", type=int, default=150)
     parser.add_argument("--full-every", type=int, default=5, help="full recomputation every N frames")
@@ -179,23 +246,34 @@ def main():
         master.terminate()
         master.wait()
 
-    results = {"table_i": table_i(office + office_fine + floor), "office_0.1": compare(office),
-               "office_0.05": compare(office_fine), "floor_0.05": compare(floor),
-               "latency_0.1": stats([r["latency_ms"] for r in office]),
-               "stages_0.1": {k: stats([r[k] for r in office]) for k in
-                              ("fetch_ms", "frontier_ms", "clustering_ms", "evaluation_ms", "publish_ms")}}
+    results = {
+        "table_i": table_i(office + office_fine + floor),
+        "office_0.1": compare(office),
+        "office_0.05": compare(office_fine),
+        "floor_0.05": compare(floor),
+        "latency_0.1": stats([r["latency_ms"] for r in office]),
+        "stages_0.1": {
+            k: stats([r[k] for r in office])
+            for k in ("fetch_ms", "frontier_ms", "clustering_ms", "evaluation_ms", "publish_ms")
+        },
+    }
     print("\nfbet_frontier benchmark (%s, %d cores)" % (os.uname().machine, os.cpu_count()))
     print("\n1. Table I: frontier cells extracted in an update versus extraction time")
     print("   n_fron   paper (EPIA-P910)   fbet here (updates, median)")
     for n, paper_ms, count, ours in results["table_i"]:
-        print("   %5d   %10.3f ms       %s" % (n, paper_ms, "%8.3f ms  (%d)" % (ours, count) if ours is not None
-                                             else "      -     (0)"))
+        print(
+            "   %5d   %10.3f ms       %s"
+            % (n, paper_ms, "%8.3f ms  (%d)" % (ours, count) if ours is not None else "      -     (0)")
+        )
     for name in ("office_0.1", "office_0.05", "floor_0.05"):
         r = results[name]
         print("\n2. Incremental versus full recomputation per update, %s" % name.replace("_", " at ") + " m")
         for part in ("first", "last"):
             p = r[part]
-            print("   %-5s fifth: known cells %9.0f  incremental %s" % (part, p["known"]["median"], fmt(p["incremental"])))
+            print(
+                "   %-5s fifth: known cells %9.0f  incremental %s"
+                % (part, p["known"]["median"], fmt(p["incremental"]))
+            )
             print("                                    full        %s" % fmt(p["full"]))
             print("                                    ratio       %s" % fmt(p["ratio"], "x "))
         growth = r["last"]["known"]["median"] / max(r["first"]["known"]["median"], 1.0)
@@ -203,8 +281,11 @@ def main():
         print("   map growth %.1fx, incremental cost last/first %.2fx" % (growth, cost))
     print("\n3. End to end at 0.1 m, from publishing a 640 x 480 cloud to receiving its decision")
     print("   " + fmt(results["latency_0.1"]) + "   p95 is the 95th percentile")
-    print("   stages of fbet_frontier: " + ", ".join("%s %.2f" % (k[:-3], v["median"])
-                                                    for k, v in results["stages_0.1"].items()) + " (ms, medians)")
+    print(
+        "   stages of fbet_frontier: "
+        + ", ".join("%s %.2f" % (k[:-3], v["median"]) for k, v in results["stages_0.1"].items())
+        + " (ms, medians)"
+    )
     if args.json:
         with open(args.json, "w") as f:
             json.dump(results, f, indent=2)

@@ -24,8 +24,12 @@ from fbet.sim.tum import TumSequence
 
 def stats(values):
     v = np.asarray(values, dtype=float)
-    return {"median": float(np.median(v)), "p5": float(np.percentile(v, 5)), "p95": float(np.percentile(v, 95)),
-            "n": int(len(v))}
+    return {
+        "median": float(np.median(v)),
+        "p5": float(np.percentile(v, 5)),
+        "p95": float(np.percentile(v, 95)),
+        "n": int(len(v)),
+    }
 
 
 def fmt(s, unit="ms"):
@@ -36,7 +40,9 @@ def office_frames(count, width=640, height=480):
     """(origin, camera-frame points, yaw, map-frame points) along the scripted office flight."""
     world = world_mod.load_world("office")
     cam = camera.DepthCamera(width=width, height=height)
-    poses = trajectory.sample_path(trajectory.load_waypoints(world_mod.world_path("office_path")), 0.5, 0.75, 1 / 30.0)
+    poses = trajectory.sample_path(
+        trajectory.load_waypoints(world_mod.world_path("office_path")), 0.5, 0.75, 1 / 30.0
+    )
     frames = []
     for pose in poses[np.linspace(0, len(poses) - 1, count).astype(int)]:
         local = cam.render(world, pose[:3], pose[3])
@@ -74,7 +80,7 @@ def run_cpp(frames_file, resolution, method, sphere=None):
     frame_ms = [float(line.split()[1]) for line in out if line.startswith("frame ")]
     sphere_ms = [float(line.split()[1]) for line in out if line.startswith("sphere ")]
     mem = next(line.split() for line in out if line.startswith("memory "))
-    memory = {"tree_mib": int(mem[2]) / 2 ** 20, "leaves": int(mem[4]), "map_rss_mib": int(mem[6]) / 1024.0}
+    memory = {"tree_mib": int(mem[2]) / 2**20, "leaves": int(mem[4]), "map_rss_mib": int(mem[6]) / 1024.0}
     return frame_ms, sphere_ms, memory
 
 
@@ -89,15 +95,20 @@ def round_trips(frames, resolution, cells=10000):
 
     from fbet.nodes import conversions
 
-    server = subprocess.Popen(["roslaunch", "fbet", "fbet_server.launch", "resolution:=%s" % resolution,
-                               "cloud_in:=/bench/points"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    server = subprocess.Popen(
+        ["roslaunch", "fbet", "fbet_server.launch", "resolution:=%s" % resolution, "cloud_in:=/bench/points"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     try:
         rospy.init_node("map_benchmark", disable_signals=True)
         rospy.wait_for_service("/fbet_server/get_changes", 60.0)
-        get_changes = rospy.ServiceProxy("/fbet_server/get_changes", conversions.numpy_service(GetChanges),
-                                         persistent=True)
-        get_neighbors = rospy.ServiceProxy("/fbet_server/get_neighbors", conversions.numpy_service(GetNeighbors),
-                                           persistent=True)
+        get_changes = rospy.ServiceProxy(
+            "/fbet_server/get_changes", conversions.numpy_service(GetChanges), persistent=True
+        )
+        get_neighbors = rospy.ServiceProxy(
+            "/fbet_server/get_neighbors", conversions.numpy_service(GetNeighbors), persistent=True
+        )
         pub = rospy.Publisher("/bench/points", conversions.PointCloud2, queue_size=1)
         tf_pub = tf2_ros.TransformBroadcaster()
         updated = threading.Event()
@@ -109,11 +120,20 @@ def round_trips(frames, resolution, cells=10000):
         changes_ms, neighbors_ms, changed = [], [], []
         for origin, local, yaw, _ in frames:
             stamp = rospy.Time.now()
-            tf_pub.sendTransform(conversions.transform("map", "bench_optical", stamp, origin,
-                                                       _quaternion(camera.yaw_matrix(yaw) @ camera.R_BODY_OPTICAL)))
+            tf_pub.sendTransform(
+                conversions.transform(
+                    "map",
+                    "bench_optical",
+                    stamp,
+                    origin,
+                    _quaternion(camera.yaw_matrix(yaw) @ camera.R_BODY_OPTICAL),
+                )
+            )
             time.sleep(0.02)
             updated.clear()
-            pub.publish(conversions.xyz_to_cloud(local, Header(stamp=stamp, frame_id="bench_optical"), 640, 480))
+            pub.publish(
+                conversions.xyz_to_cloud(local, Header(stamp=stamp, frame_id="bench_optical"), 640, 480)
+            )
             if not updated.wait(10.0):
                 raise RuntimeError("fbet_server did not insert a frame")
             t0 = time.perf_counter()
@@ -157,7 +177,9 @@ def _quaternion(m):
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--frames", type=int, default=30, help="office frames along the flight")
     parser.add_argument("--tum", default=os.environ.get("FBET_TUM_DIR", ""), help="TUM RGB-D sequence folder")
     parser.add_argument("--sphere-centres", type=int, default=200)
@@ -172,11 +194,18 @@ def main():
         office_file = os.path.join(tmp, "office.bin")
         write_frames(office_file, [(f[0], f[3]) for f in frames])
         for res in (0.1, 0.05):
-            ours, sphere, mem = run_cpp(office_file, res, "fbet", (4.0, args.sphere_centres) if res == 0.05 else None)
+            ours, sphere, mem = run_cpp(
+                office_file, res, "fbet", (4.0, args.sphere_centres) if res == 0.05 else None
+            )
             theirs, _, mem_theirs = run_cpp(office_file, res, "octomap")
             ratio = np.asarray(theirs) / np.asarray(ours)
-            results["insert_%g" % res] = {"fbet": stats(ours), "octomap_server": stats(theirs), "ratio": stats(ratio),
-                                          "memory": mem, "memory_octomap_server": mem_theirs}
+            results["insert_%g" % res] = {
+                "fbet": stats(ours),
+                "octomap_server": stats(theirs),
+                "ratio": stats(ratio),
+                "memory": mem,
+                "memory_octomap_server": mem_theirs,
+            }
             if sphere:
                 results["sphere_r4_0.05"] = stats(sphere)
         if args.tum:
@@ -184,14 +213,22 @@ def main():
             write_frames(tum_file, tum_frames(args.tum))
             ours, _, mem = run_cpp(tum_file, 0.05, "fbet")
             theirs, _, _ = run_cpp(tum_file, 0.05, "octomap")
-            results["tum_0.05"] = {"fbet": stats(ours), "octomap_server": stats(theirs),
-                                   "ratio": stats(np.asarray(theirs) / np.asarray(ours)), "memory": mem}
+            results["tum_0.05"] = {
+                "fbet": stats(ours),
+                "octomap_server": stats(theirs),
+                "ratio": stats(np.asarray(theirs) / np.asarray(ours)),
+                "memory": mem,
+            }
     if not args.no_ros:
         changes_ms, neighbors_ms, changed, peak = round_trips(frames, 0.1)
         total = np.asarray(changes_ms) + np.asarray(neighbors_ms)
-        results["round_trip_0.1"] = {"get_changes": stats(changes_ms), "get_neighbors_10000": stats(neighbors_ms),
-                                     "both": stats(total), "changed_cells": stats(changed),
-                                     "server_peak_rss_mib": peak}
+        results["round_trip_0.1"] = {
+            "get_changes": stats(changes_ms),
+            "get_neighbors_10000": stats(neighbors_ms),
+            "both": stats(total),
+            "changed_cells": stats(changed),
+            "server_peak_rss_mib": peak,
+        }
 
     print("\nfbet_server benchmark (%s, %d cores)" % (os.uname().machine, os.cpu_count()))
     for res in (0.1, 0.05):
@@ -200,9 +237,17 @@ def main():
         print("  fbet (batch, per end cell)   " + fmt(r["fbet"]))
         print("  octomap_server (per point)   " + fmt(r["octomap_server"]))
         print("  speed-up, per frame          " + fmt(r["ratio"], "x "))
-        print("  map memory after %d frames: octree %.1f MiB (%d leaves), resident %.1f MiB;"
-              " octomap_server's octree %.1f MiB" % (r["fbet"]["n"], r["memory"]["tree_mib"], r["memory"]["leaves"],
-                                                     r["memory"]["map_rss_mib"], r["memory_octomap_server"]["tree_mib"]))
+        print(
+            "  map memory after %d frames: octree %.1f MiB (%d leaves), resident %.1f MiB;"
+            " octomap_server's octree %.1f MiB"
+            % (
+                r["fbet"]["n"],
+                r["memory"]["tree_mib"],
+                r["memory"]["leaves"],
+                r["memory"]["map_rss_mib"],
+                r["memory_octomap_server"]["tree_mib"],
+            )
+        )
     print("\nSphere statistics, radius 4 m, office mapped at 0.05 m, per centre")
     print("  " + fmt(results["sphere_r4_0.05"]))
     if "tum_0.05" in results:
@@ -213,7 +258,10 @@ def main():
         print("  speed-up, per frame          " + fmt(r["ratio"], "x "))
     if "round_trip_0.1" in results:
         r = results["round_trip_0.1"]
-        print("\nThrough ROS at 0.1 m, after each office frame (changed cells: %s)" % fmt(r["changed_cells"], "  "))
+        print(
+            "\nThrough ROS at 0.1 m, after each office frame (changed cells: %s)"
+            % fmt(r["changed_cells"], "  ")
+        )
         print("  get_changes                  " + fmt(r["get_changes"]))
         print("  get_neighbors, 10,000 cells  " + fmt(r["get_neighbors_10000"]))
         print("  both round trips             " + fmt(r["both"]))

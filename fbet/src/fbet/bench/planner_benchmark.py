@@ -48,7 +48,9 @@ def timed(p, pairs):
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--resolution", type=float, default=0.1)
     parser.add_argument("--plan-resolution-m", type=float, default=0.2)
     parser.add_argument("--plans", type=int, default=40)
@@ -63,23 +65,32 @@ def main():
     free = m.center(np.argwhere(m.states == frontier.FREE))
     # Starts the MAV can be at: its clearance from every occupied cell.
     clear = p.map_clearance_at(free) >= RADIUS_M
-    starts, goals = free[clear & (free[:, 2] > 0.5) & (free[:, 2] < 2.5)], free[(free[:, 2] > 0.3) & (free[:, 2] < 2.7)]
+    starts, goals = (
+        free[clear & (free[:, 2] > 0.5) & (free[:, 2] < 2.5)],
+        free[(free[:, 2] > 0.3) & (free[:, 2] < 2.7)],
+    )
 
     def pick(points, n):
         return points[rng.integers(len(points), size=n)]
 
     results = {"open": timed(p, zip(pick(starts, args.plans), pick(goals, args.plans)))}
     (a, b), _ = m.index(np.array(DOOR))
-    m.states[a[0]:b[0] + 1, a[1]:b[1] + 1, a[2]:b[2] + 1] = frontier.OCCUPIED
+    m.states[a[0] : b[0] + 1, a[1] : b[1] + 1, a[2] : b[2] + 1] = frontier.OCCUPIED
     inside = starts[in_box(starts, ROOM)]
     outside = goals[~in_box(goals, (ROOM[0] - 0.5, ROOM[1] + 0.5))]
     results["shut in"] = timed(p, zip(pick(inside, args.plans), pick(outside, args.plans)))
-    print("planner on the floor, %g m map, %g m planning cells, %d plans per case (seed %d)" % (
-        args.resolution, stride * args.resolution, args.plans, args.seed))
+    print(
+        "planner on the floor, %g m map, %g m planning cells, %d plans per case (seed %d)"
+        % (args.resolution, stride * args.resolution, args.plans, args.seed)
+    )
     for name, (times, found) in results.items():
-        print("  %-8s median %7.1f ms (10-90 %%: %.1f-%.1f ms), %d of %d found a path" % (
-            name, np.median(times), *np.percentile(times, [10, 90]), found, len(times)))
-    print("  shut in / open (median): %.2f" % (np.median(results["shut in"][0]) / np.median(results["open"][0])))
+        print(
+            "  %-8s median %7.1f ms (10-90 %%: %.1f-%.1f ms), %d of %d found a path"
+            % (name, np.median(times), *np.percentile(times, [10, 90]), found, len(times))
+        )
+    print(
+        "  shut in / open (median): %.2f" % (np.median(results["shut in"][0]) / np.median(results["open"][0]))
+    )
 
 
 if __name__ == "__main__":

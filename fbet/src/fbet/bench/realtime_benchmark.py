@@ -32,10 +32,15 @@ from fbet.bench.map_benchmark import fmt, stats
 
 def render_frames(world, count, width, height):
     cam = camera.DepthCamera(width=width, height=height)
-    poses = trajectory.sample_path(trajectory.load_waypoints(world_mod.world_path("office_path")), 0.5, 0.75,
-                                   1 / 30.0)[:count]
-    clouds = [conversions.xyz_to_cloud(cam.render(world, p[:3], p[3]), Header(frame_id="bench_optical"), width, height)
-              for p in poses]
+    poses = trajectory.sample_path(
+        trajectory.load_waypoints(world_mod.world_path("office_path")), 0.5, 0.75, 1 / 30.0
+    )[:count]
+    clouds = [
+        conversions.xyz_to_cloud(
+            cam.render(world, p[:3], p[3]), Header(frame_id="bench_optical"), width, height
+        )
+        for p in poses
+    ]
     return poses, clouds
 
 
@@ -46,18 +51,46 @@ def _subscribed(topic, node):
 
 def run(world, poses, clouds, resolution, seconds, rate_hz, frontier, vehicles=1):
     bounds = "[%s]" % ", ".join("%g" % v for v in world.bounds)
-    frames = [("bench_base", "bench_optical")] if vehicles == 1 else \
-        [("mav%d/base" % k, "mav%d/optical" % k) for k in range(vehicles)]
+    frames = (
+        [("bench_base", "bench_optical")]
+        if vehicles == 1
+        else [("mav%d/base" % k, "mav%d/optical" % k) for k in range(vehicles)]
+    )
     nodes = ["/fbet_frontier"] if vehicles == 1 else ["/mav%d/fbet_frontier" % k for k in range(vehicles)]
-    launch = [subprocess.Popen(
-        ["roslaunch", "fbet", "fbet.launch", "cloud_in:=/bench/points", "resolution:=%s" % resolution,
-         "robot_frame:=bench_base", "frontier:=%s" % str(frontier and vehicles == 1).lower(), "bounds:=" + bounds],
-        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+    launch = [
+        subprocess.Popen(
+            [
+                "roslaunch",
+                "fbet",
+                "fbet.launch",
+                "cloud_in:=/bench/points",
+                "resolution:=%s" % resolution,
+                "robot_frame:=bench_base",
+                "frontier:=%s" % str(frontier and vehicles == 1).lower(),
+                "bounds:=" + bounds,
+            ],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
+    ]
     if frontier and vehicles > 1:
-        launch += [subprocess.Popen(
-            ["rosrun", "fbet", "fbet_frontier", "__ns:=" + node.rsplit("/", 1)[0], "_server:=/fbet_server",
-             "_robot_frame:=" + base, "_team_goals_topic:=/team_goals", "_bounds:=" + bounds],
-            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL) for node, (base, _) in zip(nodes, frames)]
+        launch += [
+            subprocess.Popen(
+                [
+                    "rosrun",
+                    "fbet",
+                    "fbet_frontier",
+                    "__ns:=" + node.rsplit("/", 1)[0],
+                    "_server:=/fbet_server",
+                    "_robot_frame:=" + base,
+                    "_team_goals_topic:=/team_goals",
+                    "_bounds:=" + bounds,
+                ],
+                stdout=subprocess.DEVNULL,
+                stderr=subprocess.DEVNULL,
+            )
+            for node, (base, _) in zip(nodes, frames)
+        ]
     pub = rospy.Publisher("/bench/points", conversions.PointCloud2, queue_size=10)
     tf = tf2_ros.TransformBroadcaster()
     map_lat, decision_lat, insert_ms, last = [], [], [], {}
@@ -72,17 +105,28 @@ def run(world, poses, clouds, resolution, seconds, rate_hz, frontier, vehicles=1
             last[node] = msg.header.stamp.to_sec()
             decision_lat.append((rospy.Time.now() - msg.header.stamp).to_sec())
 
-    subs = [rospy.Subscriber("/fbet_server/map_updates", MapUpdate, on_update, queue_size=100)] + \
-        [rospy.Subscriber(node + "/stats", FrontierStats, on_stats, node, queue_size=100) for node in nodes]
+    subs = [rospy.Subscriber("/fbet_server/map_updates", MapUpdate, on_update, queue_size=100)] + [
+        rospy.Subscriber(node + "/stats", FrontierStats, on_stats, node, queue_size=100) for node in nodes
+    ]
     # Forwards and backwards along the rendered frames; vehicle k starts k / vehicles of the way along.
     order = np.concatenate([np.arange(len(clouds)), np.arange(len(clouds) - 2, 0, -1)])
     offsets = [k * len(order) // vehicles for k in range(vehicles)]
     try:
-        while pub.get_num_connections() == 0 or (frontier and not all(
-                _subscribed("/fbet_server/map_updates", node) for node in nodes)):
-            tf.sendTransform([conversions.transform("map", base, rospy.Time.now(), poses[order[o]][:3],
-                                                    conversions.yaw_quaternion(poses[order[o]][3]))
-                              for (base, _), o in zip(frames, offsets)])
+        while pub.get_num_connections() == 0 or (
+            frontier and not all(_subscribed("/fbet_server/map_updates", node) for node in nodes)
+        ):
+            tf.sendTransform(
+                [
+                    conversions.transform(
+                        "map",
+                        base,
+                        rospy.Time.now(),
+                        poses[order[o]][:3],
+                        conversions.yaw_quaternion(poses[order[o]][3]),
+                    )
+                    for (base, _), o in zip(frames, offsets)
+                ]
+            )
             time.sleep(0.1)
         time.sleep(1.0)
         # The vehicles take turns, one cloud every 1 / (vehicles * rate_hz) s of wall time.
@@ -91,9 +135,14 @@ def run(world, poses, clouds, resolution, seconds, rate_hz, frontier, vehicles=1
             k = sent % vehicles
             i = order[(sent // vehicles + offsets[k]) % len(order)]
             (base, optical), stamp = frames[k], rospy.Time.now()
-            tf.sendTransform([
-                conversions.transform("map", base, stamp, poses[i][:3], conversions.yaw_quaternion(poses[i][3])),
-                conversions.transform(base, optical, stamp, (0, 0, 0), camera.Q_BODY_OPTICAL)])
+            tf.sendTransform(
+                [
+                    conversions.transform(
+                        "map", base, stamp, poses[i][:3], conversions.yaw_quaternion(poses[i][3])
+                    ),
+                    conversions.transform(base, optical, stamp, (0, 0, 0), camera.Q_BODY_OPTICAL),
+                ]
+            )
             cloud = clouds[i]
             cloud.header.stamp, cloud.header.frame_id = stamp, optical
             pub.publish(cloud)
@@ -108,15 +157,25 @@ def run(world, poses, clouds, resolution, seconds, rate_hz, frontier, vehicles=1
             p.terminate()
         for p in launch:
             p.wait()
-    return {"sent": sent, "received": u.clouds_received, "inserted": u.clouds_inserted,
-            "bad_layout": u.clouds_bad_layout, "no_transform": u.clouds_no_transform, "overtaken": u.clouds_overtaken,
-            "failed": u.clouds_failed, "map_ms": stats(1e3 * np.array(map_lat)), "insert_ms": stats(insert_ms),
-            "decision_ms": stats(1e3 * np.array(decision_lat)) if decision_lat else None,
-            "decisions_hz": len(decision_lat) / seconds}
+    return {
+        "sent": sent,
+        "received": u.clouds_received,
+        "inserted": u.clouds_inserted,
+        "bad_layout": u.clouds_bad_layout,
+        "no_transform": u.clouds_no_transform,
+        "overtaken": u.clouds_overtaken,
+        "failed": u.clouds_failed,
+        "map_ms": stats(1e3 * np.array(map_lat)),
+        "insert_ms": stats(insert_ms),
+        "decision_ms": stats(1e3 * np.array(decision_lat)) if decision_lat else None,
+        "decisions_hz": len(decision_lat) / seconds,
+    }
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--resolution", type=float, nargs="+", default=[0.05, 0.1])
     parser.add_argument("--seconds", type=float, default=60.0)
     parser.add_argument("--rate", type=float, default=30.0, help="clouds per second (per vehicle)")
@@ -137,34 +196,77 @@ def main():
         rospy.init_node("realtime_benchmark", disable_signals=True)
         for resolution in args.resolution:
             for k in range(args.runs):
-                r = run(world, poses, clouds, resolution, args.seconds, args.rate, not args.server_only, args.vehicles)
+                r = run(
+                    world,
+                    poses,
+                    clouds,
+                    resolution,
+                    args.seconds,
+                    args.rate,
+                    not args.server_only,
+                    args.vehicles,
+                )
                 r["resolution"] = resolution
                 results.append(r)
-                print("  %.2f m run %d: %d sent, %d received, %d inserted (%.1f %%), overtaken %d, no transform %d, "
-                      "bad %d, failed %d; insertion %s; cloud to map %s; cloud to decision %s" % (
-                          resolution, k + 1, r["sent"], r["received"], r["inserted"], 100.0 * r["inserted"] / r["sent"],
-                          r["overtaken"], r["no_transform"], r["bad_layout"], r["failed"], fmt(r["insert_ms"]),
-                          fmt(r["map_ms"]),
-                          fmt(r["decision_ms"]) if r["decision_ms"] else "-"), flush=True)
+                print(
+                    "  %.2f m run %d: %d sent, %d received, %d inserted (%.1f %%), overtaken %d, "
+                    "no transform %d, bad %d, failed %d; insertion %s; cloud to map %s; cloud to decision %s"
+                    % (
+                        resolution,
+                        k + 1,
+                        r["sent"],
+                        r["received"],
+                        r["inserted"],
+                        100.0 * r["inserted"] / r["sent"],
+                        r["overtaken"],
+                        r["no_transform"],
+                        r["bad_layout"],
+                        r["failed"],
+                        fmt(r["insert_ms"]),
+                        fmt(r["map_ms"]),
+                        fmt(r["decision_ms"]) if r["decision_ms"] else "-",
+                    ),
+                    flush=True,
+                )
     finally:
         master.terminate()
         master.wait()
-    print("\nfbet real-time benchmark (%s, %d cores): 640 x 480 at %.0f Hz%s for %.0f s, %s" % (
-        os.uname().machine, os.cpu_count(), args.rate,
-        "" if args.vehicles == 1 else " from each of %d vehicles" % args.vehicles, args.seconds,
-        "fbet_server only" if args.server_only else "fbet_server and fbet_frontier" + (
-            "" if args.vehicles == 1 else " per vehicle")))
-    print("   res     inserted (median, worst run)   cloud to map p50 / p95 (median of runs)   "
-          "cloud to decision p50 / p95")
+    print(
+        "\nfbet real-time benchmark (%s, %d cores): 640 x 480 at %.0f Hz%s for %.0f s, %s"
+        % (
+            os.uname().machine,
+            os.cpu_count(),
+            args.rate,
+            "" if args.vehicles == 1 else " from each of %d vehicles" % args.vehicles,
+            args.seconds,
+            "fbet_server only"
+            if args.server_only
+            else "fbet_server and fbet_frontier" + ("" if args.vehicles == 1 else " per vehicle"),
+        )
+    )
+    print(
+        "   res     inserted (median, worst run)   cloud to map p50 / p95 (median of runs)   "
+        "cloud to decision p50 / p95"
+    )
     for resolution in args.resolution:
         rs = [r for r in results if r["resolution"] == resolution]
         share = [100.0 * r["inserted"] / r["sent"] for r in rs]
         line = "   %.2f m  %5.1f %%, %5.1f %%   uncounted %d" % (
-            resolution, np.median(share), np.min(share), sum(r["sent"] - r["received"] for r in rs))
-        line += "   %6.1f / %6.1f ms" % (np.median([r["map_ms"]["median"] for r in rs]),
-                                         np.median([r["map_ms"]["p95"] for r in rs]))
+            resolution,
+            np.median(share),
+            np.min(share),
+            sum(r["sent"] - r["received"] for r in rs),
+        )
+        line += "   %6.1f / %6.1f ms" % (
+            np.median([r["map_ms"]["median"] for r in rs]),
+            np.median([r["map_ms"]["p95"] for r in rs]),
+        )
         if all(r["decision_ms"] for r in rs):
-            line += "   %6.1f / %6.1f ms" % (np.median([r["decision_ms"]["median"] for r in rs]),
-                                             np.median([r["decision_ms"]["p95"] for r in rs]))
+            line += "   %6.1f / %6.1f ms" % (
+                np.median([r["decision_ms"]["median"] for r in rs]),
+                np.median([r["decision_ms"]["p95"] for r in rs]),
+            )
         print(line)
-    print("   'uncounted': clouds sent that fbet_server never saw (dropped in transport, before its counters)")
+    print(
+        "   'uncounted': clouds sent that fbet_server never saw (dropped in transport, before its counters)"
+    )

@@ -29,13 +29,17 @@ def write_map(world, resolution, path):
         a, b = frontier.box_keys(box, resolution)
         a, b = np.maximum(a, lo) - lo, np.minimum(b, hi) - lo + 1
         if np.all(b > a):
-            states[a[0]:b[0], a[1]:b[1], a[2]:b[2]] = frontier.OCCUPIED
+            states[a[0] : b[0], a[1] : b[1], a[2] : b[2]] = frontier.OCCUPIED
     grid_file = path + ".grid"
     with open(grid_file, "wb") as f:
         f.write(np.asarray(lo, dtype=np.int32).tobytes() + np.asarray(shape, dtype=np.int32).tobytes())
         f.write(states.tobytes())
-    out = subprocess.run(["rosrun", "fbet", "fbet_grid_to_bt", grid_file, str(resolution), path], check=True,
-                         capture_output=True, text=True).stdout
+    out = subprocess.run(
+        ["rosrun", "fbet", "fbet_grid_to_bt", grid_file, str(resolution), path],
+        check=True,
+        capture_output=True,
+        text=True,
+    ).stdout
     os.remove(grid_file)
     return int(np.prod(shape)), out.split()[0]
 
@@ -47,6 +51,7 @@ def child(bounds):
 
     from fbet.core import grid
     from fbet.nodes import conversions
+
     rospy.init_node("rebuild_client", anonymous=True, disable_signals=True)
     call = rospy.ServiceProxy("/fbet_server/get_changes", conversions.numpy_service(GetChanges))
     rospy.wait_for_service("/fbet_server/get_changes", 60.0)
@@ -59,13 +64,25 @@ def child(bounds):
     done = time.perf_counter()
     with open("/proc/self/status") as f:
         peak = next(int(line.split()[1]) / 1024.0 for line in f if line.startswith("VmHWM:"))
-    print(json.dumps({"leaves": len(sizes), "bytes": len(answer.points) * 4 + len(answer.sizes) * 4 + len(sizes),
-                      "cells": int(np.sum(sizes.astype(np.float64) ** 3)), "fetch_s": fetched - start,
-                      "rebuild_s": done - fetched, "frontiers": len(tracker.frontiers), "peak_mib": peak}))
+    print(
+        json.dumps(
+            {
+                "leaves": len(sizes),
+                "bytes": len(answer.points) * 4 + len(answer.sizes) * 4 + len(sizes),
+                "cells": int(np.sum(sizes.astype(np.float64) ** 3)),
+                "fetch_s": fetched - start,
+                "rebuild_s": done - fetched,
+                "frontiers": len(tracker.frontiers),
+                "peak_mib": peak,
+            }
+        )
+    )
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--resolution", type=float, default=0.05)
     parser.add_argument("--runs", type=int, default=5)
     parser.add_argument("--child", help=argparse.SUPPRESS)
@@ -76,25 +93,52 @@ def main():
     folder = tempfile.mkdtemp(prefix="fbet_rebuild_")
     path = os.path.join(folder, "floor.bt")
     cells, leaves = write_map(world, args.resolution, path)
-    print("floor at %.2f m: %d cells in the bounds, %s leaves in %s (%.1f MB)" % (
-        args.resolution, cells, leaves, path, os.path.getsize(path) / 1e6), flush=True)
+    print(
+        "floor at %.2f m: %d cells in the bounds, %s leaves in %s (%.1f MB)"
+        % (args.resolution, cells, leaves, path, os.path.getsize(path) / 1e6),
+        flush=True,
+    )
     master = subprocess.Popen(["roscore"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     server = None
     rows = []
     try:
         time.sleep(2.0)
-        server = subprocess.Popen(["rosrun", "fbet", "fbet_server", "_resolution:=%s" % args.resolution,
-                                   "_map_file:=" + path], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        server = subprocess.Popen(
+            ["rosrun", "fbet", "fbet_server", "_resolution:=%s" % args.resolution, "_map_file:=" + path],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
         for k in range(args.runs):
-            out = subprocess.run([sys.executable, "-m", "fbet.rebuild_benchmark", "--child",
-                                  json.dumps([float(v) for v in world.bounds])],
-                                 check=True, capture_output=True, text=True).stdout
+            out = subprocess.run(
+                [
+                    sys.executable,
+                    "-m",
+                    "fbet.rebuild_benchmark",
+                    "--child",
+                    json.dumps([float(v) for v in world.bounds]),
+                ],
+                check=True,
+                capture_output=True,
+                text=True,
+            ).stdout
             row = json.loads(out.strip().splitlines()[-1])
             rows.append(row)
-            print("  run %d: %d leaves (%d cells), %.1f MB answer; get_changes %.2f s, rebuild %.2f s, total %.2f s; "
-                  "%d frontier cells; peak resident memory %.0f MiB" % (
-                      k + 1, row["leaves"], row["cells"], row["bytes"] / 1e6, row["fetch_s"], row["rebuild_s"],
-                      row["fetch_s"] + row["rebuild_s"], row["frontiers"], row["peak_mib"]), flush=True)
+            print(
+                "  run %d: %d leaves (%d cells), %.1f MB answer; get_changes %.2f s, rebuild %.2f s, "
+                "total %.2f s; %d frontier cells; peak resident memory %.0f MiB"
+                % (
+                    k + 1,
+                    row["leaves"],
+                    row["cells"],
+                    row["bytes"] / 1e6,
+                    row["fetch_s"],
+                    row["rebuild_s"],
+                    row["fetch_s"] + row["rebuild_s"],
+                    row["frontiers"],
+                    row["peak_mib"],
+                ),
+                flush=True,
+            )
     finally:
         if server is not None:
             server.terminate()
@@ -103,10 +147,20 @@ def main():
         master.wait()
     total = [r["fetch_s"] + r["rebuild_s"] for r in rows]
     peak = [r["peak_mib"] for r in rows]
-    print("\nrebuild from the whole floor at %.2f m (%s, %d cores): total median %.2f s (min %.2f, max %.2f); "
-          "peak memory median %.0f MiB (max %.0f)" % (args.resolution, os.uname().machine, os.cpu_count(),
-                                                       np.median(total), min(total), max(total), np.median(peak),
-                                                       max(peak)))
+    print(
+        "\nrebuild from the whole floor at %.2f m (%s, %d cores): total median %.2f s (min %.2f, max %.2f); "
+        "peak memory median %.0f MiB (max %.0f)"
+        % (
+            args.resolution,
+            os.uname().machine,
+            os.cpu_count(),
+            np.median(total),
+            min(total),
+            max(total),
+            np.median(peak),
+            max(peak),
+        )
+    )
 
 
 if __name__ == "__main__":

@@ -22,7 +22,9 @@ from fbet.sim import world as world_mod
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--out", default="fbet_team")
     parser.add_argument("--worlds", type=int, default=8, help="generated worlds")
     parser.add_argument("--first-seed", type=int, default=0)
@@ -38,8 +40,17 @@ def main():
     family = [(name, path) for name, path in worlds(args)]
     starts = {name: len(world_mod.load_world(path).starts) for name, path in family}
     cases = [(name, path, n) for name, path in family for n in args.robots if n <= starts[name]]
-    jobs = [(path, "fbet", os.path.join(args.out, "%s_%d" % (name, n)), args.time_limit_s, args.port + i,
-             ["robots:=%d" % n] + args.extra) for i, (name, path, n) in enumerate(cases)]
+    jobs = [
+        (
+            path,
+            "fbet",
+            os.path.join(args.out, "%s_%d" % (name, n)),
+            args.time_limit_s,
+            args.port + i,
+            ["robots:=%d" % n] + args.extra,
+        )
+        for i, (name, path, n) in enumerate(cases)
+    ]
     with concurrent.futures.ThreadPoolExecutor(args.jobs) as pool:
         results = list(pool.map(run_one, jobs))
     runs = {(name, n): r for (name, _, n), r in zip(cases, results)}
@@ -50,9 +61,12 @@ def main():
 
 
 def table(family, args, runs):
-    lines = ["| world | vehicles | coverage | to 95 % | / one vehicle | path (total) | collisions (with vehicles) | "
-             "goals within claim radius | idle per vehicle | sent per vehicle | fbet_frontier per update |",
-             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    lines = [
+        "| world | vehicles | coverage | to 95 % | / one vehicle | path (total) | "
+        "collisions (with vehicles) | goals within claim radius | idle per vehicle | sent per vehicle | "
+        "fbet_frontier per update |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
     ratios = {n: [] for n in args.robots if n > 1}
     curves = {n: [] for n in args.robots}
     failed = []
@@ -71,8 +85,9 @@ def table(family, args, runs):
                 t1, reached_1 = t95(one, args.time_limit_s)
                 if reached or reached_1:
                     ratio = t / t1
-                    shown = {(True, True): "", (False, True): "> ", (True, False): "< "}[reached, reached_1] + \
-                        "%.2f" % ratio
+                    shown = {(True, True): "", (False, True): "> ", (True, False): "< "}[
+                        reached, reached_1
+                    ] + "%.2f" % ratio
                     if name.startswith("gen"):
                         ratios[n].append(ratio)
             if name.startswith("gen"):
@@ -80,21 +95,45 @@ def table(family, args, runs):
             vehicles = r["vehicles"]
             tenths = [v for node, v in r["per_update"].items() if node.endswith("fbet_frontier") and v]
             slowest = max(tenths, key=lambda v: v["last_tenth_ms"]) if tenths else None
-            lines.append("| %s | %d | %.1f %% | %s%.0f s | %s | %.0f m | %d (%d) | %.1f %% | %.0f s | %.0f kB/s | %s |" % (
-                name, n, 100 * r["final_coverage"], "" if reached else "> ", t, shown if n > 1 else "1",
-                r["path_length_m"], r["collisions"], sum(v["vehicle_collisions"] for v in vehicles),
-                100 * r["goals_within_claim_radius"], np.mean([v["idle_s"] for v in vehicles]),
-                np.mean([v["sent_bytes_per_s"] for v in vehicles]) / 1e3,
-                "-" if slowest is None else "%.1f -> %.1f ms" % (slowest["first_tenth_ms"], slowest["last_tenth_ms"])))
-    lines += ["", "Time to 95 % as a ratio to one vehicle's on the same generated world (median / 80th percentile / "
-              "worst):", "", "| vehicles | worlds | ratio |", "| --- | --- | --- |"]
+            lines.append(
+                "| %s | %d | %.1f %% | %s%.0f s | %s | %.0f m | %d (%d) | %.1f %% | %.0f s | %.0f kB/s | %s |"
+                % (
+                    name,
+                    n,
+                    100 * r["final_coverage"],
+                    "" if reached else "> ",
+                    t,
+                    shown if n > 1 else "1",
+                    r["path_length_m"],
+                    r["collisions"],
+                    sum(v["vehicle_collisions"] for v in vehicles),
+                    100 * r["goals_within_claim_radius"],
+                    np.mean([v["idle_s"] for v in vehicles]),
+                    np.mean([v["sent_bytes_per_s"] for v in vehicles]) / 1e3,
+                    "-"
+                    if slowest is None
+                    else "%.1f -> %.1f ms" % (slowest["first_tenth_ms"], slowest["last_tenth_ms"]),
+                )
+            )
+    lines += [
+        "",
+        "Time to 95 % as a ratio to one vehicle's on the same generated world (median / 80th percentile / "
+        "worst):",
+        "",
+        "| vehicles | worlds | ratio |",
+        "| --- | --- | --- |",
+    ]
     for n, v in ratios.items():
         if v:
             d = distribution(v)
             lines.append("| %d | %d | %.2f / %.2f / %.2f |" % (n, len(v), d[0], d[1], d[2]))
     if failed:
         lines += ["", "runs without a report: %s" % ", ".join(failed)]
-    plot(os.path.join(args.out, "team_coverage.png"), curves, args.time_limit_s,
-         lambda n, worlds: "%d vehicle%s (%d worlds)" % (n, "" if n == 1 else "s", worlds),
-         "teams on generated worlds: median and 20-80 % band")
+    plot(
+        os.path.join(args.out, "team_coverage.png"),
+        curves,
+        args.time_limit_s,
+        lambda n, worlds: "%d vehicle%s (%d worlds)" % (n, "" if n == 1 else "s", worlds),
+        "teams on generated worlds: median and 20-80 % band",
+    )
     return "\n".join(lines)

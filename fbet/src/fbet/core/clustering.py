@@ -48,7 +48,9 @@ def candidates(codes, resolution, min_size=1, allowed=None):
         return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
     centers = grid.centers_of(frontier.keys_from_codes(codes), resolution)
     sizes = np.bincount(labels)
-    centroids = np.stack([np.bincount(labels, weights=centers[:, a]) for a in range(3)], axis=1) / sizes[:, None]
+    centroids = (
+        np.stack([np.bincount(labels, weights=centers[:, a]) for a in range(3)], axis=1) / sizes[:, None]
+    )
     d2 = np.sum((centers - centroids[labels]) ** 2, axis=1)
     allowed = np.ones(len(codes), dtype=bool) if allowed is None else np.asarray(allowed, dtype=bool)
     # Per cluster the allowed member with the smallest distance; ties go to the smallest code.
@@ -68,10 +70,17 @@ def connected_within(members, code, resolution, reach_m):
     origin = grid.centers_of(frontier.keys_from_codes(np.array([code])), resolution)[0]
     seen, layer = {int(code)}, [int(code)]
     while layer:
-        layer = [n for n in {n for c in layer for n in (c + o for o in _OFFSETS)} if n not in seen and n in members]
+        layer = [
+            n for n in {n for c in layer for n in (c + o for o in _OFFSETS)} if n not in seen and n in members
+        ]
         if layer:
-            near = np.sum((grid.centers_of(frontier.keys_from_codes(np.array(layer)), resolution) - origin) ** 2,
-                          axis=1) <= reach_m ** 2
+            near = (
+                np.sum(
+                    (grid.centers_of(frontier.keys_from_codes(np.array(layer)), resolution) - origin) ** 2,
+                    axis=1,
+                )
+                <= reach_m**2
+            )
             layer = [n for n, ok in zip(layer, near.tolist()) if ok]
         seen.update(layer)
     return np.array(sorted(seen), dtype=np.int64)
@@ -101,7 +110,9 @@ class BigClusters:
             return False
         seen, layer = {code}, [code]
         while layer and len(seen) < self.min_size:
-            layer = list({n for c in layer for n in (c + o for o in _OFFSETS) if n not in seen and n in self.members})
+            layer = list(
+                {n for c in layer for n in (c + o for o in _OFFSETS) if n not in seen and n in self.members}
+            )
             seen.update(layer)
         if len(seen) >= self.min_size:
             return True

@@ -50,7 +50,7 @@ def unclaimed(points, goals, claim_radius_m):
     if len(goals) == 0:
         return np.ones(len(points), dtype=bool)
     d2 = np.sum((points[:, None, :] - np.asarray(goals)[None, :, :]) ** 2, axis=2)
-    return np.all(d2 > claim_radius_m ** 2, axis=1)
+    return np.all(d2 > claim_radius_m**2, axis=1)
 
 
 def seen_by_others(points, goals, radius_m):
@@ -64,7 +64,7 @@ def seen_by_others(points, goals, radius_m):
     d = np.sqrt(np.sum((points[:, None, :] - np.asarray(goals)[None, :, :]) ** 2, axis=2))
     r = float(radius_m)
     lens = np.where(d < 2 * r, np.pi * (4 * r + d) * np.maximum(2 * r - d, 0.0) ** 2 / 12.0, 0.0)
-    return np.minimum(lens.sum(axis=1) / (4.0 / 3.0 * np.pi * r ** 3), 1.0)
+    return np.minimum(lens.sum(axis=1) / (4.0 / 3.0 * np.pi * r**3), 1.0)
 
 
 def yields(own_id, own_goal, ids, goals, claim_radius_m):

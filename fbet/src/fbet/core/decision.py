@@ -14,8 +14,9 @@ from fbet.core import clustering, coordination, evaluation, frontier, grid
 # candidates, scores: what was evaluated; blacklisted: the region (centre (3,), radius, retries)
 # blacklisted by a goal timeout in this decision, or None; clustering_s, evaluation_s: time of
 # those stages.
-Decision = collections.namedtuple("Decision", "goal score reason complete candidates scores blacklisted "
-                                              "clustering_s evaluation_s")
+Decision = collections.namedtuple(
+    "Decision", "goal score reason complete candidates scores blacklisted " "clustering_s evaluation_s"
+)
 
 NO_CODES = np.zeros(0, dtype=np.int64)
 
@@ -38,13 +39,14 @@ class GoalSelector:
     of its Eq. (1) sphere unknown is a goal only when no richer one is found. With
     goal_shift_radius_m, fbet's goal, once it is no longer such a cell, first moves to the nearest
     one within that distance (if any), keeping its hold time. nearest and gain
-    choose among the centres of all clusters, anew only once their goal is gone. Clusters are formed before cells are filtered: a cluster
-    keeps its size and centre whatever part of it is blacklisted or next to the robot, and its
-    candidate is its selectable cell nearest the centre. Exploration is complete when no cluster
-    of at least min_cluster_size cells has a selectable cell (not blacklisted, not next to the
-    robot), none is left only because other vehicles claim it, and no blacklisted region (of a
-    goal timeout here, or of a goal the navigation gave up, in the node) has a retry left: when
-    nothing else is left, such regions are lifted for goal_retries more tries each.
+    choose among the centres of all clusters, anew only once their goal is gone. Clusters are
+    formed before cells are filtered: a cluster keeps its size and centre whatever part of it is
+    blacklisted or next to the robot, and its candidate is its selectable cell nearest the centre.
+    Exploration is complete when no cluster of at least min_cluster_size cells has a selectable
+    cell (not blacklisted, not next to the robot), none is left only because other vehicles
+    claim it, and no blacklisted region (of a goal timeout here, or of a goal the navigation gave
+    up, in the node) has a retry left: when nothing else is left, such regions are lifted for
+    goal_retries more tries each.
 
     With other vehicles (fbet.core.coordination), a cell within claim_radius_m of another's goal
     is not selectable, a candidate's unknown count is reduced by the share of its sphere that the
@@ -80,7 +82,9 @@ class GoalSelector:
             keep &= coordination.unclaimed(centers, self.others, self.p["claim_radius_m"])
         return keep
 
-    def decide(self, frontiers, new, resolution, position, now, gain, map_seen=True, others=None, distances=None):
+    def decide(
+        self, frontiers, new, resolution, position, now, gain, map_seen=True, others=None, distances=None
+    ):
         """One update's decision. frontiers: {code: unknown-neighbour mask} of every frontier
         cell; new: codes that became frontiers in this update; position: the robot's (m); now:
         the goal timeouts' time (s); gain(codes) -> (unknown, total) cell counts of the spheres
@@ -88,15 +92,19 @@ class GoalSelector:
         empty map is not explored yet); others: (ids, goals (k, 3)) of the other vehicles' claims;
         distances(points) -> the distance term's lengths (m) from the robot (None: straight lines)."""
         if distances is None:
-            distances = lambda points: np.linalg.norm(points - position, axis=1)
+
+            def distances(points):
+                return np.linalg.norm(points - position, axis=1)
+
         p, min_size = self.p, self.p["min_cluster_size"]
         gain = _memoised(gain)
         start = time.perf_counter()
         previous = self.goal
         blacklisted = self._check_progress(resolution, position, now)
         ids, self.others = others if others is not None else ([], np.zeros((0, 3)))
-        if self.goal is not None and coordination.yields(p["robot_frame"], _centers(self.goal, resolution)[0],
-                                                         ids, self.others, p["claim_radius_m"]):
+        if self.goal is not None and coordination.yields(
+            p["robot_frame"], _centers(self.goal, resolution)[0], ids, self.others, p["claim_radius_m"]
+        ):
             self.goal = None
         cands, reason, complete = NO_CODES, None, False
         new = np.asarray(new, dtype=np.int64)
@@ -106,29 +114,44 @@ class GoalSelector:
         if p["strategy"] == "fbet" and held and self.goal is not None:
             # A goal that moves at every update makes a planner re-plan at every update; the
             # goal still borders unknown space, so flying on to it still explores.
-            history = clustering.BigClusters(frontiers, min_size,
-                                             lambda codes: self.selectable_mask(codes, resolution, position))
+            history = clustering.BigClusters(
+                frontiers, min_size, lambda codes: self.selectable_mask(codes, resolution, position)
+            )
             if history.holds(self.goal):
                 if not p["keep_goal"]:  # evaluated when the hold ends
                     self.unevaluated = np.union1d(self.unevaluated, new)
                 clustered = time.perf_counter()
-                return Decision(self.goal, float("nan"), "goal kept: still a frontier", False, NO_CODES,
-                                np.zeros(0), blacklisted, clustered - start, 0.0)
+                return Decision(
+                    self.goal,
+                    float("nan"),
+                    "goal kept: still a frontier",
+                    False,
+                    NO_CODES,
+                    np.zeros(0),
+                    blacklisted,
+                    clustered - start,
+                    0.0,
+                )
         depth_first = p["strategy"] in ("fbet", "paper")
         if depth_first:  # the frontiers new in this update (or since the goal was taken) first
             pending, self.unevaluated = self.unevaluated, NO_CODES
-            pending = pending[np.fromiter((c in frontiers for c in pending.tolist()), dtype=bool, count=len(pending))]
+            pending = pending[
+                np.fromiter((c in frontiers for c in pending.tolist()), dtype=bool, count=len(pending))
+            ]
             if len(pending):
                 new = np.union1d(pending, new)
-            cands, _ = clustering.candidates(new, resolution, min_size, self.selectable_mask(new, resolution, position))
+            cands, _ = clustering.candidates(
+                new, resolution, min_size, self.selectable_mask(new, resolution, position)
+            )
             if p["min_gain_fraction"] > 0.0:
                 cands = cands[self._gainful(cands, gain)]
             reason = "best new frontier (Eq. 1)"
         nearest = None
         if len(cands) == 0:
             # The history, specks dropped; all of it is looked at only when the goal has gone.
-            history = clustering.BigClusters(frontiers, min_size,
-                                             lambda codes: self.selectable_mask(codes, resolution, position))
+            history = clustering.BigClusters(
+                frontiers, min_size, lambda codes: self.selectable_mask(codes, resolution, position)
+            )
             goal_kept = p["strategy"] != "paper" and self.goal is not None and history.holds(self.goal)
             reason = "goal kept"
             if not goal_kept:
@@ -148,9 +171,17 @@ class GoalSelector:
                         nearest = history.nearest(allowed, lengths)
                     reason = "nearest history frontier"
             left = goal_kept or len(cands) > 0 or nearest is not None
-            claimed = len(self.others) > 0 and not left and not np.all(
-                coordination.unclaimed(_centers(np.fromiter(frontiers, dtype=np.int64), resolution), self.others,
-                                       p["claim_radius_m"]))
+            claimed = (
+                len(self.others) > 0
+                and not left
+                and not np.all(
+                    coordination.unclaimed(
+                        _centers(np.fromiter(frontiers, dtype=np.int64), resolution),
+                        self.others,
+                        p["claim_radius_m"],
+                    )
+                )
+            )
             # Nothing left but blacklisted regions that may be tried again: they are, before
             # exploration is called complete (the map may offer a path or a view now).
             retried = self.blacklist.retry() if not left and not claimed and len(frontiers) else 0
@@ -158,13 +189,33 @@ class GoalSelector:
             if not left:
                 self.goal = None
                 clustered = time.perf_counter()
-                reason = "every selectable frontier claimed by another vehicle" if claimed else \
-                    "%d blacklisted regions lifted for another try" % retried if retried else "no selectable frontier"
-                return Decision(None, float("nan"), reason, complete, NO_CODES, np.zeros(0),
-                                blacklisted, clustered - start, 0.0)
+                reason = (
+                    "every selectable frontier claimed by another vehicle"
+                    if claimed
+                    else "%d blacklisted regions lifted for another try" % retried
+                    if retried
+                    else "no selectable frontier"
+                )
+                return Decision(
+                    None,
+                    float("nan"),
+                    reason,
+                    complete,
+                    NO_CODES,
+                    np.zeros(0),
+                    blacklisted,
+                    clustered - start,
+                    0.0,
+                )
         clustered = time.perf_counter()
-        if p["strategy"] == "fbet" and len(cands) and self.goal is not None and self.goal in frontiers and \
-                self.goal not in cands and self.selectable_mask(np.array([self.goal]), resolution, position)[0]:
+        if (
+            p["strategy"] == "fbet"
+            and len(cands)
+            and self.goal is not None
+            and self.goal in frontiers
+            and self.goal not in cands
+            and self.selectable_mask(np.array([self.goal]), resolution, position)[0]
+        ):
             # The goal competes with the new candidates: it moves for a better score, or when it
             # stops being a frontier, not with every update.
             cands = np.append(cands, self.goal)
@@ -177,9 +228,11 @@ class GoalSelector:
                 centers = _centers(cands, resolution)
                 # What another vehicle's goal will see is no gain of this one's.
                 unknown = np.asarray(counts[0], dtype=float) * (
-                    1.0 - coordination.seen_by_others(centers, self.others, p["sphere_radius_m"]))
-                scores = evaluation.strategy_scores(p["strategy"], unknown, counts[1], distances(centers),
-                                                    p["w1"], p["w2"])
+                    1.0 - coordination.seen_by_others(centers, self.others, p["sphere_radius_m"])
+                )
+                scores = evaluation.strategy_scores(
+                    p["strategy"], unknown, counts[1], distances(centers), p["w1"], p["w2"]
+                )
                 best = int(np.argmax(scores))
                 self.goal, score = int(cands[best]), float(scores[best])
                 if self.goal == previous:
@@ -188,8 +241,17 @@ class GoalSelector:
             self.goal = nearest
         if self.goal != previous:
             self.goal_since = now
-        return Decision(self.goal, score, reason, complete, cands, scores, blacklisted, clustered - start,
-                        time.perf_counter() - clustered)
+        return Decision(
+            self.goal,
+            score,
+            reason,
+            complete,
+            cands,
+            scores,
+            blacklisted,
+            clustered - start,
+            time.perf_counter() - clustered,
+        )
 
     def blacklist_cluster(self, frontiers, code, resolution, reach_m):
         """Blacklists the cells of code's frontier cluster within reach_m of it, in regions of
@@ -201,8 +263,10 @@ class GoalSelector:
         points = _centers(clustering.connected_within(frontiers, code, resolution, reach_m), resolution)
         while len(points) and len(self.blacklist) < self.blacklist.max_regions:
             centre = points[0]
-            regions.append((centre, radius, self.blacklist.add(centre, radius, self.p["goal_retries"], failed=False)))
-            points = points[np.sum((points - centre) ** 2, axis=1) > radius ** 2]
+            regions.append(
+                (centre, radius, self.blacklist.add(centre, radius, self.p["goal_retries"], failed=False))
+            )
+            points = points[np.sum((points - centre) ** 2, axis=1) > radius**2]
         return regions
 
     def _shift_goal(self, frontiers, resolution, position):
@@ -210,8 +274,11 @@ class GoalSelector:
         nearest one within goal_shift_radius_m of it, if there is one: the camera most often
         sees the goal cell as the MAV turns towards it, while the frontier it belongs to goes on
         beside it, and a goal that jumps elsewhere makes the planner re-plan."""
-        history = clustering.BigClusters(frontiers, self.p["min_cluster_size"],
-                                         lambda codes: self.selectable_mask(codes, resolution, position))
+        history = clustering.BigClusters(
+            frontiers,
+            self.p["min_cluster_size"],
+            lambda codes: self.selectable_mask(codes, resolution, position),
+        )
         if history.holds(self.goal):
             return
         codes = np.fromiter(frontiers.keys(), dtype=np.int64, count=len(frontiers))
@@ -227,7 +294,9 @@ class GoalSelector:
         counts = gain(codes) if len(codes) else None
         if counts is None:
             return np.ones(len(codes), dtype=bool)
-        return np.asarray(counts[0], float) >= self.p["min_gain_fraction"] * np.maximum(np.asarray(counts[1], float), 1.0)
+        return np.asarray(counts[0], float) >= self.p["min_gain_fraction"] * np.maximum(
+            np.asarray(counts[1], float), 1.0
+        )
 
     def _nearest_gainful(self, history, codes, lengths, resolution, gain, batch=16):
         """The nearest cell of a big cluster with min_gain_fraction of its sphere unknown, or the
@@ -251,8 +320,11 @@ class GoalSelector:
 
         for i in order.tolist():
             c = centers[i]
-            if np.any(np.sum((poor - c) ** 2, axis=1) < (radius / 2) ** 2) or \
-                    any(np.sum((centers[j] - c) ** 2) < radius ** 2 for j in picked) or not history.holds(codes[i]):
+            if (
+                np.any(np.sum((poor - c) ** 2, axis=1) < (radius / 2) ** 2)
+                or any(np.sum((centers[j] - c) ** 2) < radius**2 for j in picked)
+                or not history.holds(codes[i])
+            ):
                 continue
             picked.append(i)
             if len(picked) == batch:
@@ -289,6 +361,7 @@ def _memoised(gain):
             known.update(zip(todo, zip(np.asarray(got[0]).tolist(), np.asarray(got[1]).tolist())))
         pairs = [known[c] for c in np.asarray(codes, dtype=np.int64).tolist()]
         return np.array([u for u, _ in pairs]), np.array([t for _, t in pairs])
+
     return counts
 
 

@@ -58,7 +58,7 @@ class Blacklist:
         if not 0.0 < radius <= self.max_radius:
             raise ValueError("the radius must be in (0, %g] m, not %r" % (self.max_radius, radius))
         lifted_centers, lifted_radii, lifted_retries = self.lifted
-        again = np.sum((lifted_centers - center) ** 2, axis=1) <= lifted_radii ** 2
+        again = np.sum((lifted_centers - center) ** 2, axis=1) <= lifted_radii**2
         if failed and np.any(again):  # a lifted region that failed again
             retries = min(int(retries), int(lifted_retries[again].min()))
         retries = max(0, int(retries))

@@ -16,8 +16,16 @@ UNKNOWN, FREE, OCCUPIED = 0, 1, 2
 
 # Neighbour n of a cell: the offset (dx, dy, dz), x slowest, z fastest, the centre skipped (the
 # order of fbet_server's get_neighbors answer).
-OFFSETS = np.array([(dx, dy, dz) for dx in (-1, 0, 1) for dy in (-1, 0, 1) for dz in (-1, 0, 1)
-                    if (dx, dy, dz) != (0, 0, 0)], dtype=np.int64)
+OFFSETS = np.array(
+    [
+        (dx, dy, dz)
+        for dx in (-1, 0, 1)
+        for dy in (-1, 0, 1)
+        for dz in (-1, 0, 1)
+        if (dx, dy, dz) != (0, 0, 0)
+    ],
+    dtype=np.int64,
+)
 CODE_OFFSETS = (OFFSETS[:, 0] << 32) + (OFFSETS[:, 1] << 16) + OFFSETS[:, 2]
 
 
@@ -58,8 +66,10 @@ def neighbors_in_box(codes, resolution, bounds):
     # Only cells within two cells of a face can have a neighbour outside; the others cost nothing.
     b = np.asarray(bounds, dtype=float)
     keys = keys_from_codes(codes)
-    near_face = np.any((keys <= grid.keys_of(b[:3], resolution)[0] + 1) |
-                       (keys >= grid.keys_of(b[3:], resolution)[0] - 1), axis=1)
+    near_face = np.any(
+        (keys <= grid.keys_of(b[:3], resolution)[0] + 1) | (keys >= grid.keys_of(b[3:], resolution)[0] - 1),
+        axis=1,
+    )
     if near_face.any():
         inside[near_face] = in_box(neighbor_codes(codes[near_face]).ravel(), resolution, b).reshape(-1, 26)
     return inside
@@ -77,8 +87,10 @@ MAX_MAP_CELLS = 50000000
 def box_keys(bounds, resolution):
     """Lowest and highest key (inclusive) of the cells whose centre lies inside bounds."""
     b = np.asarray(bounds, dtype=float)
-    return (np.ceil(b[:3] / resolution - 0.5).astype(np.int64) + grid.KEY_OFFSET,
-            np.floor(b[3:] / resolution - 0.5).astype(np.int64) + grid.KEY_OFFSET)
+    return (
+        np.ceil(b[:3] / resolution - 0.5).astype(np.int64) + grid.KEY_OFFSET,
+        np.floor(b[3:] / resolution - 0.5).astype(np.int64) + grid.KEY_OFFSET,
+    )
 
 
 def _border_cells(codes, states, resolution, bounds, sizes, max_cells):
@@ -105,15 +117,18 @@ def _border_cells(codes, states, resolution, bounds, sizes, max_cells):
         lo, hi = np.maximum(lo, inner_lo - 1), np.minimum(hi, inner_hi + 1)
     shape = hi - lo
     if np.prod(shape.astype(float)) > max_cells:
-        raise ValueError("the free space spans %d x %d x %d cells, more than %d: set the exploration bounds" % (
-            shape[0], shape[1], shape[2], max_cells))
+        raise ValueError(
+            "the free space spans %d x %d x %d cells, more than %d: set the exploration bounds"
+            % (shape[0], shape[1], shape[2], max_cells)
+        )
     cells = np.zeros(tuple(shape), dtype=np.uint8)
     grid.paint_leaves(cells, lo, keys, sizes, states)
     a, b = inner_lo - lo, inner_hi - lo  # the cells that may be frontiers: cells[a:b]
     if bounds is not None:
         for axis in range(3):  # the margin layers that lie beyond the bounds
-            for layer in ({0} if lo[axis] < b_lo[axis] else set()) | \
-                    ({shape[axis] - 1} if hi[axis] - 1 > b_hi[axis] else set()):
+            for layer in ({0} if lo[axis] < b_lo[axis] else set()) | (
+                {shape[axis] - 1} if hi[axis] - 1 > b_hi[axis] else set()
+            ):
                 view = cells.take(layer, axis=axis)
                 view[view == UNKNOWN] = OUTSIDE
                 index = [slice(None)] * 3
@@ -132,8 +147,9 @@ def _border_cells(codes, states, resolution, bounds, sizes, max_cells):
     return grid.codes_of(idx + lo), masks, has_free
 
 
-def full_frontiers(codes, states, resolution, bounds=None, require_free_neighbor=False, sizes=None,
-                   max_cells=MAX_MAP_CELLS):
+def full_frontiers(
+    codes, states, resolution, bounds=None, require_free_neighbor=False, sizes=None, max_cells=MAX_MAP_CELLS
+):
     """The frontier cells of a whole known map (every known cell, or leaf with its edge in cells
     in `sizes`, as code and state), recomputed from scratch: the reference the incremental update
     must always equal. Returns {code: unknown-neighbour mask}. ValueError if the free space spans
@@ -171,11 +187,16 @@ class FrontierTracker:
         returns the codes that became frontiers, as apply() does: a whole map fetched again (a
         client the server forgot) must not make the old frontiers new ones. ValueError if the map
         is too large."""
-        border, masks, has_free = _border_cells(codes, states, self.resolution, self.bounds, sizes, self.max_cells)
+        border, masks, has_free = _border_cells(
+            codes, states, self.resolution, self.bounds, sizes, self.max_cells
+        )
         before = self.frontiers
         self.borders = dict(zip(border.tolist(), masks.tolist()))
-        self.frontiers = dict(zip(border[has_free].tolist(), masks[has_free].tolist())) \
-            if self.require_free_neighbor else self.borders
+        self.frontiers = (
+            dict(zip(border[has_free].tolist(), masks[has_free].tolist()))
+            if self.require_free_neighbor
+            else self.borders
+        )
         return np.array([c for c in self.frontiers if c not in before], dtype=np.int64)
 
     def cells_to_check(self, codes, states):
@@ -190,7 +211,9 @@ class FrontierTracker:
         if len(self.borders) and len(codes):
             changed = set(codes.tolist())
             around = np.unique(neighbor_codes(codes)).tolist()
-            check.append(np.array([c for c in around if c in self.borders and c not in changed], dtype=np.int64))
+            check.append(
+                np.array([c for c in around if c in self.borders and c not in changed], dtype=np.int64)
+            )
         cells = np.unique(np.concatenate(check))
         return cells[in_box(cells, self.resolution, self.bounds)]
 
@@ -203,7 +226,9 @@ class FrontierTracker:
         for c in codes[states != FREE].tolist():
             self.borders.pop(c, None)
             self.frontiers.pop(c, None)
-        masks, has_free = neighbor_masks(neighbor_states, neighbors_in_box(checked, self.resolution, self.bounds))
+        masks, has_free = neighbor_masks(
+            neighbor_states, neighbors_in_box(checked, self.resolution, self.bounds)
+        )
         new = []
         for c, m, f in zip(checked.tolist(), masks.tolist(), has_free.tolist()):
             if m and self.require_free_neighbor:

@@ -6,7 +6,10 @@ KEY_OFFSET = 1 << 15
 
 def keys_of(points, resolution):
     """N x 3 int64 keys of the cells containing the points (N x 3, metres)."""
-    return np.floor(np.asarray(points, dtype=np.float64).reshape(-1, 3) / resolution).astype(np.int64) + KEY_OFFSET
+    return (
+        np.floor(np.asarray(points, dtype=np.float64).reshape(-1, 3) / resolution).astype(np.int64)
+        + KEY_OFFSET
+    )
 
 
 def centers_of(keys, resolution):
@@ -56,9 +59,9 @@ def paint_leaves(target, lo, keys, sizes, values):
             span = np.arange(size)
             offsets = np.stack(np.meshgrid(span, span, span, indexing="ij"), axis=-1).reshape(-1, 3)
             # In parts of about 250,000 cells: their indices are 24 bytes each.
-            for chunk in np.array_split(group, max(1, len(group) * size ** 3 // 250000)):
+            for chunk in np.array_split(group, max(1, len(group) * size**3 // 250000)):
                 cells = (keys[chunk][:, None, :] + offsets[None, :, :]).reshape(-1, 3)
-                vals = np.repeat(values[chunk], size ** 3)
+                vals = np.repeat(values[chunk], size**3)
                 ok = np.all((cells >= 0) & (cells < shape), axis=1)
                 target[cells[ok, 0], cells[ok, 1], cells[ok, 2]] = vals[ok]
             continue
@@ -66,7 +69,7 @@ def paint_leaves(target, lo, keys, sizes, values):
             a = np.clip(keys[i], 0, shape)
             b = np.clip(keys[i] + size, 0, shape)
             if np.all(b > a):
-                target[a[0]:b[0], a[1]:b[1], a[2]:b[2]] = values[i]
+                target[a[0] : b[0], a[1] : b[1], a[2] : b[2]] = values[i]
 
 
 def expand_leaves(keys, sizes, states):

@@ -21,11 +21,15 @@ class FreeSpace:
     def __init__(self, resolution, bounds, step_m, max_cells=frontier.MAX_MAP_CELLS):
         self.resolution = resolution
         self.lo, hi = frontier.box_keys(bounds, resolution)
-        self.inside = hi - self.lo + 1  # the grid's part within bounds; the rest pads it to whole coarse cells
+        self.inside = (
+            hi - self.lo + 1
+        )  # the grid's part within bounds; the rest pads it to whole coarse cells
         self.factor = max(1, int(round(step_m / resolution)))
         shape = -(-(hi - self.lo + 1) // self.factor) * self.factor
         if np.prod(shape.astype(float)) > max_cells:
-            raise ValueError("the bounds span %d x %d x %d cells, more than %d" % (tuple(shape) + (max_cells,)))
+            raise ValueError(
+                "the bounds span %d x %d x %d cells, more than %d" % (tuple(shape) + (max_cells,))
+            )
         self.cells = np.zeros(tuple(shape), dtype=np.uint8)
         # Per coarse cell, how many of its cells are free and occupied: kept with each change, so
         # that the passable cells cost no pass over the whole grid.
@@ -112,7 +116,9 @@ class FreeSpace:
             cols.append(index[b][both])
             weights.append(np.full(len(rows[-1]), self.step * np.linalg.norm(off)))
         n = len(index[passable])
-        graph = coo_matrix((np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n))
+        graph = coo_matrix(
+            (np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n)
+        )
         start = np.asarray(start)
         if np.all((start >= 0) & (start < s)) and passable[tuple(start)]:
             seeds, offsets = [index[tuple(start)]], [0.0]
@@ -134,6 +140,8 @@ class FreeSpace:
         padded = np.pad(field, 1, constant_values=np.inf)
         around = np.full(tuple(s), np.inf)
         for off in frontier.OFFSETS:
-            view = padded[1 + off[0]:1 + off[0] + s[0], 1 + off[1]:1 + off[1] + s[1], 1 + off[2]:1 + off[2] + s[2]]
+            view = padded[
+                1 + off[0] : 1 + off[0] + s[0], 1 + off[1] : 1 + off[1] + s[1], 1 + off[2] : 1 + off[2] + s[2]
+            ]
             np.minimum(around, view + self.step * np.linalg.norm(off), out=around)
         return np.where(passable, field, around)

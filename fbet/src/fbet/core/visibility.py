@@ -21,13 +21,15 @@ class Sphere:
         if not 0.0 <= radius_cells <= MAX_RADIUS_CELLS:
             raise ValueError("a sphere of %g cells' radius; at most %d" % (radius_cells, MAX_RADIUS_CELLS))
         r = int(np.floor(radius_cells))
-        g = np.mgrid[-r:r + 1, -r:r + 1, -r:r + 1].reshape(3, -1).T
+        g = np.mgrid[-r : r + 1, -r : r + 1, -r : r + 1].reshape(3, -1).T
         d = np.linalg.norm(g, axis=1)
         order = np.argsort(d, kind="stable")
         order = order[d[order] <= radius_cells]
         self.offsets, d = g[order], d[order]
         # One cell length back along the line; rounding leaves it strictly nearer the centre.
-        back = np.rint(self.offsets * (np.maximum(d - 1.0, 0.0) / np.maximum(d, 1.0))[:, None]).astype(np.int64)
+        back = np.rint(self.offsets * (np.maximum(d - 1.0, 0.0) / np.maximum(d, 1.0))[:, None]).astype(
+            np.int64
+        )
         index = np.zeros((2 * r + 1,) * 3, dtype=np.int64)
         index[tuple((self.offsets + r).T)] = np.arange(len(d))
         self.parent = index[tuple((back + r).T)]
@@ -47,8 +49,10 @@ def visible_counts(cells, inside, keys, sphere):
     nor seen through."""
     keys = np.asarray(keys, dtype=np.int64).reshape(-1, 3)
     if len(keys) > sphere.batch:  # a rebuilt map may have hundreds of candidates
-        parts = [visible_counts(cells, inside, keys[i:i + sphere.batch], sphere)
-                 for i in range(0, len(keys), sphere.batch)]
+        parts = [
+            visible_counts(cells, inside, keys[i : i + sphere.batch], sphere)
+            for i in range(0, len(keys), sphere.batch)
+        ]
         return np.concatenate([u for u, _ in parts]), np.concatenate([t for _, t in parts])
     at = keys[:, None, :] + sphere.offsets[None, :, :]
     ok = np.all((at >= 0) & (at < np.asarray(inside)), axis=2)

@@ -7,8 +7,9 @@ from geometry_msgs.msg import TransformStamped
 from rospy.numpy_msg import numpy_msg
 from sensor_msgs.msg import PointCloud2, PointField
 
-_XYZ_FIELDS = [PointField(name=n, offset=4 * i, datatype=PointField.FLOAT32, count=1)
-               for i, n in enumerate("xyz")]
+_XYZ_FIELDS = [
+    PointField(name=n, offset=4 * i, datatype=PointField.FLOAT32, count=1) for i, n in enumerate("xyz")
+]
 
 
 def xyz_to_cloud(points, header, width=None, height=1):
@@ -38,8 +39,10 @@ def cloud_to_xyz(msg):
         return np.zeros((0, 3), np.float32)
     rows = np.lib.stride_tricks.as_strided(raw, shape=(n, msg.point_step), strides=(msg.point_step, 1))
     if msg.height > 1 and msg.row_step != msg.width * msg.point_step:
-        rows = raw.reshape(msg.height, msg.row_step)[:, :msg.width * msg.point_step].reshape(n, msg.point_step)
-    return np.stack([rows[:, offsets[c]:offsets[c] + 4].copy().view("<f4")[:, 0] for c in "xyz"], axis=1)
+        rows = raw.reshape(msg.height, msg.row_step)[:, : msg.width * msg.point_step].reshape(
+            n, msg.point_step
+        )
+    return np.stack([rows[:, offsets[c] : offsets[c] + 4].copy().view("<f4")[:, 0] for c in "xyz"], axis=1)
 
 
 def serialized_size(msg):
@@ -54,7 +57,9 @@ def transform(parent, child, stamp, translation, quaternion):
     t.header.stamp = stamp
     t.header.frame_id = parent
     t.child_frame_id = child
-    t.transform.translation.x, t.transform.translation.y, t.transform.translation.z = (float(v) for v in translation)
+    t.transform.translation.x, t.transform.translation.y, t.transform.translation.z = (
+        float(v) for v in translation
+    )
     q = t.transform.rotation
     q.x, q.y, q.z, q.w = (float(v) for v in quaternion)
     return t
@@ -67,7 +72,13 @@ def yaw_quaternion(yaw):
 def numpy_service(srv_class):
     """srv_class whose requests and responses carry their arrays as numpy arrays: a large answer
     of fbet_server decodes in a fraction of the time genpy's tuples take."""
-    return type(srv_class.__name__ + "Numpy", (), {
-        "_type": srv_class._type, "_md5sum": srv_class._md5sum,
-        "_request_class": numpy_msg(srv_class._request_class),
-        "_response_class": numpy_msg(srv_class._response_class)})
+    return type(
+        srv_class.__name__ + "Numpy",
+        (),
+        {
+            "_type": srv_class._type,
+            "_md5sum": srv_class._md5sum,
+            "_request_class": numpy_msg(srv_class._request_class),
+            "_response_class": numpy_msg(srv_class._response_class),
+        },
+    )

@@ -29,7 +29,6 @@ from fbet.nodes import conversions, markers
 from fbet.nodes.map_client import MapClient, merge
 
 
-
 def load_params(get=rospy.get_param):
     """fbet_frontier's parameters from the parameter server (frontier_params has the rules)."""
     return frontier_params.load(get, warn=rospy.logwarn)
@@ -62,8 +61,9 @@ class FrontierNode:
         self.server = MapClient(self.p["server"])
         # Eq. (1) counts only the space to explore: the unknown beyond the bounds (behind the walls,
         # under the floor) would draw the goals to them.
-        self.sphere_bounds = np.zeros(0, np.float32) if self.p["bounds"] is None else \
-            self.p["bounds"].astype(np.float32)
+        self.sphere_bounds = (
+            np.zeros(0, np.float32) if self.p["bounds"] is None else self.p["bounds"].astype(np.float32)
+        )
         self.cells_pub = rospy.Publisher("frontier_cells_vis_array", MarkerArray, queue_size=1, latch=True)
         self.goal_marker_pub = rospy.Publisher("frontier_goal_marker", Marker, queue_size=1, latch=True)
         self.goal_pub = rospy.Publisher("~goal", PoseStamped, queue_size=1, latch=True)
@@ -88,11 +88,17 @@ class FrontierNode:
             self.goal_done_pub = rospy.Publisher("~goal_done", PoseStamped, queue_size=10)
             # Whether a server is there, from its status messages: wait_for_server would wait on ROS
             # time, which a lockstep simulation stops while it waits for this node.
-            rospy.Subscriber(self.p["move_base_action"].rstrip("/") + "/status", GoalStatusArray,
-                             lambda _msg: setattr(self, "nav_server_seen", True), queue_size=1)
+            rospy.Subscriber(
+                self.p["move_base_action"].rstrip("/") + "/status",
+                GoalStatusArray,
+                lambda _msg: setattr(self, "nav_server_seen", True),
+                queue_size=1,
+            )
         self.paused, self.state = not self.p["autostart"], None
-        self.set_state(ExplorationState.PAUSED if self.paused else ExplorationState.WAITING_FOR_MAP,
-                       "~autostart is false: waiting for ~resume" if self.paused else "started")
+        self.set_state(
+            ExplorationState.PAUSED if self.paused else ExplorationState.WAITING_FOR_MAP,
+            "~autostart is false: waiting for ~resume" if self.paused else "started",
+        )
         self.map_stamp = rospy.Time(0)  # stamp of the newest cloud in the map, on all this node publishes
         # Several vehicles: the others' goals (claims) and this one's, shared on one topic.
         self.claims, self.claims_lock, self.team_pub = None, threading.Lock(), None
@@ -104,20 +110,28 @@ class FrontierNode:
         # and the regions each blacklists, so that every region is tried by one vehicle, not each.
         self.team_blacklist_pub, self.blacklist_heard = None, 0
         if self.p["team_blacklist_topic"]:
-            self.team_blacklist_pub = rospy.Publisher(self.p["team_blacklist_topic"], TeamBlacklist, queue_size=100)
-            rospy.Subscriber(self.p["team_blacklist_topic"], TeamBlacklist, self.on_team_blacklist, queue_size=100)
+            self.team_blacklist_pub = rospy.Publisher(
+                self.p["team_blacklist_topic"], TeamBlacklist, queue_size=100
+            )
+            rospy.Subscriber(
+                self.p["team_blacklist_topic"], TeamBlacklist, self.on_team_blacklist, queue_size=100
+            )
         rospy.Service("~blacklist", BlacklistRegion, self.on_blacklist)
         rospy.Service("~clear_blacklist", Empty, self.on_clear_blacklist)
         rospy.Service("~pause", Trigger, self.on_pause)
         rospy.Service("~resume", Trigger, self.on_resume)
         if self.p["path_distance"]:
-            rospy.loginfo("fbet_frontier: distances are path lengths through the known free space (%g m cells)" %
-                          self.p["path_resolution_m"])
+            rospy.loginfo(
+                "fbet_frontier: distances are path lengths through the known free space (%g m cells)"
+                % self.p["path_resolution_m"]
+            )
         if self.p["visible_gain"]:
             rospy.loginfo("fbet_frontier: Eq. (1) counts the unknown cells seen from the candidate")
         if self.p["min_gain_fraction"] > 0.0:
-            rospy.loginfo("fbet_frontier: frontiers whose Eq. (1) sphere is less than %g %% unknown wait while a richer "
-                          "one is left" % (100.0 * self.p["min_gain_fraction"]))
+            rospy.loginfo(
+                "fbet_frontier: frontiers whose Eq. (1) sphere is less than %g %% unknown wait while "
+                "a richer one is left" % (100.0 * self.p["min_gain_fraction"])
+            )
         # dynamic_reconfigure starts from the parameter server, or else from its cfg's defaults:
         # the values in force go there first (the paper's R, from the server's range, among them).
         for name in ("w1", "w2", "sphere_radius_m", "min_cluster_size"):
@@ -150,21 +164,31 @@ class FrontierNode:
                 v, q = tf.transform.translation, tf.transform.rotation
                 self.home = np.array([v.x, v.y, v.z]), (q.x, q.y, q.z, q.w)
                 return
-            rospy.loginfo_throttle(5.0, "fbet_frontier: waiting for tf from %s to %s" % (
-                self.p["robot_frame"], self.p["frame_id"]))
+            rospy.loginfo_throttle(
+                5.0,
+                "fbet_frontier: waiting for tf from %s to %s" % (self.p["robot_frame"], self.p["frame_id"]),
+            )
             time.sleep(0.05)
 
     # -- callbacks ---------------------------------------------------------------------------
 
     def on_reconfigure(self, config, _level):
-        proposed = dict(self.p, w1=config.w1, w2=config.w2, sphere_radius_m=config.sphere_radius_m,
-                        min_cluster_size=config.min_cluster_size)
+        proposed = dict(
+            self.p,
+            w1=config.w1,
+            w2=config.w2,
+            sphere_radius_m=config.sphere_radius_m,
+            min_cluster_size=config.min_cluster_size,
+        )
         try:
             frontier_params.check_weights(proposed)
         except ValueError as e:
             rospy.logerr("fbet_frontier: refused %s", e)
             config.w1, config.w2 = self.p["w1"], self.p["w2"]
-            config.sphere_radius_m, config.min_cluster_size = self.p["sphere_radius_m"], self.p["min_cluster_size"]
+            config.sphere_radius_m, config.min_cluster_size = (
+                self.p["sphere_radius_m"],
+                self.p["min_cluster_size"],
+            )
             return config
         self.p = self.selector.p = proposed
         return config
@@ -173,14 +197,23 @@ class FrontierNode:
         """Another vehicle's goal; its claim is timed by this node's clock (the vehicles' clocks
         may differ)."""
         if msg.header.frame_id.lstrip("/") != self.p["frame_id"]:
-            rospy.logwarn_throttle(10.0, "fbet_frontier: ignoring %s's goal in frame '%s', not '%s'" % (
-                msg.vehicle, msg.header.frame_id, self.p["frame_id"]))
+            rospy.logwarn_throttle(
+                10.0,
+                "fbet_frontier: ignoring %s's goal in frame '%s', not '%s'"
+                % (msg.vehicle, msg.header.frame_id, self.p["frame_id"]),
+            )
             return
         with self.claims_lock:
             goal = (msg.goal.x, msg.goal.y, msg.goal.z) if msg.has_goal else None
-            if not self.claims.heard(msg.vehicle, goal, rospy.get_time()) and msg.vehicle != self.p["robot_frame"]:
-                rospy.logwarn_throttle(10.0, "fbet_frontier: ignoring %s's goal %s: not finite, or vehicles beyond "
-                                             "%d" % (msg.vehicle, goal, self.claims.max_vehicles))
+            if (
+                not self.claims.heard(msg.vehicle, goal, rospy.get_time())
+                and msg.vehicle != self.p["robot_frame"]
+            ):
+                rospy.logwarn_throttle(
+                    10.0,
+                    "fbet_frontier: ignoring %s's goal %s: not finite, or vehicles beyond "
+                    "%d" % (msg.vehicle, goal, self.claims.max_vehicles),
+                )
 
     def others(self):
         """(ids, goals) of the other vehicles' claims, or None without a team."""
@@ -196,38 +229,60 @@ class FrontierNode:
             return
         c = (msg.center.x, msg.center.y, msg.center.z)
         if msg.header.frame_id.lstrip("/") != self.p["frame_id"]:
-            rospy.logwarn_throttle(10.0, "fbet_frontier: ignoring %s's blacklisted region in frame '%s', not '%s'" % (
-                msg.vehicle, msg.header.frame_id, self.p["frame_id"]))
+            rospy.logwarn_throttle(
+                10.0,
+                "fbet_frontier: ignoring %s's blacklisted region in frame '%s', not '%s'"
+                % (msg.vehicle, msg.header.frame_id, self.p["frame_id"]),
+            )
             return
         try:
             with self.lock:
                 s = self.selector
                 s.blacklist.add(c, msg.radius, min(msg.retries, self.p["goal_retries"]))
                 self.blacklist_heard += 1
-                if s.goal is not None and self.tracker is not None and not s.blacklist.allowed(self.center(s.goal))[0]:
+                if (
+                    s.goal is not None
+                    and self.tracker is not None
+                    and not s.blacklist.allowed(self.center(s.goal))[0]
+                ):
                     s.goal = None
         except ValueError as e:
-            rospy.logwarn_throttle(10.0, "fbet_frontier: ignoring %s's blacklisted region, %r m around %r: %s" % (
-                msg.vehicle, msg.radius, c, e))
+            rospy.logwarn_throttle(
+                10.0,
+                "fbet_frontier: ignoring %s's blacklisted region, %r m around %r: %s"
+                % (msg.vehicle, msg.radius, c, e),
+            )
 
     def share_blacklisted(self, centre, radius, retries):
         """A region this vehicle blacklisted, on the team topic."""
         if self.team_blacklist_pub is not None:
-            self.team_blacklist_pub.publish(TeamBlacklist(
-                header=Header(stamp=rospy.Time.now(), frame_id=self.p["frame_id"]), vehicle=self.p["robot_frame"],
-                center=Point(*centre), radius=radius, retries=retries))
+            self.team_blacklist_pub.publish(
+                TeamBlacklist(
+                    header=Header(stamp=rospy.Time.now(), frame_id=self.p["frame_id"]),
+                    vehicle=self.p["robot_frame"],
+                    center=Point(*centre),
+                    radius=radius,
+                    retries=retries,
+                )
+            )
 
     def share_goal(self, position):
         """This vehicle's goal on the team topic, when it changes and every claim_timeout_s / 2."""
         if self.team_pub is None:
             return
         now = rospy.get_time()
-        same = position is None if self.team_sent is None else \
-            position is not None and np.array_equal(position, self.team_sent)
+        same = (
+            position is None
+            if self.team_sent is None
+            else position is not None and np.array_equal(position, self.team_sent)
+        )
         if same and 0.0 <= now - self.team_sent_at < self.p["claim_timeout_s"] / 2.0:
             return
-        msg = TeamGoal(header=Header(stamp=rospy.Time.now(), frame_id=self.p["frame_id"]),
-                       vehicle=self.p["robot_frame"], has_goal=position is not None)
+        msg = TeamGoal(
+            header=Header(stamp=rospy.Time.now(), frame_id=self.p["frame_id"]),
+            vehicle=self.p["robot_frame"],
+            has_goal=position is not None,
+        )
         if position is not None:
             msg.goal = Point(*position)
         self.team_pub.publish(msg)
@@ -239,21 +294,40 @@ class FrontierNode:
                 s = self.selector
                 # A navigator's reason makes it a goal given up, tried again as an aborted goal's
                 # region is; without one (a no-go zone) it is for good.
-                s.blacklist.add([req.center.x, req.center.y, req.center.z], req.radius,
-                                self.p["goal_retries"] if req.reason else 0)
+                s.blacklist.add(
+                    [req.center.x, req.center.y, req.center.z],
+                    req.radius,
+                    self.p["goal_retries"] if req.reason else 0,
+                )
                 if self.tracker is not None:
-                    code = int(grid.codes_of(grid.keys_of([req.center.x, req.center.y, req.center.z],
-                                                          self.tracker.resolution))[0])
+                    code = int(
+                        grid.codes_of(
+                            grid.keys_of([req.center.x, req.center.y, req.center.z], self.tracker.resolution)
+                        )[0]
+                    )
                     self.blacklist_unseen_cluster(code, req.reason)
-                if s.goal is not None and self.tracker is not None and not s.blacklist.allowed(self.center(s.goal))[0]:
+                if (
+                    s.goal is not None
+                    and self.tracker is not None
+                    and not s.blacklist.allowed(self.center(s.goal))[0]
+                ):
                     s.goal = None
         except ValueError as e:
-            rospy.logwarn("fbet_frontier: refused to blacklist %r m around (%r, %r, %r): %s" % (
-                req.radius, req.center.x, req.center.y, req.center.z, e))
+            rospy.logwarn(
+                "fbet_frontier: refused to blacklist %r m around (%r, %r, %r): %s"
+                % (req.radius, req.center.x, req.center.y, req.center.z, e)
+            )
             return BlacklistRegionResponse(success=False, message=str(e))
-        rospy.loginfo("fbet_frontier: blacklisted %.2f m around (%.2f, %.2f, %.2f)", req.radius, req.center.x,
-                      req.center.y, req.center.z)
-        return BlacklistRegionResponse(success=True, message="%d regions blacklisted" % len(self.selector.blacklist))
+        rospy.loginfo(
+            "fbet_frontier: blacklisted %.2f m around (%.2f, %.2f, %.2f)",
+            req.radius,
+            req.center.x,
+            req.center.y,
+            req.center.z,
+        )
+        return BlacklistRegionResponse(
+            success=True, message="%d regions blacklisted" % len(self.selector.blacklist)
+        )
 
     def on_pause(self, _req):
         with self.lock:
@@ -276,8 +350,9 @@ class FrontierNode:
         """~state, when it changes."""
         if state != self.state:
             self.state = state
-            self.state_pub.publish(ExplorationState(header=Header(stamp=rospy.Time.now()), state=state,
-                                                    reason=reason))
+            self.state_pub.publish(
+                ExplorationState(header=Header(stamp=rospy.Time.now()), state=state, reason=reason)
+            )
             rospy.loginfo("fbet_frontier: %s: %s" % (_STATE_NAMES[state], reason))
 
     def on_clear_blacklist(self, _req):
@@ -302,8 +377,10 @@ class FrontierNode:
         if self.failure is not None:
             status.summary(DiagnosticStatus.WARN, self.failure)
         elif not self.pose_age <= self.p["max_pose_age_s"] and self.tracker is not None:
-            status.summary(DiagnosticStatus.WARN, "no fresh robot pose (%s in %s): no decisions" % (
-                self.p["robot_frame"], self.p["frame_id"]))
+            status.summary(
+                DiagnosticStatus.WARN,
+                "no fresh robot pose (%s in %s): no decisions" % (self.p["robot_frame"], self.p["frame_id"]),
+            )
         else:
             status.summary(DiagnosticStatus.OK, state)
         status.add("state", state)
@@ -313,8 +390,12 @@ class FrontierNode:
             for name in ("fetch", "frontier", "clustering", "evaluation", "publish"):
                 status.add("%s time (ms)" % name, "%.2f" % getattr(s, name + "_ms"))
         status.add("frontier cells", len(self.tracker.frontiers) if self.tracker else 0)
-        status.add("goal", "none" if self.selector.goal is None else "(%.2f, %.2f, %.2f)" % tuple(
-            self.center(self.selector.goal)[0]))
+        status.add(
+            "goal",
+            "none"
+            if self.selector.goal is None
+            else "(%.2f, %.2f, %.2f)" % tuple(self.center(self.selector.goal)[0]),
+        )
         status.add("goal age (s)", "%.1f" % (now - self.goal_since))
         status.add("blacklisted regions", len(self.selector.blacklist))
         status.add("goals given up", self.goals_given_up)
@@ -325,8 +406,10 @@ class FrontierNode:
             status.add("other vehicles' claims", ", ".join(others[0]) or "none")
         status.add("robot pose age (s)", "%.2f" % self.pose_age)
         if self.navigator is not None:
-            status.add("action server", "%s (%s)" % (self.p["move_base_action"],
-                                                     "there" if self.nav_server_seen else "not seen yet"))
+            status.add(
+                "action server",
+                "%s (%s)" % (self.p["move_base_action"], "there" if self.nav_server_seen else "not seen yet"),
+            )
             status.add("navigation goals succeeded", self.nav_succeeded)
         self.failure = None
         return status
@@ -354,7 +437,9 @@ class FrontierNode:
         buffer."""
         now = rospy.get_time()
         if now < self.latest_time:
-            rospy.logwarn("fbet_frontier: time went back %.2f s: goal timeouts start anew" % (self.latest_time - now))
+            rospy.logwarn(
+                "fbet_frontier: time went back %.2f s: goal timeouts start anew" % (self.latest_time - now)
+            )
             self.selector.restart_timeouts()
             self.clock = 0.0
             self.last_update_time = now
@@ -372,13 +457,17 @@ class FrontierNode:
         try:
             answer = self.server.get_changes(all_known=all_known)
         except (rospy.ServiceException, rospy.ROSException) as e:
-            rospy.logwarn_throttle(5.0, "fbet_frontier: get_changes failed, retrying at the next update: %s" % e)
+            rospy.logwarn_throttle(
+                5.0, "fbet_frontier: get_changes failed, retrying at the next update: %s" % e
+            )
             self.failure = "get_changes failed: %s" % e
             return False
         if self.epoch is not None and answer.epoch != self.epoch:
             self.selector.deferred.clear()
             if len(self.selector.blacklist):
-                rospy.loginfo("fbet_frontier: the server has a new map (reset, load or restart): blacklist cleared")
+                rospy.loginfo(
+                    "fbet_frontier: the server has a new map (reset, load or restart): blacklist cleared"
+                )
                 self.selector.blacklist.clear()
         self.epoch = answer.epoch
         self.map_stamp = answer.stamp
@@ -392,25 +481,40 @@ class FrontierNode:
         t.append(time.perf_counter())
         if answer.full or self.tracker is None:
             if self.tracker is None or self.tracker.resolution != answer.resolution:
-                self.tracker = frontier.FrontierTracker(answer.resolution, self.p["bounds"],
-                                                        self.p["require_free_neighbor"], self.p["max_map_cells"])
+                self.tracker = frontier.FrontierTracker(
+                    answer.resolution,
+                    self.p["bounds"],
+                    self.p["require_free_neighbor"],
+                    self.p["max_map_cells"],
+                )
             self.pending = None
             check = codes
             try:
                 new = self.tracker.rebuild(codes, states, sizes)
                 if self.p["path_distance"] or self.p["visible_gain"]:
                     if self.free_space is None or self.free_space.resolution != answer.resolution:
-                        self.free_space = paths.FreeSpace(answer.resolution, self.p["bounds"],
-                                                          self.p["path_resolution_m"], self.p["max_map_cells"])
+                        self.free_space = paths.FreeSpace(
+                            answer.resolution,
+                            self.p["bounds"],
+                            self.p["path_resolution_m"],
+                            self.p["max_map_cells"],
+                        )
                     self.free_space.paint(keys, sizes, states, full=True)
             except ValueError as e:
                 self.tracker = None  # the next update asks for the whole map again
-                rospy.logerr_throttle(10.0, "fbet_frontier: cannot rebuild the frontiers: %s (~max_map_cells = %d)" % (
-                    e, self.p["max_map_cells"]))
+                rospy.logerr_throttle(
+                    10.0,
+                    "fbet_frontier: cannot rebuild the frontiers: %s (~max_map_cells = %d)"
+                    % (e, self.p["max_map_cells"]),
+                )
                 self.failure = "cannot rebuild the frontiers: %s" % e
                 return False
-            rospy.loginfo("fbet_frontier: rebuilt from %d known leaves: %d frontier cells, %d of them new", len(codes),
-                          len(self.tracker.frontiers), len(new))
+            rospy.loginfo(
+                "fbet_frontier: rebuilt from %d known leaves: %d frontier cells, %d of them new",
+                len(codes),
+                len(self.tracker.frontiers),
+                len(new),
+            )
         else:
             if self.pending is not None:
                 codes, states = merge(self.pending, (codes, states))
@@ -422,14 +526,17 @@ class FrontierNode:
                 neighbor_states = self.server.neighbor_states(self.center(check))
             except (rospy.ServiceException, rospy.ROSException) as e:
                 self.pending = (codes, states)
-                rospy.logwarn_throttle(5.0, "fbet_frontier: get_neighbors failed, retrying at the next update: %s" % e)
+                rospy.logwarn_throttle(
+                    5.0, "fbet_frontier: get_neighbors failed, retrying at the next update: %s" % e
+                )
                 self.failure = "get_neighbors failed: %s" % e
                 return False
             self.pending = None
             new = self.tracker.apply(codes, states, check, neighbor_states)
             if self.free_space is not None:
-                self.free_space.paint(frontier.keys_from_codes(codes), np.ones(len(codes), dtype=np.int64), states,
-                                      full=False)
+                self.free_space.paint(
+                    frontier.keys_from_codes(codes), np.ones(len(codes), dtype=np.int64), states, full=False
+                )
         t.append(time.perf_counter())
         candidates = self.select_goal(new, t, at_map_stamp=not idle)
         self.publish(candidates)
@@ -441,17 +548,26 @@ class FrontierNode:
         stats.fetch_ms, stats.frontier_ms, stats.clustering_ms, stats.evaluation_ms, stats.publish_ms = ms
         self.stats_pub.publish(stats)
         self.updates, self.last_stats = self.updates + 1, stats
-        rospy.logdebug("fbet_frontier: %d changes, %d frontier cells, %d new; fetch %.2f, frontier %.2f, "
-                       "clustering %.2f, evaluation %.2f, publish %.2f ms", len(codes), len(self.tracker.frontiers),
-                       len(new), *ms)
+        rospy.logdebug(
+            "fbet_frontier: %d changes, %d frontier cells, %d new; fetch %.2f, frontier %.2f, "
+            "clustering %.2f, evaluation %.2f, publish %.2f ms",
+            len(codes),
+            len(self.tracker.frontiers),
+            len(new),
+            *ms
+        )
         return True
 
     def stats(self, stamp):
         """FrontierStats with the decision as it stands (sizes and times are the caller's)."""
-        stats = FrontierStats(header=Header(stamp=stamp, frame_id=self.p["frame_id"]),
-                              has_goal=self.goal_pose is not None, complete=bool(self.complete),
-                              pose_age_s=self.pose_age, state=self.state,
-                              frontier_cells=len(self.tracker.frontiers) if self.tracker else 0)
+        stats = FrontierStats(
+            header=Header(stamp=stamp, frame_id=self.p["frame_id"]),
+            has_goal=self.goal_pose is not None,
+            complete=bool(self.complete),
+            pose_age_s=self.pose_age,
+            state=self.state,
+            frontier_cells=len(self.tracker.frontiers) if self.tracker else 0,
+        )
         if self.goal_pose is not None:
             stats.goal = self.goal_pose.pose
         return stats
@@ -475,7 +591,9 @@ class FrontierNode:
         tf = latest
         if at_map_stamp and age > 0.0:
             deadline = time.monotonic() + (0.2 if age <= self.p["max_pose_age_s"] else 0.0)
-            while not self.tf_buffer.can_transform(frame, robot, self.map_stamp) and time.monotonic() < deadline:
+            while (
+                not self.tf_buffer.can_transform(frame, robot, self.map_stamp) and time.monotonic() < deadline
+            ):
                 time.sleep(0.002)
             try:
                 tf, age = self.tf_buffer.lookup_transform(frame, robot, self.map_stamp), 0.0
@@ -483,9 +601,12 @@ class FrontierNode:
                 pass
         self.pose_age = max(0.0, age)
         if age > self.p["max_pose_age_s"]:
-            rospy.logwarn_throttle(5.0, "fbet_frontier: the newest transform from %s to %s is %.2f s older than the "
-                                   "map (~max_pose_age_s %.2f s): no decision until it comes" % (
-                                       robot, frame, age, self.p["max_pose_age_s"]))
+            rospy.logwarn_throttle(
+                5.0,
+                "fbet_frontier: the newest transform from %s to %s is %.2f s older than the "
+                "map (~max_pose_age_s %.2f s): no decision until it comes"
+                % (robot, frame, age, self.p["max_pose_age_s"]),
+            )
             return None
         v, q = tf.transform.translation, tf.transform.rotation
         position = np.array([v.x, v.y, v.z])
@@ -504,15 +625,26 @@ class FrontierNode:
         if position is None:
             t += [time.perf_counter()] * 2
             return np.zeros(0, dtype=np.int64), np.zeros(0)
-        d = self.selector.decide(self.tracker.frontiers, new, self.tracker.resolution, position, self.clock,
-                                 self.sphere_gain, self.map_seen, self.others(),
-                                 None if not self.p["path_distance"] else
-                                 lambda points: self.free_space.distances(position, points))
+        d = self.selector.decide(
+            self.tracker.frontiers,
+            new,
+            self.tracker.resolution,
+            position,
+            self.clock,
+            self.sphere_gain,
+            self.map_seen,
+            self.others(),
+            None
+            if not self.p["path_distance"]
+            else lambda points: self.free_space.distances(position, points),
+        )
         if d.blacklisted is not None:
             # Expected while exploring (a goal behind an obstacle): INFO, counted in /diagnostics.
             self.goals_given_up += 1
-            rospy.loginfo("fbet_frontier: no progress towards (%.2f, %.2f, %.2f) for %.0f s: blacklisted" % (
-                tuple(d.blacklisted[0]) + (self.p["goal_timeout_s"],)))
+            rospy.loginfo(
+                "fbet_frontier: no progress towards (%.2f, %.2f, %.2f) for %.0f s: blacklisted"
+                % (tuple(d.blacklisted[0]) + (self.p["goal_timeout_s"],))
+            )
             self.share_blacklisted(*d.blacklisted)
         if d.complete is not None:
             self.set_complete(d.complete, len(self.tracker.frontiers))
@@ -552,10 +684,21 @@ class FrontierNode:
                 self.nav_succeeded += 1
             elif state in (GoalStatus.ABORTED, GoalStatus.REJECTED):
                 self.goals_given_up += 1
-                rospy.loginfo("fbet_frontier: %s %s the goal (%.2f, %.2f, %.2f): %s; blacklisting %.2f m around it" % (
-                    self.p["move_base_action"], "aborted" if state == GoalStatus.ABORTED else "rejected",
-                    centre[0], centre[1], centre[2], text or "no reason given", self.p["blacklist_radius_m"]))
-                retries = self.selector.blacklist.add(centre, self.p["blacklist_radius_m"], self.p["goal_retries"])
+                rospy.loginfo(
+                    "fbet_frontier: %s %s the goal (%.2f, %.2f, %.2f): %s; blacklisting %.2f m around it"
+                    % (
+                        self.p["move_base_action"],
+                        "aborted" if state == GoalStatus.ABORTED else "rejected",
+                        centre[0],
+                        centre[1],
+                        centre[2],
+                        text or "no reason given",
+                        self.p["blacklist_radius_m"],
+                    )
+                )
+                retries = self.selector.blacklist.add(
+                    centre, self.p["blacklist_radius_m"], self.p["goal_retries"]
+                )
                 self.share_blacklisted(centre, self.p["blacklist_radius_m"], retries)
                 if self.tracker is not None:
                     self.blacklist_unseen_cluster(code, text)
@@ -567,12 +710,15 @@ class FrontierNode:
         either interface) blacklists its frontier cluster within that distance too."""
         if not (reason or "").startswith("cannot see") or self.p["cannot_see_cluster_radius_m"] <= 0.0:
             return
-        regions = self.selector.blacklist_cluster(self.tracker.frontiers, code, self.tracker.resolution,
-                                                  self.p["cannot_see_cluster_radius_m"])
+        regions = self.selector.blacklist_cluster(
+            self.tracker.frontiers, code, self.tracker.resolution, self.p["cannot_see_cluster_radius_m"]
+        )
         for region in regions:
             self.share_blacklisted(*region)
-        rospy.loginfo("fbet_frontier: and %d regions over its frontier cluster within %.2f m" % (
-            len(regions), self.p["cannot_see_cluster_radius_m"]))
+        rospy.loginfo(
+            "fbet_frontier: and %d regions over its frontier cluster within %.2f m"
+            % (len(regions), self.p["cannot_see_cluster_radius_m"])
+        )
 
     def navigate(self, goal, pose):
         """Sends a new goal to the action server (cancelling the one before), or cancels when there is
@@ -585,7 +731,9 @@ class FrontierNode:
         if goal is None:
             return
         if not self.nav_server_seen:
-            rospy.logwarn_throttle(10.0, "fbet_frontier: no action server on %s yet" % self.p["move_base_action"])
+            rospy.logwarn_throttle(
+                10.0, "fbet_frontier: no action server on %s yet" % self.p["move_base_action"]
+            )
             return
         centre = self.home[0] if goal == HOME else self.center(goal)[0]
 
@@ -611,13 +759,20 @@ class FrontierNode:
                 if self.sphere is None or self.sphere[0] != radius:
                     self.sphere = radius, visibility.Sphere(radius)
             except ValueError as e:
-                rospy.logerr_throttle(10.0, "fbet_frontier: ~visible_gain: %s (~sphere_radius_m %g m)" % (
-                    e, self.p["sphere_radius_m"]))
+                rospy.logerr_throttle(
+                    10.0,
+                    "fbet_frontier: ~visible_gain: %s (~sphere_radius_m %g m)"
+                    % (e, self.p["sphere_radius_m"]),
+                )
                 return None
             keys = frontier.keys_from_codes(np.asarray(cands, dtype=np.int64)) - self.free_space.lo
-            return visibility.visible_counts(self.free_space.cells, self.free_space.inside, keys, self.sphere[1])
+            return visibility.visible_counts(
+                self.free_space.cells, self.free_space.inside, keys, self.sphere[1]
+            )
         try:
-            return self.server.sphere_counts(self.center(cands), self.p["sphere_radius_m"], self.sphere_bounds)
+            return self.server.sphere_counts(
+                self.center(cands), self.p["sphere_radius_m"], self.sphere_bounds
+            )
         except (rospy.ServiceException, rospy.ROSException) as e:
             rospy.logwarn_throttle(5.0, "fbet_frontier: get_sphere_stats failed: %s" % e)
             return None
@@ -627,9 +782,12 @@ class FrontierNode:
             self.complete = complete
             self.complete_pub.publish(Bool(complete))
             if complete:
-                rospy.loginfo("fbet_frontier: exploration complete (%d frontier cells left, all blacklisted or next "
-                              "to the robot)" % remaining if remaining else
-                              "fbet_frontier: exploration complete: no frontier left")
+                rospy.loginfo(
+                    "fbet_frontier: exploration complete (%d frontier cells left, all blacklisted or next "
+                    "to the robot)" % remaining
+                    if remaining
+                    else "fbet_frontier: exploration complete: no frontier left"
+                )
 
     # -- publishing --------------------------------------------------------------------------
 
@@ -651,8 +809,14 @@ class FrontierNode:
             if send_cells:
                 self.cells_pub.publish(markers.frontier_cells(header, centers, res))
         if send_markers and self.candidates_pub.get_num_connections():
-            self.candidates_pub.publish(markers.candidates(
-                header, self.center(candidates[0]) if len(candidates[0]) else np.zeros((0, 3)), candidates[1], res))
+            self.candidates_pub.publish(
+                markers.candidates(
+                    header,
+                    self.center(candidates[0]) if len(candidates[0]) else np.zeros((0, 3)),
+                    candidates[1],
+                    res,
+                )
+            )
         self.goal_pose = None
         goal = HOME if self.state == ExplorationState.RETURNING else self.selector.goal
         self.share_goal(None if goal is None or goal == HOME or self.paused else self.center(goal)[0])
@@ -666,7 +830,9 @@ class FrontierNode:
             c, q = self.home
         else:
             c = self.center(goal)[0]
-            q = conversions.yaw_quaternion(evaluation.facing_yaw(self.tracker.frontiers.get(goal, 0), frontier.OFFSETS))
+            q = conversions.yaw_quaternion(
+                evaluation.facing_yaw(self.tracker.frontiers.get(goal, 0), frontier.OFFSETS)
+            )
         pose = PoseStamped(header=header)
         pose.pose.position = Point(*c)
         pose.pose.orientation.x, pose.pose.orientation.y, pose.pose.orientation.z, pose.pose.orientation.w = q
@@ -683,9 +849,13 @@ class FrontierNode:
         self.goal_marker_pub.publish(markers.goal(header, pose.pose, res))
 
 
-_STATE_NAMES = {ExplorationState.WAITING_FOR_MAP: "waiting for the map", ExplorationState.EXPLORING: "exploring",
-                ExplorationState.PAUSED: "paused", ExplorationState.RETURNING: "returning to the start",
-                ExplorationState.COMPLETE: "exploration complete"}
+_STATE_NAMES = {
+    ExplorationState.WAITING_FOR_MAP: "waiting for the map",
+    ExplorationState.EXPLORING: "exploring",
+    ExplorationState.PAUSED: "paused",
+    ExplorationState.RETURNING: "returning to the start",
+    ExplorationState.COMPLETE: "exploration complete",
+}
 HOME = "home"  # the goal while returning to the start, beside the frontier cells' codes
 
 

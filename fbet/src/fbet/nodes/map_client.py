@@ -58,7 +58,7 @@ class MapClient:
         NEIGHBOR_CHUNK cells."""
         parts = [np.zeros(0, dtype=np.uint8)]
         for first in range(0, len(centers), NEIGHBOR_CHUNK):
-            reply = self._neighbors(points=centers[first:first + NEIGHBOR_CHUNK].astype(np.float32).ravel())
+            reply = self._neighbors(points=centers[first : first + NEIGHBOR_CHUNK].astype(np.float32).ravel())
             if not reply.success:
                 raise rospy.ServiceException(reply.message)
             parts.append(np.frombuffer(reply.states, dtype=np.uint8))
@@ -69,8 +69,11 @@ class MapClient:
         bounds (6 floats, or none), in requests of at most SPHERE_CHUNK centres."""
         unknown, total = [np.zeros(0)], [np.zeros(0)]
         for first in range(0, len(centers), SPHERE_CHUNK):
-            reply = self._spheres(centers=centers[first:first + SPHERE_CHUNK].astype(np.float32).ravel(),
-                                  radius=radius, bounds=bounds)
+            reply = self._spheres(
+                centers=centers[first : first + SPHERE_CHUNK].astype(np.float32).ravel(),
+                radius=radius,
+                bounds=bounds,
+            )
             if not reply.success:
                 raise rospy.ServiceException(reply.message)
             unknown.append(np.asarray(reply.unknown))

@@ -41,14 +41,23 @@ def candidates(header, centers, scores, resolution):
     """Orange spheres at the candidates, their scores as text above them."""
     markers = [Marker(header=header, action=Marker.DELETEALL)]
     for i, c in enumerate(np.asarray(centers, dtype=float).tolist()):
-        sphere = Marker(header=header, ns="candidates", id=i, type=Marker.SPHERE, action=Marker.ADD, color=ORANGE)
+        sphere = Marker(
+            header=header, ns="candidates", id=i, type=Marker.SPHERE, action=Marker.ADD, color=ORANGE
+        )
         sphere.pose.position = Point(*c)
         sphere.pose.orientation.w = 1.0
         sphere.scale.x = sphere.scale.y = sphere.scale.z = 2.0 * resolution
         markers.append(sphere)
         if i < len(scores):
-            text = Marker(header=header, ns="scores", id=i, type=Marker.TEXT_VIEW_FACING, action=Marker.ADD,
-                          color=WHITE, text="%.3f" % scores[i])
+            text = Marker(
+                header=header,
+                ns="scores",
+                id=i,
+                type=Marker.TEXT_VIEW_FACING,
+                action=Marker.ADD,
+                color=WHITE,
+                text="%.3f" % scores[i],
+            )
             text.pose.position = Point(c[0], c[1], c[2] + 3.0 * resolution)
             text.pose.orientation.w = 1.0
             text.scale.z = 3.0 * resolution

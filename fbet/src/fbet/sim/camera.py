@@ -15,9 +15,13 @@ Q_BODY_OPTICAL = (-0.5, 0.5, -0.5, 0.5)
 def quaternion_matrix(q):
     """Rotation matrix of a unit quaternion (x, y, z, w)."""
     x, y, z, w = q
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
 
 
 def yaw_matrix(yaw):
@@ -29,8 +33,17 @@ class DepthCamera:
     """Asus Xtion defaults: 640 x 480, 58 x 45 degrees, 0.5 to 4.0 m. Depth noise: standard
     deviation `noise_stddev` (m) at 1 m, growing with the square of the depth."""
 
-    def __init__(self, width=640, height=480, hfov_deg=58.0, vfov_deg=45.0, min_range=0.5, max_range=4.0,
-                 noise_stddev=0.0, seed=0):
+    def __init__(
+        self,
+        width=640,
+        height=480,
+        hfov_deg=58.0,
+        vfov_deg=45.0,
+        min_range=0.5,
+        max_range=4.0,
+        noise_stddev=0.0,
+        seed=0,
+    ):
         if width < 1 or height < 1:
             raise ValueError("width and height must be >= 1")
         if not (0.0 < hfov_deg < 180.0 and 0.0 < vfov_deg < 180.0):
@@ -45,8 +58,9 @@ class DepthCamera:
         self.fy = self.height / 2.0 / math.tan(math.radians(vfov_deg) / 2.0)
         u, v = np.meshgrid(np.arange(self.width) + 0.5, np.arange(self.height) + 0.5)
         # Rays in the optical frame with unit z, so that the ray parameter is the depth.
-        self.rays = np.stack([(u - self.width / 2.0) / self.fx, (v - self.height / 2.0) / self.fy,
-                              np.ones_like(u)], axis=-1).reshape(-1, 3)
+        self.rays = np.stack(
+            [(u - self.width / 2.0) / self.fx, (v - self.height / 2.0) / self.fy, np.ones_like(u)], axis=-1
+        ).reshape(-1, 3)
         self.rng = np.random.default_rng(seed)
 
     def render(self, world, position, yaw):
@@ -72,8 +86,9 @@ class DepthCamera:
 
     def _image_window(self, box, position, r_world_optical):
         """The pixel rows and columns that can see `box` (all of them when it spans the image plane)."""
-        corners = np.array([[box[3 * (i & 1)], box[1 + 3 * ((i >> 1) & 1)], box[2 + 3 * ((i >> 2) & 1)]]
-                            for i in range(8)])
+        corners = np.array(
+            [[box[3 * (i & 1)], box[1 + 3 * ((i >> 1) & 1)], box[2 + 3 * ((i >> 2) & 1)]] for i in range(8)]
+        )
         optical = (corners - position) @ r_world_optical
         z = optical[:, 2]
         if np.all(z <= 0.0):

@@ -30,8 +30,13 @@ def main():
             wall_start[0] = time.time()
         updates.append((msg.header.stamp.to_sec(), time.time(), msg.changed_cells, msg.points_inserted))
         if len(updates) % progress_every == 0:
-            rospy.loginfo("frame %4d  t = %6.2f s  changed cells %6d  points %6d", len(updates),
-                          updates[-1][0] - updates[0][0], msg.changed_cells, msg.points_inserted)
+            rospy.loginfo(
+                "frame %4d  t = %6.2f s  changed cells %6d  points %6d",
+                len(updates),
+                updates[-1][0] - updates[0][0],
+                msg.changed_cells,
+                msg.points_inserted,
+            )
 
     rospy.Subscriber("map_updates", MapUpdate, on_update, queue_size=100)
     rospy.Subscriber("sensor_done", Bool, lambda msg: msg.data and done.set(), queue_size=1)
@@ -42,8 +47,10 @@ def main():
 
     rospy.wait_for_service("get_changes", 30.0)
     answer = rospy.ServiceProxy("get_changes", conversions.numpy_service(GetChanges))(all_known=True)
-    keys, states = grid.expand_leaves(*grid.leaves_of(answer.points, answer.sizes, answer.resolution),
-                                      np.frombuffer(answer.states, dtype=np.uint8))
+    keys, states = grid.expand_leaves(
+        *grid.leaves_of(answer.points, answer.sizes, answer.resolution),
+        np.frombuffer(answer.states, dtype=np.uint8)
+    )
     points = grid.centers_of(keys, answer.resolution)
     os.makedirs(output_dir, exist_ok=True)
     map_path = os.path.join(output_dir, "map.bt")
@@ -53,16 +60,24 @@ def main():
         "fbet mapping run",
         "  frames inserted        %d" % len(updates),
         "  simulated time         %.2f s" % ((updates[-1][0] - updates[0][0]) if updates else 0.0),
-        "  wall time              %.2f s (%.1f frames/s through the pipeline)" % (wall, len(updates) / max(wall, 1e-9)),
+        "  wall time              %.2f s (%.1f frames/s through the pipeline)"
+        % (wall, len(updates) / max(wall, 1e-9)),
         "  resolution             %.3f m" % answer.resolution,
-        "  known cells            %d (free %d, occupied %d)" % (len(states), np.sum(states == MapUpdate.FREE),
-                                                               np.sum(states == MapUpdate.OCCUPIED)),
+        "  known cells            %d (free %d, occupied %d)"
+        % (len(states), np.sum(states == MapUpdate.FREE), np.sum(states == MapUpdate.OCCUPIED)),
     ]
     if world is not None:
         free_world = world.free_cell_centers(answer.resolution)
-        lines.append("  coverage of free space %.1f %% of %d cells" % (
-            100.0 * grid.coverage(points[states != MapUpdate.UNKNOWN], free_world, answer.resolution), len(free_world)))
-    lines.append("  map                    %s" % (map_path if saved.success else "not saved: " + saved.message))
+        lines.append(
+            "  coverage of free space %.1f %% of %d cells"
+            % (
+                100.0 * grid.coverage(points[states != MapUpdate.UNKNOWN], free_world, answer.resolution),
+                len(free_world),
+            )
+        )
+    lines.append(
+        "  map                    %s" % (map_path if saved.success else "not saved: " + saved.message)
+    )
     summary = "\n".join(lines)
     with open(os.path.join(output_dir, "summary.txt"), "w") as f:
         f.write(summary + "\n")

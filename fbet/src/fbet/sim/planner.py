@@ -66,20 +66,27 @@ class LocalMap:
         idx = idx[inside]
         states = np.asarray(states)[inside]
         cells = idx[:, 0], idx[:, 1], idx[:, 2]
-        tracked, was_known, known = self.tracked[cells], self.states[cells] != frontier.UNKNOWN, states != frontier.UNKNOWN
-        self.tracked_known += int(np.count_nonzero(tracked & known & ~was_known)) - \
-            int(np.count_nonzero(tracked & was_known & ~known))
+        tracked, was_known, known = (
+            self.tracked[cells],
+            self.states[cells] != frontier.UNKNOWN,
+            states != frontier.UNKNOWN,
+        )
+        self.tracked_known += int(np.count_nonzero(tracked & known & ~was_known)) - int(
+            np.count_nonzero(tracked & was_known & ~known)
+        )
         self.states[cells] = states
         hit = idx[states == frontier.OCCUPIED]
         hit = hit[:, 0], hit[:, 1], hit[:, 2]
-        self.occupied_sightings[hit] = np.minimum(self.occupied_sightings[hit], self.obstacle_sightings - 1) + 1
+        self.occupied_sightings[hit] = (
+            np.minimum(self.occupied_sightings[hit], self.obstacle_sightings - 1) + 1
+        )
 
     def sweep(self, position, radius):
         """Marks the cells within radius of the MAV's position as free space it has been in."""
         r = int(np.ceil(radius / self.resolution))
         span = np.arange(-r, r + 1)
         offsets = np.stack(np.meshgrid(span, span, span, indexing="ij"), axis=-1).reshape(-1, 3)
-        offsets = offsets[np.sum(offsets ** 2, axis=1) * self.resolution ** 2 <= radius ** 2]
+        offsets = offsets[np.sum(offsets**2, axis=1) * self.resolution**2 <= radius**2]
         idx = self.index(np.asarray(position, dtype=float))[0] + offsets  # integers: no rounding holes
         idx = idx[np.all((idx >= 0) & (idx < np.array(self.shape)), axis=1)]
         self.swept[idx[:, 0], idx[:, 1], idx[:, 2]] = True
@@ -102,7 +109,9 @@ class LocalMap:
     def _attached(self, window):
         """Which cells of window have an occupied 26-neighbour (outside the map counts as none)."""
         box = tuple(slice(max(w.start - 1, 0), min(w.stop + 1, n)) for w, n in zip(window, self.shape))
-        touching = ndimage.binary_dilation(self.states[box] == frontier.OCCUPIED, structure=np.ones((3, 3, 3), dtype=bool))
+        touching = ndimage.binary_dilation(
+            self.states[box] == frontier.OCCUPIED, structure=np.ones((3, 3, 3), dtype=bool)
+        )
         return touching[tuple(slice(w.start - b.start, w.stop - b.start) for w, b in zip(window, box))]
 
     def center(self, idx):
@@ -114,8 +123,9 @@ class LocalMap:
         idx, _ = self.index(np.asarray(point, dtype=float))
         nb = idx[0] + frontier.OFFSETS
         centers = self.center(nb)
-        ok = np.all((nb >= 0) & (nb < np.array(self.shape)), axis=1) & \
-            np.all((centers >= self.bounds[:3]) & (centers <= self.bounds[3:]), axis=1)
+        ok = np.all((nb >= 0) & (nb < np.array(self.shape)), axis=1) & np.all(
+            (centers >= self.bounds[:3]) & (centers <= self.bounds[3:]), axis=1
+        )
         unknown = np.zeros(len(nb), dtype=bool)
         unknown[ok] = self.states[nb[ok, 0], nb[ok, 1], nb[ok, 2]] == frontier.UNKNOWN
         direction = frontier.OFFSETS[unknown, :2].sum(axis=0).astype(float)
@@ -193,8 +203,15 @@ class Planner:
         origin = self.map.center(np.zeros(3)) - 0.5 * self.map.resolution
         points = np.asarray(points, dtype=float).reshape(-1, 3)
         cells = (points - origin) / self.resolution
-        reach = int(np.ceil(np.abs(cells - np.asarray(near) - 0.5).max() +
-                            self.radius / self.resolution / self.scale[2])) + 1
+        reach = (
+            int(
+                np.ceil(
+                    np.abs(cells - np.asarray(near) - 0.5).max()
+                    + self.radius / self.resolution / self.scale[2]
+                )
+            )
+            + 1
+        )
         lo, hi = np.asarray(near) - reach, np.asarray(near) + reach + 1
         layers = [(~self.passable_cells(lo, hi), 1.0)]
         if self.scale[2] < 1.0:
@@ -205,14 +222,16 @@ class Planner:
             if len(blocked):
                 # Per axis, how far each point lies outside each blocked cell's box (in cells).
                 gap = np.maximum(np.abs(cells[:, None, :] - (blocked[None, :, :] + 0.5)) - 0.5, 0.0) * scale
-                distance = np.minimum(distance, np.sqrt((gap ** 2).sum(axis=2)).min(axis=1) * self.resolution)
+                distance = np.minimum(distance, np.sqrt((gap**2).sum(axis=2)).min(axis=1) * self.resolution)
         return distance
 
     def map_clearance_at(self, points):
         """The clearance (m, as clearance(), but for the map alone, without the other vehicles)
         of the planning cells that hold points (N x 3, inside the map)."""
         origin = self.map.center(np.zeros(3)) - 0.5 * self.map.resolution
-        idx = np.floor((np.asarray(points, dtype=float).reshape(-1, 3) - origin) / self.resolution).astype(int)
+        idx = np.floor((np.asarray(points, dtype=float).reshape(-1, 3) - origin) / self.resolution).astype(
+            int
+        )
         lo = idx.min(axis=0)
         return self.clearance(lo, idx.max(axis=0) + 1, others=False)[tuple((idx - lo).T)]
 
@@ -242,7 +261,9 @@ class Planner:
             b = np.minimum(np.floor((q + r - origin) / self.resolution).astype(int) - lo + 1, clearance.shape)
             if r <= 0.0 or np.any(a >= b):
                 continue
-            axes = [origin[k] + (lo[k] + np.arange(a[k], b[k]) + 0.5) * self.resolution - q[k] for k in range(3)]
+            axes = [
+                origin[k] + (lo[k] + np.arange(a[k], b[k]) + 0.5) * self.resolution - q[k] for k in range(3)
+            ]
             d2 = axes[0][:, None, None] ** 2 + axes[1][None, :, None] ** 2 + axes[2][None, None, :] ** 2
             window = clearance[tuple(slice(i, j) for i, j in zip(a, b))]
             window[d2 <= r * r] = -np.inf
@@ -267,7 +288,9 @@ class Planner:
         idx, inside = m.index(samples.reshape(-1, 3))
         clear = np.zeros(len(idx), dtype=bool)
         i = idx[inside]
-        clear[inside] = (m.states[i[:, 0], i[:, 1], i[:, 2]] == frontier.FREE) | m.swept[i[:, 0], i[:, 1], i[:, 2]]
+        clear[inside] = (m.states[i[:, 0], i[:, 1], i[:, 2]] == frontier.FREE) | m.swept[
+            i[:, 0], i[:, 1], i[:, 2]
+        ]
         return np.all(clear.reshape(samples.shape[:2]) | near_goal, axis=1)
 
     def plan(self, start, goal, view_min, view_max, half_vfov, tolerance):
@@ -281,8 +304,12 @@ class Planner:
         def views(centers, reachable):
             offset = goal - centers
             horizontal = np.hypot(offset[:, 0], offset[:, 1])
-            ok = reachable & (horizontal >= view_min) & (horizontal <= view_max) & \
-                (np.abs(offset[:, 2]) <= horizontal * np.tan(half_vfov))
+            ok = (
+                reachable
+                & (horizontal >= view_min)
+                & (horizontal <= view_max)
+                & (np.abs(offset[:, 2]) <= horizontal * np.tan(half_vfov))
+            )
             ok[ok] = self.sees(centers[ok], goal)
             # Rather a view that looks through the goal into the unknown beside it: seen from the
             # side, a frontier cell hides the unknown cell behind it and stays a frontier.
@@ -297,8 +324,13 @@ class Planner:
         within `tolerance` (m); else None."""
         point = np.asarray(point, dtype=float)
         reach = 0.5 * np.sqrt(3.0) * self.resolution  # the planning cell that holds the point
-        path = self._plan(start, point, lambda centers, reachable: reachable & (
-            np.linalg.norm(point - centers, axis=1) <= reach), 1.0, tolerance)
+        path = self._plan(
+            start,
+            point,
+            lambda centers, reachable: reachable & (np.linalg.norm(point - centers, axis=1) <= reach),
+            1.0,
+            tolerance,
+        )
         if path is None or np.linalg.norm(path[-1] - point) > reach:
             return path
         return np.vstack([path, point])
@@ -318,8 +350,9 @@ class Planner:
         while True:
             lo = np.maximum(np.minimum(start_idx, goal_idx) - margin, 0)
             hi = np.minimum(np.maximum(start_idx, goal_idx) + margin + 1, shape)
-            path, complete = self.search(lo, hi, start, start_idx - lo, origin + lo * self.resolution, goal,
-                                         targets, tolerance)
+            path, complete = self.search(
+                lo, hi, start, start_idx - lo, origin + lo * self.resolution, goal, targets, tolerance
+            )
             if path is not None or complete:
                 return path
             margin *= 2
@@ -338,7 +371,7 @@ class Planner:
         # it could never plan again.
         own = min(self.radius, max(float(clearance[tuple(start_idx)]), 1e-9))
         around = np.ogrid[tuple(slice(0, n) for n in safe.shape)]
-        d2 = sum((a - i) ** 2 for a, i in zip(around, start_idx)) * self.resolution ** 2
+        d2 = sum((a - i) ** 2 for a, i in zip(around, start_idx)) * self.resolution**2
         escape = (d2 <= (self.radius + self.resolution) ** 2) & (clearance >= own) & ~safe
         if escape.any():
             # The clearance is between cell centres, and the MAV's own cell's centre may lie much
@@ -353,7 +386,12 @@ class Planner:
         # Only the start's connected part: shut in a room, the MAV searches the room, not the floor.
         labels = ndimage.label(safe, structure=np.ones((3, 3, 3), dtype=bool))[0]
         safe = labels == labels[tuple(start_idx)]
-        inner = [(a, k) for a in range(3) for k, face in ((0, lo[a] > 0), (-1, hi[a] < self.grid_shape()[a])) if face]
+        inner = [
+            (a, k)
+            for a in range(3)
+            for k, face in ((0, lo[a] > 0), (-1, hi[a] < self.grid_shape()[a]))
+            if face
+        ]
         complete = not any(np.take(safe, k, axis=a).any() for a, k in inner)
         flat = np.flatnonzero(safe)
         index_of = -np.ones(safe.size, dtype=np.int64)
@@ -369,8 +407,10 @@ class Planner:
             rows.append(np.nonzero(hit)[0])
             cols.append(target[hit])
             weights.append(np.full(hit.sum(), np.linalg.norm(off) * self.resolution))
-        graph = coo_matrix((np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols))),
-                           shape=(len(flat), len(flat))).tocsr()
+        graph = coo_matrix(
+            (np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols))),
+            shape=(len(flat), len(flat)),
+        ).tocsr()
         source = int(index_of[np.ravel_multi_index(start_idx, safe.shape)])
         dist, pred = dijkstra(graph, directed=False, indices=source, return_predecessors=True)
         centers = origin + (coords + 0.5) * self.resolution

@@ -30,9 +30,12 @@ def tenths(per_stage):
     stages = {name: np.asarray(v, dtype=float) for name, v in per_stage.items()}
     total = np.sum(list(stages.values()), axis=0)
     n = len(total) // 10
-    return {"first_tenth_ms": float(np.median(total[:n])), "last_tenth_ms": float(np.median(total[-n:])),
-            "first_tenth_by_stage_ms": {name: float(np.median(v[:n])) for name, v in stages.items()},
-            "last_tenth_by_stage_ms": {name: float(np.median(v[-n:])) for name, v in stages.items()}}
+    return {
+        "first_tenth_ms": float(np.median(total[:n])),
+        "last_tenth_ms": float(np.median(total[-n:])),
+        "first_tenth_by_stage_ms": {name: float(np.median(v[:n])) for name, v in stages.items()},
+        "last_tenth_by_stage_ms": {name: float(np.median(v[-n:])) for name, v in stages.items()},
+    }
 
 
 def write(output_dir, run):
@@ -51,50 +54,108 @@ def write(output_dir, run):
     robots = run["robots"]
     poses = np.asarray(run["trajectory"], dtype=float).reshape(len(times), 4 * robots)
     names = [v["name"] for v in run["vehicles"]]
-    columns = ["x_m", "y_m", "z_m", "yaw_rad"] if robots == 1 else \
-        ["%s_%s" % (n, c) for n in names for c in ("x_m", "y_m", "z_m", "yaw_rad")]
-    np.savetxt(os.path.join(output_dir, "coverage.csv"), np.column_stack([times, coverage, poses]), delimiter=",",
-               header=",".join(["sim_time_s", "coverage"] + columns), comments="", fmt="%.4f")
+    columns = (
+        ["x_m", "y_m", "z_m", "yaw_rad"]
+        if robots == 1
+        else ["%s_%s" % (n, c) for n in names for c in ("x_m", "y_m", "z_m", "yaw_rad")]
+    )
+    np.savetxt(
+        os.path.join(output_dir, "coverage.csv"),
+        np.column_stack([times, coverage, poses]),
+        delimiter=",",
+        header=",".join(["sim_time_s", "coverage"] + columns),
+        comments="",
+        fmt="%.4f",
+    )
     milestones = {"%d%%" % round(100 * lv): time_to(times, coverage, lv) for lv in (0.90, 0.95, 0.99)}
     stages = {node: {name: stage_stats(v) for name, v in per.items()} for node, per in run["stages"].items()}
     per_update = {node: tenths(per) for node, per in run["stages"].items()}
-    summary = {k: run[k] for k in ("world", "strategy", "interface", "robots", "path_length_m", "goals",
-                                   "goal_switches", "stop_reason", "collisions", "vehicles",
-                                   "goals_within_claim_radius",
-                                   "peak_memory_mib", "map_file", "wall_s", "resolution", "camera")}
-    summary.update(sim_time_s=float(times[-1]) if len(times) else 0.0,
-                   final_coverage=float(coverage[-1]) if len(coverage) else 0.0,
-                   time_to=milestones, stages=stages, per_update=per_update)
+    summary = {
+        k: run[k]
+        for k in (
+            "world",
+            "strategy",
+            "interface",
+            "robots",
+            "path_length_m",
+            "goals",
+            "goal_switches",
+            "stop_reason",
+            "collisions",
+            "vehicles",
+            "goals_within_claim_radius",
+            "peak_memory_mib",
+            "map_file",
+            "wall_s",
+            "resolution",
+            "camera",
+        )
+    }
+    summary.update(
+        sim_time_s=float(times[-1]) if len(times) else 0.0,
+        final_coverage=float(coverage[-1]) if len(coverage) else 0.0,
+        time_to=milestones,
+        stages=stages,
+        per_update=per_update,
+    )
     with open(os.path.join(output_dir, "report.json"), "w") as f:
         json.dump(summary, f, indent=2)
-    _plot(os.path.join(output_dir, "coverage.png"), times, coverage, run["world"],
-          run["strategy"] + ("" if robots == 1 else ", %d vehicles" % robots), milestones)
-    lines = ["fbet exploration: %s, strategy %s" % (run["world"], run["strategy"]),
-             "  stopped            %s after %.1f s simulated (%.1f s wall)" % (
-                 run["stop_reason"], summary["sim_time_s"], run["wall_s"]),
-             "  coverage           %.1f %% of the world's free cells" % (100 * summary["final_coverage"]),
-             "  time to 90/95/99 %% %s" % " / ".join("-" if t is None else "%.1f s" % t for t in milestones.values()),
-             "  path length        %.1f m, %d goals (%d moves of more than 1 m), %d collisions" % (
-                 run["path_length_m"], run["goals"], run["goal_switches"], run["collisions"])]
+    _plot(
+        os.path.join(output_dir, "coverage.png"),
+        times,
+        coverage,
+        run["world"],
+        run["strategy"] + ("" if robots == 1 else ", %d vehicles" % robots),
+        milestones,
+    )
+    lines = [
+        "fbet exploration: %s, strategy %s" % (run["world"], run["strategy"]),
+        "  stopped            %s after %.1f s simulated (%.1f s wall)"
+        % (run["stop_reason"], summary["sim_time_s"], run["wall_s"]),
+        "  coverage           %.1f %% of the world's free cells" % (100 * summary["final_coverage"]),
+        "  time to 90/95/99 %% %s"
+        % " / ".join("-" if t is None else "%.1f s" % t for t in milestones.values()),
+        "  path length        %.1f m, %d goals (%d moves of more than 1 m), %d collisions"
+        % (run["path_length_m"], run["goals"], run["goal_switches"], run["collisions"]),
+    ]
     for v in run["vehicles"] if robots > 1 else ():
-        lines.append("  %-18s path %.1f m, %d goals (%d moves of more than 1 m), %d collisions (%d with vehicles), "
-                     "idle %.1f s (%.1f s waiting for others), sends %.0f kB/s" % (
-                         v["name"], v["path_length_m"], v["goals"], v["goal_switches"], v["collisions"],
-                         v["vehicle_collisions"], v["idle_s"], v["waited_s"], v["sent_bytes_per_s"] / 1e3))
+        lines.append(
+            "  %-18s path %.1f m, %d goals (%d moves of more than 1 m), %d collisions (%d with vehicles), "
+            "idle %.1f s (%.1f s waiting for others), sends %.0f kB/s"
+            % (
+                v["name"],
+                v["path_length_m"],
+                v["goals"],
+                v["goal_switches"],
+                v["collisions"],
+                v["vehicle_collisions"],
+                v["idle_s"],
+                v["waited_s"],
+                v["sent_bytes_per_s"] / 1e3,
+            )
+        )
     for v in run["vehicles"]:
         if any(v["pose_drift_max_m"]):
-            lines.append("  %-18s the pose estimate off the truth by up to %.2f / %.2f / %.2f m (x / y / z)" % (
-                ("pose drift" if robots == 1 else v["name"],) + tuple(v["pose_drift_max_m"])))
+            lines.append(
+                "  %-18s the pose estimate off the truth by up to %.2f / %.2f / %.2f m (x / y / z)"
+                % (("pose drift" if robots == 1 else v["name"],) + tuple(v["pose_drift_max_m"]))
+            )
     if robots > 1:
-        lines.append("  claims             two goals within the claim radius in %.1f %% of the steps with two or more" % (
-            100 * run["goals_within_claim_radius"]))
+        lines.append(
+            "  claims             two goals within the claim radius in %.1f %% of the steps with two or more"
+            % (100 * run["goals_within_claim_radius"])
+        )
     for node, per in stages.items():
         parts = ["%s %s/%s" % (name, _ms(s["median"]), _ms(s["p95"])) for name, s in per.items()]
-        lines.append("  %-18s %s (ms, median/p95); peak memory %.1f MiB" % (
-            node, ", ".join(parts), run["peak_memory_mib"].get(node, float("nan"))))
+        lines.append(
+            "  %-18s %s (ms, median/p95); peak memory %.1f MiB"
+            % (node, ", ".join(parts), run["peak_memory_mib"].get(node, float("nan")))
+        )
         if per_update[node] is not None:
-            lines.append("  %-18s per update %.1f ms in the first tenth of the run, %.1f ms in the last" % (
-                "", per_update[node]["first_tenth_ms"], per_update[node]["last_tenth_ms"]))
+            lines.append(
+                "  %-18s per update %.1f ms in the first tenth of the run, %.1f ms in the last"
+                % ("", per_update[node]["first_tenth_ms"], per_update[node]["last_tenth_ms"])
+            )
     lines.append("  output             %s (coverage.csv, coverage.png, report.json, map.bt)" % output_dir)
     text = "\n".join(lines)
     with open(os.path.join(output_dir, "summary.txt"), "w") as f:
@@ -108,8 +169,10 @@ def _ms(v):
 
 def _plot(path, times, coverage, world, strategy, milestones):
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
     fig, ax = plt.subplots(figsize=(7, 4), dpi=100)
     ax.plot(times, 100 * np.asarray(coverage), color="tab:blue")
     for label, t in milestones.items():

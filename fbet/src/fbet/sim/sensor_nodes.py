@@ -50,11 +50,14 @@ class FramePublisher:
         master = rosgraph.Master(rospy.get_name())
         while not rospy.is_shutdown():
             _, subscribers, _ = master.getSystemState()
-            tf_nodes = next((len(nodes) for topic, nodes in subscribers if topic == self.tf_pub.pub_tf.resolved_name), 0)
+            tf_nodes = next(
+                (len(nodes) for topic, nodes in subscribers if topic == self.tf_pub.pub_tf.resolved_name), 0
+            )
             if self.cloud_pub.get_num_connections() and self.tf_pub.pub_tf.get_num_connections() >= tf_nodes:
                 return
-            rospy.loginfo_throttle(5.0, "Waiting for a subscriber on %s and for the tf listeners" %
-                                   self.cloud_pub.resolved_name)
+            rospy.loginfo_throttle(
+                5.0, "Waiting for a subscriber on %s and for the tf listeners" % self.cloud_pub.resolved_name
+            )
             time.sleep(0.05)  # wall time: in simulation the clock is ours and stands still
 
     def stamp(self, start, index, rate_hz):
@@ -73,11 +76,15 @@ class FramePublisher:
         self.cloud_pub.publish(cloud)
         if self.lockstep:
             with self._inserted:
-                ok = self._inserted.wait_for(lambda: self._last_stamp == stamp or rospy.is_shutdown(),
-                                             timeout=self.lockstep_timeout_s)
+                ok = self._inserted.wait_for(
+                    lambda: self._last_stamp == stamp or rospy.is_shutdown(), timeout=self.lockstep_timeout_s
+                )
             if not ok:
-                rospy.logwarn("No map update for the frame at t = %.3f within %.1f s; going on",
-                              stamp.to_sec(), self.lockstep_timeout_s)
+                rospy.logwarn(
+                    "No map update for the frame at t = %.3f within %.1f s; going on",
+                    stamp.to_sec(),
+                    self.lockstep_timeout_s,
+                )
         return conversions.serialized_size(cloud)
 
     def finish(self):
@@ -90,20 +97,31 @@ def sim_camera_main():
     try:
         world = world_mod.load_world(rospy.get_param("~world", "office"))
         cam = camera.DepthCamera(
-            width=rospy.get_param("~width", 640), height=rospy.get_param("~height", 480),
-            hfov_deg=rospy.get_param("~hfov_deg", 58.0), vfov_deg=rospy.get_param("~vfov_deg", 45.0),
-            min_range=rospy.get_param("~min_range_m", 0.5), max_range=rospy.get_param("~max_range_m", 4.0),
-            noise_stddev=rospy.get_param("~noise_stddev_m", 0.0), seed=rospy.get_param("~seed", 0))
+            width=rospy.get_param("~width", 640),
+            height=rospy.get_param("~height", 480),
+            hfov_deg=rospy.get_param("~hfov_deg", 58.0),
+            vfov_deg=rospy.get_param("~vfov_deg", 45.0),
+            min_range=rospy.get_param("~min_range_m", 0.5),
+            max_range=rospy.get_param("~max_range_m", 4.0),
+            noise_stddev=rospy.get_param("~noise_stddev_m", 0.0),
+            seed=rospy.get_param("~seed", 0),
+        )
         rate_hz = float(rospy.get_param("~rate_hz", 30.0))
         if rate_hz <= 0:
             raise ValueError("~rate_hz must be > 0")
         path_file = rospy.get_param("~path_file", "")
         start = world.start
-        waypoints = (trajectory.load_waypoints(path_file) if path_file
-                     else [[start[0], start[1], start[2], start[3] + a] for a in (0.0, 3.1, 6.2)])
-        poses = trajectory.sample_path(trajectory.np.asarray(waypoints, dtype=float),
-                                       rospy.get_param("~speed_mps", 0.5), rospy.get_param("~yaw_rate_radps", 0.75),
-                                       1.0 / rate_hz)
+        waypoints = (
+            trajectory.load_waypoints(path_file)
+            if path_file
+            else [[start[0], start[1], start[2], start[3] + a] for a in (0.0, 3.1, 6.2)]
+        )
+        poses = trajectory.sample_path(
+            trajectory.np.asarray(waypoints, dtype=float),
+            rospy.get_param("~speed_mps", 0.5),
+            rospy.get_param("~yaw_rate_radps", 0.75),
+            1.0 / rate_hz,
+        )
     except (ValueError, OSError) as e:
         rospy.logfatal("sim_camera: %s" % e)
         raise SystemExit(1)
@@ -112,12 +130,19 @@ def sim_camera_main():
     optical_frame = rospy.get_param("~optical_frame", "camera_depth_optical_frame")
     out = FramePublisher(map_frame)
     stamp0 = rospy.Time(1.0) if out.sim_time else rospy.Time.now()
-    out.static_tf_pub.sendTransform(conversions.transform(base_frame, optical_frame, stamp0, (0.0, 0.0, 0.0),
-                                                          camera.Q_BODY_OPTICAL))
+    out.static_tf_pub.sendTransform(
+        conversions.transform(base_frame, optical_frame, stamp0, (0.0, 0.0, 0.0), camera.Q_BODY_OPTICAL)
+    )
     out.wait_for_server()
     rate = None if out.lockstep else rospy.Rate(rate_hz)
-    rospy.loginfo("sim_camera: %d frames of %d x %d at %.1f Hz through %s", len(poses), cam.width, cam.height,
-                  rate_hz, rospy.get_param("~world", "office"))
+    rospy.loginfo(
+        "sim_camera: %d frames of %d x %d at %.1f Hz through %s",
+        len(poses),
+        cam.width,
+        cam.height,
+        rate_hz,
+        rospy.get_param("~world", "office"),
+    )
     for i, pose in enumerate(poses):
         if rospy.is_shutdown():
             return
@@ -125,7 +150,9 @@ def sim_camera_main():
             rospy.logerr("sim_camera: the scripted path passes through a box at %s" % pose[:3])
         stamp = out.stamp(stamp0, i, rate_hz)
         points = cam.render(world, pose[:3], pose[3])
-        tf = conversions.transform(map_frame, base_frame, stamp, pose[:3], conversions.yaw_quaternion(pose[3]))
+        tf = conversions.transform(
+            map_frame, base_frame, stamp, pose[:3], conversions.yaw_quaternion(pose[3])
+        )
         out.publish(stamp, [tf], points, optical_frame, cam.width, cam.height)
         if rate is not None:
             rate.sleep()

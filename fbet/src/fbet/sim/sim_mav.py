@@ -34,18 +34,62 @@ MAX_ROBOTS = 4
 
 
 def load_params(get=rospy.get_param):
-    p = {name: get("~" + name, default) for name, default in (
-        ("world", "office"), ("width", 160), ("height", 120), ("hfov_deg", 58.0), ("vfov_deg", 45.0),
-        ("min_range_m", 0.5), ("max_range_m", 4.0), ("noise_stddev_m", 0.0), ("seed", 0), ("rate_hz", 10.0),
-        ("pose_drift_m", 0.0), ("pose_drift_z_m", 0.0), ("pose_drift_yaw_rad", 0.0), ("pose_noise_m", 0.0), ("pose_noise_yaw_rad", 0.0),
-        ("max_speed_mps", 0.5), ("yaw_rate_radps", 0.75), ("radius_m", 0.2), ("clearance_margin_m", 0.1), ("vertical_margin_m", 0.0), ("time_limit_s", 300.0),
-        ("goal_tolerance_m", 1.0), ("replan_distance_m", 0.5), ("no_goal_timeout_s", 10.0),
-        ("blacklist_radius_m", 0.5), ("view_dwell_s", 1.0), ("view_min_m", 0.8), ("view_max_m", 2.0),
-        ("plan_resolution_m", 0.1), ("obstacle_sightings", None), ("forget_detached_obstacles", None), ("keep_way_in_view", None), ("output_dir", "fbet_output"), ("robots", 1), ("claim_radius_m", 1.5),
-        ("strategy", "fbet"), ("interface", "action"), ("move_base_action", "move_base"),
-        ("map_frame", "map"), ("base_frame", "base_link"),
-        ("optical_frame", "camera_depth_optical_frame"), ("server", "fbet_server"), ("frontier", "fbet_frontier"))}
-    noise = ("noise_stddev_m", "pose_drift_m", "pose_drift_z_m", "pose_drift_yaw_rad", "pose_noise_m", "pose_noise_yaw_rad")
+    p = {
+        name: get("~" + name, default)
+        for name, default in (
+            ("world", "office"),
+            ("width", 160),
+            ("height", 120),
+            ("hfov_deg", 58.0),
+            ("vfov_deg", 45.0),
+            ("min_range_m", 0.5),
+            ("max_range_m", 4.0),
+            ("noise_stddev_m", 0.0),
+            ("seed", 0),
+            ("rate_hz", 10.0),
+            ("pose_drift_m", 0.0),
+            ("pose_drift_z_m", 0.0),
+            ("pose_drift_yaw_rad", 0.0),
+            ("pose_noise_m", 0.0),
+            ("pose_noise_yaw_rad", 0.0),
+            ("max_speed_mps", 0.5),
+            ("yaw_rate_radps", 0.75),
+            ("radius_m", 0.2),
+            ("clearance_margin_m", 0.1),
+            ("vertical_margin_m", 0.0),
+            ("time_limit_s", 300.0),
+            ("goal_tolerance_m", 1.0),
+            ("replan_distance_m", 0.5),
+            ("no_goal_timeout_s", 10.0),
+            ("blacklist_radius_m", 0.5),
+            ("view_dwell_s", 1.0),
+            ("view_min_m", 0.8),
+            ("view_max_m", 2.0),
+            ("plan_resolution_m", 0.1),
+            ("obstacle_sightings", None),
+            ("forget_detached_obstacles", None),
+            ("keep_way_in_view", None),
+            ("output_dir", "fbet_output"),
+            ("robots", 1),
+            ("claim_radius_m", 1.5),
+            ("strategy", "fbet"),
+            ("interface", "action"),
+            ("move_base_action", "move_base"),
+            ("map_frame", "map"),
+            ("base_frame", "base_link"),
+            ("optical_frame", "camera_depth_optical_frame"),
+            ("server", "fbet_server"),
+            ("frontier", "fbet_frontier"),
+        )
+    }
+    noise = (
+        "noise_stddev_m",
+        "pose_drift_m",
+        "pose_drift_z_m",
+        "pose_drift_yaw_rad",
+        "pose_noise_m",
+        "pose_noise_yaw_rad",
+    )
     for name in noise + ("clearance_margin_m", "vertical_margin_m"):
         try:
             p[name] = float(p[name])
@@ -70,19 +114,36 @@ def load_params(get=rospy.get_param):
     if not (type(p["robots"]) is int and 1 <= p["robots"] <= MAX_ROBOTS):
         raise ValueError("~robots must be an integer from 1 to %d, not %r" % (MAX_ROBOTS, p["robots"]))
     if not (type(p["obstacle_sightings"]) is int and 1 <= p["obstacle_sightings"] <= 255):
-        raise ValueError("~obstacle_sightings must be an integer from 1 to 255, not %r" % p["obstacle_sightings"])
+        raise ValueError(
+            "~obstacle_sightings must be an integer from 1 to 255, not %r" % p["obstacle_sightings"]
+        )
     for name in ("forget_detached_obstacles", "keep_way_in_view"):
         if type(p[name]) is not bool:
             raise ValueError("~%s must be true or false, not %r" % (name, p[name]))
-    for name in ("rate_hz", "max_speed_mps", "yaw_rate_radps", "radius_m", "time_limit_s", "goal_tolerance_m",
-                 "replan_distance_m", "no_goal_timeout_s", "blacklist_radius_m", "view_dwell_s", "view_min_m",
-                 "view_max_m", "plan_resolution_m", "claim_radius_m"):
+    for name in (
+        "rate_hz",
+        "max_speed_mps",
+        "yaw_rate_radps",
+        "radius_m",
+        "time_limit_s",
+        "goal_tolerance_m",
+        "replan_distance_m",
+        "no_goal_timeout_s",
+        "blacklist_radius_m",
+        "view_dwell_s",
+        "view_min_m",
+        "view_max_m",
+        "plan_resolution_m",
+        "claim_radius_m",
+    ):
         p[name] = float(p[name])
         if not p[name] > 0.0:
             raise ValueError("~%s must be > 0" % name)
     if p["view_max_m"] < p["view_min_m"]:
-        raise ValueError("~view_max_m (%g) must be >= ~view_min_m (%g): no view lies between them"
-                         % (p["view_max_m"], p["view_min_m"]))
+        raise ValueError(
+            "~view_max_m (%g) must be >= ~view_min_m (%g): no view lies between them"
+            % (p["view_max_m"], p["view_min_m"])
+        )
     return p
 
 
@@ -104,7 +165,9 @@ class NavigationServer:
         self.frame, self.cond, self.inbox = frame, threading.Condition(), []
         self.active, self.received = None, 0
         self.finished = rospy.Time(0)  # the newest stamp of a goal that succeeded, aborted or was rejected
-        self.server = actionlib.ActionServer(name, MoveBaseAction, self.on_event, self.on_event, auto_start=False)
+        self.server = actionlib.ActionServer(
+            name, MoveBaseAction, self.on_event, self.on_event, auto_start=False
+        )
         self.server.start()
 
     def on_event(self, handle):
@@ -115,8 +178,14 @@ class NavigationServer:
     def connected(self):
         """Whether a client listens to the goals' status and results and sends goals."""
         s = self.server
-        return min(s.status_pub.get_num_connections(), s.result_pub.get_num_connections(),
-                   s.goal_sub.get_num_connections()) > 0
+        return (
+            min(
+                s.status_pub.get_num_connections(),
+                s.result_pub.get_num_connections(),
+                s.goal_sub.get_num_connections(),
+            )
+            > 0
+        )
 
     def take(self):
         """Answers what came: accepts a new goal (preempting the active one), or cancels."""
@@ -130,7 +199,9 @@ class NavigationServer:
                     self.active.set_canceled(text="preempted by a new goal")
                     self.active = None
                 if pose.header.frame_id.lstrip("/") != self.frame:
-                    handle.set_rejected(text="the goal is in frame '%s', not '%s'" % (pose.header.frame_id, self.frame))
+                    handle.set_rejected(
+                        text="the goal is in frame '%s', not '%s'" % (pose.header.frame_id, self.frame)
+                    )
                     self.finished = max(self.finished, pose.header.stamp)
                     continue
                 handle.set_accepted()
@@ -147,8 +218,9 @@ class NavigationServer:
             return None
         pose = self.active.get_goal().target_pose.pose
         q = pose.orientation
-        return np.array([pose.position.x, pose.position.y, pose.position.z]), \
-            math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+        return np.array([pose.position.x, pose.position.y, pose.position.z]), math.atan2(
+            2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z)
+        )
 
     def wait_for(self, position, timeout_s):
         """Until the active goal is at position (None: no active goal) or timeout_s (wall time)
@@ -157,7 +229,11 @@ class NavigationServer:
         while True:
             self.take()
             goal = self.goal()
-            if (goal is None) if position is None else (goal is not None and np.allclose(goal[0], position, atol=1e-5)):
+            if (
+                (goal is None)
+                if position is None
+                else (goal is not None and np.allclose(goal[0], position, atol=1e-5))
+            ):
                 return True
             with self.cond:
                 left = deadline - time.monotonic()
@@ -188,11 +264,21 @@ class Member:
         self.base_frame, self.optical_frame = prefix + p["base_frame"], prefix + p["optical_frame"]
         self.frontier = prefix + p["frontier"]
         self.action = prefix + p["move_base_action"]
-        self.camera = camera.DepthCamera(width=p["width"], height=p["height"], hfov_deg=p["hfov_deg"],
-                                         vfov_deg=p["vfov_deg"], min_range=p["min_range_m"], max_range=p["max_range_m"],
-                                         noise_stddev=p["noise_stddev_m"], seed=p["seed"] + k)
+        self.camera = camera.DepthCamera(
+            width=p["width"],
+            height=p["height"],
+            hfov_deg=p["hfov_deg"],
+            vfov_deg=p["vfov_deg"],
+            min_range=p["min_range_m"],
+            max_range=p["max_range_m"],
+            noise_stddev=p["noise_stddev_m"],
+            seed=p["seed"] + k,
+        )
         front = self.frontier.rstrip("/") + "/"
-        self.goal, self.state = Latest(), Latest()  # the goal on ~goal (topic interface); fbet_frontier's state
+        self.goal, self.state = (
+            Latest(),
+            Latest(),
+        )  # the goal on ~goal (topic interface); fbet_frontier's state
         if not lockstep:  # in lockstep, each frame's FrontierStats carries its decision
             if p["interface"] == "topic":
                 rospy.Subscriber(front + "goal", PoseStamped, self.goal, queue_size=1)
@@ -200,7 +286,9 @@ class Member:
         self.nav = NavigationServer(self.action, p["map_frame"]) if p["interface"] == "action" else None
         if self.nav is not None:
             self.done_cond, self.goal_done = threading.Condition(), rospy.Time(0)
-            self.done_sub = rospy.Subscriber(front + "goal_done", PoseStamped, self.on_goal_done, queue_size=10)
+            self.done_sub = rospy.Subscriber(
+                front + "goal_done", PoseStamped, self.on_goal_done, queue_size=10
+            )
         self.stats_cond = threading.Condition()
         self.frontier_stats, self.stats_received, self.stats_seen = {}, 0, 0
         self.stats_sub = rospy.Subscriber(front + "stats", FrontierStats, self.on_stats, queue_size=50)
@@ -210,14 +298,28 @@ class Member:
         self.frontier_alive = True
         self.stages_frontier = {k: [] for k in ("fetch", "frontier", "clustering", "evaluation", "publish")}
         # The map is built from the vehicle's pose estimate; the camera sees from the truth.
-        self.vehicle = Vehicle(world, p, PoseError(p["pose_drift_m"], p["pose_drift_yaw_rad"], p["pose_noise_m"],
-                                                   p["pose_noise_yaw_rad"], p["seed"] + k, p["pose_drift_z_m"]),
-                               world.starts[k])
-        self.path_pub = rospy.Publisher("~%spath" % (name + "_" if name else ""), Marker, queue_size=1, latch=True)
+        self.vehicle = Vehicle(
+            world,
+            p,
+            PoseError(
+                p["pose_drift_m"],
+                p["pose_drift_yaw_rad"],
+                p["pose_noise_m"],
+                p["pose_noise_yaw_rad"],
+                p["seed"] + k,
+                p["pose_drift_z_m"],
+            ),
+            world.starts[k],
+        )
+        self.path_pub = rospy.Publisher(
+            "~%spath" % (name + "_" if name else ""), Marker, queue_size=1, latch=True
+        )
         self.path_length, self.collisions, self.goals, self.switches, self.last_goal = 0.0, 0, 0, 0, None
         self.vehicle_collisions, self.idle_steps, self.waited_steps, self.bytes_sent = 0, 0, 0, 0
         self.late_pose_frames = 0
-        self.pose_drift_max = np.zeros(3)  # the largest offset of the pose estimate from the truth, per axis (m)
+        self.pose_drift_max = np.zeros(
+            3
+        )  # the largest offset of the pose estimate from the truth, per axis (m)
         self.target_now = None
 
     def on_stats(self, msg):
@@ -235,9 +337,11 @@ class Member:
         """Whether its fbet_frontier listens to the map updates, its stats reach this node, and it
         is connected to the action."""
         _, subscribers, _ = master.getSystemState()
-        return rospy.resolve_name(self.frontier) in next((nodes for t, nodes in subscribers if t == topic), []) and \
-            self.stats_sub.get_num_connections() > 0 and \
-            (self.nav is None or (self.nav.connected() and self.done_sub.get_num_connections() > 0))
+        return (
+            rospy.resolve_name(self.frontier) in next((nodes for t, nodes in subscribers if t == topic), [])
+            and self.stats_sub.get_num_connections() > 0
+            and (self.nav is None or (self.nav.connected() and self.done_sub.get_num_connections() > 0))
+        )
 
     def wait_for_results(self, timeout_s):
         """Lockstep with the action: until its fbet_frontier has the results of the goals that
@@ -246,24 +350,34 @@ class Member:
         if self.nav is None:
             return
         with self.done_cond:
-            done = self.done_cond.wait_for(lambda: self.goal_done >= self.nav.finished or rospy.is_shutdown(),
-                                           timeout=timeout_s if self.frontier_alive else 0.05)
+            done = self.done_cond.wait_for(
+                lambda: self.goal_done >= self.nav.finished or rospy.is_shutdown(),
+                timeout=timeout_s if self.frontier_alive else 0.05,
+            )
         if not done and self.frontier_alive:
-            rospy.logwarn("sim_mav: %s did not say that it has the result of the goal of t = %.2f: the run may not "
-                          "repeat" % (self.frontier, self.nav.finished.to_sec()))
+            rospy.logwarn(
+                "sim_mav: %s did not say that it has the result of the goal of t = %.2f: the run may not "
+                "repeat" % (self.frontier, self.nav.finished.to_sec())
+            )
 
     def wait_for_frontier(self, stamp, timeout_s):
         """Lockstep with its fbet_frontier too (its goal for this frame comes before its stats),
         while it answers: once it has answered nothing for a frame, only a moment per frame, so that
         a dead node stalls nothing; any answer makes it alive again."""
         with self.stats_cond:
-            self.stats_cond.wait_for(lambda: stamp in self.frontier_stats or rospy.is_shutdown(),
-                                     timeout=timeout_s if self.frontier_alive else 0.05)
+            self.stats_cond.wait_for(
+                lambda: stamp in self.frontier_stats or rospy.is_shutdown(),
+                timeout=timeout_s if self.frontier_alive else 0.05,
+            )
             msg = self.frontier_stats.pop(stamp, None)
-            self.frontier_stats = {k: v for k, v in self.frontier_stats.items() if k > stamp}  # not asked again
+            self.frontier_stats = {
+                k: v for k, v in self.frontier_stats.items() if k > stamp
+            }  # not asked again
             answered, self.stats_seen = self.stats_received != self.stats_seen, self.stats_received
         if self.frontier_alive and msg is None:
-            rospy.logwarn("sim_mav: no answer from %s for the frame at t = %.2f" % (self.frontier, stamp.to_sec()))
+            rospy.logwarn(
+                "sim_mav: no answer from %s for the frame at t = %.2f" % (self.frontier, stamp.to_sec())
+            )
         self.frontier_alive = msg is not None or answered
         if msg is None:
             return
@@ -271,19 +385,27 @@ class Member:
         self.goal.msg = PoseStamped(header=msg.header, pose=msg.goal) if msg.has_goal else self.goal.msg
         if msg.pose_age_s > 0.0:  # its tf wait gave way: the decision used an older pose
             self.late_pose_frames += 1
-            rospy.logwarn_throttle(10.0, "sim_mav: %s decided the frame at t = %.2f from a pose %.2f s older than it "
-                                   "(its tf came late): the run may not repeat" % (
-                                       self.frontier, stamp.to_sec(), msg.pose_age_s))
+            rospy.logwarn_throttle(
+                10.0,
+                "sim_mav: %s decided the frame at t = %.2f from a pose %.2f s older than it "
+                "(its tf came late): the run may not repeat"
+                % (self.frontier, stamp.to_sec(), msg.pose_age_s),
+            )
         self.state(msg.state)
         for name in self.stages_frontier:
             self.stages_frontier[name].append(getattr(msg, name + "_ms"))
         # The action's goal (or cancel) travels beside the stats: wait for it to match them.
         if self.nav is not None:
-            position = np.array([msg.goal.position.x, msg.goal.position.y, msg.goal.position.z]) \
-                if msg.has_goal else None
+            position = (
+                np.array([msg.goal.position.x, msg.goal.position.y, msg.goal.position.z])
+                if msg.has_goal
+                else None
+            )
             if not self.nav.wait_for(position, 1.0):
-                rospy.logwarn("sim_mav: the %s action's goal does not match %s's decision for the frame at t = %.2f: "
-                              "the run may not repeat" % (self.action, self.frontier, stamp.to_sec()))
+                rospy.logwarn(
+                    "sim_mav: the %s action's goal does not match %s's decision for the frame at t = %.2f: "
+                    "the run may not repeat" % (self.action, self.frontier, stamp.to_sec())
+                )
 
     def target(self, stamp):
         """What to fly to: (position, yaw, to_point) of the goal, to_point when fbet_frontier
@@ -299,18 +421,27 @@ class Member:
             return None
         age = (stamp - goal.header.stamp).to_sec()
         if age > self.p["no_goal_timeout_s"]:
-            rospy.loginfo_throttle(10.0, "sim_mav: no goal for %s for %.0f s: holding position" % (self.label, age))
+            rospy.loginfo_throttle(
+                10.0, "sim_mav: no goal for %s for %.0f s: holding position" % (self.label, age)
+            )
             return None
         q = goal.pose.orientation
-        return np.array([goal.pose.position.x, goal.pose.position.y, goal.pose.position.z]), \
-            math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z)), to_point
+        return (
+            np.array([goal.pose.position.x, goal.pose.position.y, goal.pose.position.z]),
+            math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z)),
+            to_point,
+        )
 
     def decide(self, stamp):
         """Takes this step's target and counts goal changes and switches (moves of over 1 m)."""
         target = self.target_now = self.target(stamp)
-        if target is not None and (self.last_goal is None or np.linalg.norm(target[0] - self.last_goal) > 1e-6):
+        if target is not None and (
+            self.last_goal is None or np.linalg.norm(target[0] - self.last_goal) > 1e-6
+        ):
             self.goals += 1
-            self.switches += int(self.last_goal is not None and np.linalg.norm(target[0] - self.last_goal) > 1.0)
+            self.switches += int(
+                self.last_goal is not None and np.linalg.norm(target[0] - self.last_goal) > 1.0
+            )
             self.last_goal = target[0]
 
     def step(self, t, dt, others, others_true):
@@ -332,14 +463,21 @@ class Member:
         if step.collided:
             self.collisions += 1
             self.vehicle_collisions += int(step.collided == "another vehicle")
-            rospy.logerr("sim_mav: collision with %s: the step of %s from (%.2f, %.2f, %.2f) is refused" % (
-                (step.collided, self.label) + tuple(self.vehicle.true_pose()[:3])))
+            rospy.logerr(
+                "sim_mav: collision with %s: the step of %s from (%.2f, %.2f, %.2f) is refused"
+                % ((step.collided, self.label) + tuple(self.vehicle.true_pose()[:3]))
+            )
         for why in step.failures:
             self.unreachable(self.target_now[0], why, self.target_now[2])
 
     def publish_path(self):
-        m = Marker(header=Header(stamp=rospy.Time.now(), frame_id=self.p["map_frame"]), ns="sim_mav_path",
-                   type=Marker.LINE_STRIP, action=Marker.ADD, color=ColorRGBA(0.0, 1.0, 1.0, 1.0))
+        m = Marker(
+            header=Header(stamp=rospy.Time.now(), frame_id=self.p["map_frame"]),
+            ns="sim_mav_path",
+            type=Marker.LINE_STRIP,
+            action=Marker.ADD,
+            color=ColorRGBA(0.0, 1.0, 1.0, 1.0),
+        )
         m.pose.orientation.w = 1.0
         m.scale.x = 0.03
         m.points = [Point(*q) for q in np.vstack([self.vehicle.pose[:3], self.vehicle.path]).tolist()]
@@ -363,12 +501,19 @@ class Member:
             rospy.logwarn("sim_mav: blacklist failed: %s" % e)
 
     def summary(self, dt, sim_time_s):
-        return {"name": self.name or "mav", "path_length_m": self.path_length, "goals": self.goals,
-                "goal_switches": self.switches, "collisions": self.collisions,
-                "vehicle_collisions": self.vehicle_collisions, "idle_s": self.idle_steps * dt,
-                "waited_s": self.waited_steps * dt, "late_pose_frames": self.late_pose_frames,
-                "pose_drift_max_m": self.pose_drift_max.tolist(),
-                "sent_bytes_per_s": self.bytes_sent / sim_time_s if sim_time_s > 0 else 0.0}
+        return {
+            "name": self.name or "mav",
+            "path_length_m": self.path_length,
+            "goals": self.goals,
+            "goal_switches": self.switches,
+            "collisions": self.collisions,
+            "vehicle_collisions": self.vehicle_collisions,
+            "idle_s": self.idle_steps * dt,
+            "waited_s": self.waited_steps * dt,
+            "late_pose_frames": self.late_pose_frames,
+            "pose_drift_max_m": self.pose_drift_max.tolist(),
+            "sent_bytes_per_s": self.bytes_sent / sim_time_s if sim_time_s > 0 else 0.0,
+        }
 
 
 class SimMav:
@@ -376,12 +521,21 @@ class SimMav:
         self.p = p
         self.world = world_mod.load_world(p["world"])
         if p["robots"] > len(self.world.starts):
-            raise ValueError("~robots is %d, but world %s has %d start%s (its starts: list)" % (
-                p["robots"], p["world"], len(self.world.starts), "" if len(self.world.starts) == 1 else "s"))
+            raise ValueError(
+                "~robots is %d, but world %s has %d start%s (its starts: list)"
+                % (
+                    p["robots"],
+                    p["world"],
+                    len(self.world.starts),
+                    "" if len(self.world.starts) == 1 else "s",
+                )
+            )
         self.out = FramePublisher(p["map_frame"])
         srv = p["server"].rstrip("/") + "/"
         self.server_ms = []
-        rospy.Subscriber(srv + "map_updates", MapUpdate, lambda m: self.server_ms.append(m.insert_ms), queue_size=50)
+        rospy.Subscriber(
+            srv + "map_updates", MapUpdate, lambda m: self.server_ms.append(m.insert_ms), queue_size=50
+        )
         for name in ("get_changes", "save_map"):
             rospy.wait_for_service(srv + name, 60.0)
         self.changes_service, self.get_changes = srv + "get_changes", None
@@ -408,15 +562,27 @@ class SimMav:
             waiting = [m for m in waiting if not m.listening(master, topic)]
             time.sleep(0.05)  # wall time: the simulated clock stands still
         for m in waiting:
-            rospy.logwarn("sim_mav: %s does not listen to %s%s: going on without waiting" % (
-                rospy.resolve_name(m.frontier), topic, "" if m.nav is None else " or to the %s action" % m.action))
+            rospy.logwarn(
+                "sim_mav: %s does not listen to %s%s: going on without waiting"
+                % (
+                    rospy.resolve_name(m.frontier),
+                    topic,
+                    "" if m.nav is None else " or to the %s action" % m.action,
+                )
+            )
 
     def run(self):
         p, world, n = self.p, self.world, len(self.team)
         dt = 1.0 / p["rate_hz"]
         stamp0 = rospy.Time(1.0) if self.out.sim_time else rospy.Time.now()
-        self.out.static_tf_pub.sendTransform([conversions.transform(
-            m.base_frame, m.optical_frame, stamp0, (0.0, 0.0, 0.0), camera.Q_BODY_OPTICAL) for m in self.team])
+        self.out.static_tf_pub.sendTransform(
+            [
+                conversions.transform(
+                    m.base_frame, m.optical_frame, stamp0, (0.0, 0.0, 0.0), camera.Q_BODY_OPTICAL
+                )
+                for m in self.team
+            ]
+        )
         self.out.wait_for_server()
         self.wait_for_frontier_node()
         rate = None if self.out.lockstep else rospy.Rate(p["rate_hz"])
@@ -438,10 +604,18 @@ class SimMav:
                 tfs = []
                 for other in self.team:
                     reported = other.vehicle.pose_error.published(other.vehicle.pose)
-                    tfs.append(conversions.transform(p["map_frame"], other.base_frame, stamp, reported[:3],
-                                                     conversions.yaw_quaternion(reported[3])))
-                m.bytes_sent += self.out.publish(stamp, tfs, points, m.optical_frame, m.camera.width,
-                                                 m.camera.height) + conversions.serialized_size(tfs[k])
+                    tfs.append(
+                        conversions.transform(
+                            p["map_frame"],
+                            other.base_frame,
+                            stamp,
+                            reported[:3],
+                            conversions.yaw_quaternion(reported[3]),
+                        )
+                    )
+                m.bytes_sent += self.out.publish(
+                    stamp, tfs, points, m.optical_frame, m.camera.width, m.camera.height
+                ) + conversions.serialized_size(tfs[k])
                 if self.out.lockstep:
                     for member in self.team:
                         member.wait_for_frontier(stamp, self.out.lockstep_timeout_s)
@@ -450,20 +624,28 @@ class SimMav:
                 time.sleep(0.1)
                 continue
             if self.local is None:
-                self.local = planner.LocalMap(world.bounds, answer.resolution, p["obstacle_sightings"],
-                                              p["forget_detached_obstacles"])
+                self.local = planner.LocalMap(
+                    world.bounds, answer.resolution, p["obstacle_sightings"], p["forget_detached_obstacles"]
+                )
                 idx, inside = self.local.index(world.free_cell_centers(answer.resolution))
                 self.local.track(idx[inside])
                 for m in self.team:
                     # Plan with a margin: thin things seen edge-on may be missing from the map.
                     margin = p["radius_m"] + p["clearance_margin_m"]
-                    m.vehicle.planner = planner.Planner(self.local, margin,
-                                                        max(1, int(round(p["plan_resolution_m"] / answer.resolution))),
-                                                        keep_out_m=2.0 * margin,
-                                                        vertical_margin_m=p["vertical_margin_m"])
+                    m.vehicle.planner = planner.Planner(
+                        self.local,
+                        margin,
+                        max(1, int(round(p["plan_resolution_m"] / answer.resolution))),
+                        keep_out_m=2.0 * margin,
+                        vertical_margin_m=p["vertical_margin_m"],
+                    )
             if answer is not None:
-                self.local.apply(answer.points.reshape(-1, 3), np.frombuffer(answer.states, np.uint8), answer.full,
-                                 answer.sizes)
+                self.local.apply(
+                    answer.points.reshape(-1, 3),
+                    np.frombuffer(answer.states, np.uint8),
+                    answer.full,
+                    answer.sizes,
+                )
             # The MAV starts in free space: a bubble around the start is free (the camera sees nothing
             # nearer than min_range and only a narrow cone just beyond it, so the MAV could not leave
             # a bubble smaller than min_range + its planning radius); afterwards the body sweeps
@@ -478,12 +660,21 @@ class SimMav:
             trajectory.append([m.vehicle.true_pose() for m in self.team])
             if i % int(max(1, 5 * p["rate_hz"])) == 0:
                 for m in self.team:
-                    rospy.loginfo("t = %6.1f s  coverage %5.1f %%  %s at (%.2f, %.2f, %.2f)  goals %3d  goal %s", t,
-                                  100 * coverage[-1], m.label, m.vehicle.pose[0], m.vehicle.pose[1], m.vehicle.pose[2],
-                                  m.goals, "-" if m.last_goal is None else "(%.2f, %.2f, %.2f)" % tuple(m.last_goal))
+                    rospy.loginfo(
+                        "t = %6.1f s  coverage %5.1f %%  %s at (%.2f, %.2f, %.2f)  goals %3d  goal %s",
+                        t,
+                        100 * coverage[-1],
+                        m.label,
+                        m.vehicle.pose[0],
+                        m.vehicle.pose[1],
+                        m.vehicle.pose[2],
+                        m.goals,
+                        "-" if m.last_goal is None else "(%.2f, %.2f, %.2f)" % tuple(m.last_goal),
+                    )
             # A vehicle whose fbet_frontier stopped answering has dropped out: the others finish.
-            if all(m.state.msg == ExplorationState.COMPLETE for m in self.team if m.frontier_alive or n == 1) and \
-                    any(m.frontier_alive for m in self.team):
+            if all(
+                m.state.msg == ExplorationState.COMPLETE for m in self.team if m.frontier_alive or n == 1
+            ) and any(m.frontier_alive for m in self.team):
                 stop_reason = "exploration complete"
                 break
             for m in self.team:
@@ -495,7 +686,9 @@ class SimMav:
                 claimed_steps += int(np.any(gaps[np.triu_indices(len(goals), 1)] < p["claim_radius_m"]))
             for m in self.team:
                 others = [o for o in self.team if o is not m]
-                m.step(t, dt, [o.vehicle.pose[:3] for o in others], [o.vehicle.true_pose()[:3] for o in others])
+                m.step(
+                    t, dt, [o.vehicle.pose[:3] for o in others], [o.vehicle.true_pose()[:3] for o in others]
+                )
                 m.vehicle.pose_error.step(dt)
                 m.pose_drift_max = np.maximum(m.pose_drift_max, np.abs(m.vehicle.pose_error.offset[:3]))
                 if self.out.lockstep:
@@ -504,22 +697,31 @@ class SimMav:
                 rate.sleep()
         else:
             stop_reason = "time limit"
-        self.finish(times, coverage, trajectory, stop_reason, time.time() - wall_start,
-                    claimed_steps / shared_steps if shared_steps else 0.0)
+        self.finish(
+            times,
+            coverage,
+            trajectory,
+            stop_reason,
+            time.time() - wall_start,
+            claimed_steps / shared_steps if shared_steps else 0.0,
+        )
 
     def bubble_m(self, position):
         """Radius of the free bubble assumed around a MAV on a new map: min_range + radius +
         clearance margin, or up to the nearest box if that is nearer."""
         p = self.p
-        return min(p["min_range_m"] + p["radius_m"] + p["clearance_margin_m"], self.world.distance(position) - 1e-3)
+        return min(
+            p["min_range_m"] + p["radius_m"] + p["clearance_margin_m"], self.world.distance(position) - 1e-3
+        )
 
     def fetch_changes(self):
         """This frame's map changes, or None while fbet_server is away (killed, restarting): its
         next answer is then the whole new map, which replaces this node's copy."""
         try:
             if self.get_changes is None:
-                self.get_changes = rospy.ServiceProxy(self.changes_service, conversions.numpy_service(GetChanges),
-                                                      persistent=True)
+                self.get_changes = rospy.ServiceProxy(
+                    self.changes_service, conversions.numpy_service(GetChanges), persistent=True
+                )
             return self.get_changes(all_known=False)
         except (rospy.ServiceException, rospy.ROSException) as e:
             rospy.logwarn_throttle(5.0, "sim_mav: get_changes failed (fbet_server restarting?): %s" % e)
@@ -541,17 +743,30 @@ class SimMav:
         vehicles = [m.summary(dt, sim_time_s) for m in self.team]
         frontiers = {rospy.resolve_name(m.frontier).lstrip("/"): m.stages_frontier for m in self.team}
         self.stage_ms["plan"] = [ms for m in self.team for ms in m.vehicle.plan_ms]
-        run = {"world": os.path.splitext(os.path.basename(world_mod.world_path(p["world"])))[0],
-               "strategy": p["strategy"], "interface": p["interface"], "times": times, "coverage": coverage,
-               "trajectory": trajectory, "robots": len(self.team), "vehicles": vehicles,
-               "goals_within_claim_radius": claim_overlap,
-               "path_length_m": sum(v["path_length_m"] for v in vehicles),
-               "goals": sum(v["goals"] for v in vehicles), "goal_switches": sum(v["goal_switches"] for v in vehicles),
-               "stop_reason": stop_reason, "collisions": sum(v["collisions"] for v in vehicles), "wall_s": wall_s,
-               "map_file": map_file if saved else None, "resolution": self.local.resolution if self.local else None,
-               "camera": "%d x %d at %.0f Hz" % (p["width"], p["height"], p["rate_hz"]),
-               "stages": dict({"fbet_server": {"insert": self.server_ms}}, **frontiers, sim_mav=self.stage_ms),
-               "peak_memory_mib": {n: peak_memory_mib("/" + n) for n in ["fbet_server"] + list(frontiers) + ["sim_mav"]}}
+        run = {
+            "world": os.path.splitext(os.path.basename(world_mod.world_path(p["world"])))[0],
+            "strategy": p["strategy"],
+            "interface": p["interface"],
+            "times": times,
+            "coverage": coverage,
+            "trajectory": trajectory,
+            "robots": len(self.team),
+            "vehicles": vehicles,
+            "goals_within_claim_radius": claim_overlap,
+            "path_length_m": sum(v["path_length_m"] for v in vehicles),
+            "goals": sum(v["goals"] for v in vehicles),
+            "goal_switches": sum(v["goal_switches"] for v in vehicles),
+            "stop_reason": stop_reason,
+            "collisions": sum(v["collisions"] for v in vehicles),
+            "wall_s": wall_s,
+            "map_file": map_file if saved else None,
+            "resolution": self.local.resolution if self.local else None,
+            "camera": "%d x %d at %.0f Hz" % (p["width"], p["height"], p["rate_hz"]),
+            "stages": dict({"fbet_server": {"insert": self.server_ms}}, **frontiers, sim_mav=self.stage_ms),
+            "peak_memory_mib": {
+                n: peak_memory_mib("/" + n) for n in ["fbet_server"] + list(frontiers) + ["sim_mav"]
+            },
+        }
         summary = report.write(output_dir, run)
         print(summary, flush=True)
         self.out.finish()
@@ -573,8 +788,13 @@ def main():
     rospy.init_node("sim_mav")
     try:
         params = load_params()
-        rospy.loginfo("sim_mav: the planner keeps a cell as an obstacle once seen occupied %d time(s)%s"
-                      % (params["obstacle_sightings"], ", unless no occupied cell is next to it" if params["forget_detached_obstacles"] else ""))
+        rospy.loginfo(
+            "sim_mav: the planner keeps a cell as an obstacle once seen occupied %d time(s)%s"
+            % (
+                params["obstacle_sightings"],
+                ", unless no occupied cell is next to it" if params["forget_detached_obstacles"] else "",
+            )
+        )
         if params["keep_way_in_view"]:
             rospy.loginfo("sim_mav: the MAV keeps the way it flies inside its camera's horizontal field")
         mav = SimMav(params)

@@ -55,8 +55,13 @@ def read_intrinsics(path):
     with open(path) as f:
         text = f.read()
     values = {}
-    for key, name in (("fx", "Camera.fx"), ("fy", "Camera.fy"), ("cx", "Camera.cx"), ("cy", "Camera.cy"),
-                      ("depth_factor", "DepthMapFactor")):
+    for key, name in (
+        ("fx", "Camera.fx"),
+        ("fy", "Camera.fy"),
+        ("cx", "Camera.cx"),
+        ("cy", "Camera.cy"),
+        ("depth_factor", "DepthMapFactor"),
+    ):
         m = re.search(r"^\s*%s\s*:\s*([-+0-9.eE]+)" % re.escape(name), text, re.M)
         if m is None:
             raise ValueError("%s: no %s" % (path, name))

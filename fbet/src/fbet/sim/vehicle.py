@@ -29,7 +29,9 @@ class Vehicle:
 
     def __init__(self, world, p, pose_error=None, start=None):
         self.world, self.p = world, p
-        self.pose = np.array(world.start if start is None else start, dtype=float)  # the estimate: x, y, z, yaw
+        self.pose = np.array(
+            world.start if start is None else start, dtype=float
+        )  # the estimate: x, y, z, yaw
         self.pose_error = pose_error if pose_error is not None else PoseError()
         self.planner = None  # set once the map's resolution is known
         self.path, self.planned_goal, self.arrived = None, None, None  # planned_goal: (position, to_point)
@@ -50,8 +52,14 @@ class Vehicle:
             path = self.planner.plan_to(self.pose[:3], goal, self.p["goal_tolerance_m"])
         else:
             # A view of the goal within the camera's depth range and (with a margin) its vertical field.
-            path = self.planner.plan(self.pose[:3], goal, self.p["view_min_m"], self.p["view_max_m"],
-                                     math.radians(self.p["vfov_deg"]) / 2.0 * 0.8, self.p["goal_tolerance_m"])
+            path = self.planner.plan(
+                self.pose[:3],
+                goal,
+                self.p["view_min_m"],
+                self.p["view_max_m"],
+                math.radians(self.p["vfov_deg"]) / 2.0 * 0.8,
+                self.p["goal_tolerance_m"],
+            )
         self.plan_ms.append(1e3 * (time.perf_counter() - start))
         return path
 
@@ -76,16 +84,22 @@ class Vehicle:
         where the map shows the MAV nearer an obstacle than that, the clearance it had."""
         self.path = path[1:] if len(path) > 1 else path
         self.path_clearance = np.full(len(self.path), self.planner.radius)
-        near = np.linalg.norm(self.path - self.pose[:3], axis=1) <= self.planner.radius + 2.0 * self.planner.resolution
+        near = (
+            np.linalg.norm(self.path - self.pose[:3], axis=1)
+            <= self.planner.radius + 2.0 * self.planner.resolution
+        )
         if near.any():
-            self.path_clearance[near] = np.minimum(self.planner.map_clearance_at(self.path[near]), self.planner.radius)
+            self.path_clearance[near] = np.minimum(
+                self.planner.map_clearance_at(self.path[near]), self.planner.radius
+            )
 
     def path_blocked(self):
         """Whether the map has come to show an obstacle nearer a waypoint of the path's next
         LOOKAHEAD_M than the clearance it was planned with (a shelf's edge seen only on the way)."""
         ahead = self.ahead()[1:]
-        return bool(len(ahead)) and bool(np.any(
-            self.planner.map_clearance_at(ahead) < self.path_clearance[:len(ahead)] - 1e-9))
+        return bool(len(ahead)) and bool(
+            np.any(self.planner.map_clearance_at(ahead) < self.path_clearance[: len(ahead)] - 1e-9)
+        )
 
     def in_the_way(self, others):
         """Whether another vehicle is within the planner's keep-out of the path's next LOOKAHEAD_M."""
@@ -93,8 +107,13 @@ class Vehicle:
             return False
         ahead = self.ahead()
         # Sampled at a tenth of the keep-out (waypoints can be far apart), from the first step on.
-        samples = [q for a, b in zip(ahead[:-1], ahead[1:]) for q in np.linspace(
-            a, b, max(2, int(np.ceil(np.linalg.norm(b - a) / (0.1 * self.planner.keep_out_m + 1e-9)))))[1:]]
+        samples = [
+            q
+            for a, b in zip(ahead[:-1], ahead[1:])
+            for q in np.linspace(
+                a, b, max(2, int(np.ceil(np.linalg.norm(b - a) / (0.1 * self.planner.keep_out_m + 1e-9))))
+            )[1:]
+        ]
         return self.planner.blocked_by_others(np.array(samples).reshape(-1, 3))
 
     def fly(self, target, t, dt, others=(), others_true=()):
@@ -107,9 +126,13 @@ class Vehicle:
         goal, goal_yaw, to_point = target
         replanned, failures = False, []
         self.planner.set_others(others, self.pose[:3])
-        if self.path is None or self.planned_goal[1] != to_point or \
-                np.linalg.norm(goal - self.planned_goal[0]) > p["replan_distance_m"] or self.in_the_way(others) or \
-                self.path_blocked():
+        if (
+            self.path is None
+            or self.planned_goal[1] != to_point
+            or np.linalg.norm(goal - self.planned_goal[0]) > p["replan_distance_m"]
+            or self.in_the_way(others)
+            or self.path_blocked()
+        ):
             self.arrived = None
             self.path = self.plan(goal, to_point)
             self.planned_goal = goal, to_point
@@ -118,8 +141,14 @@ class Vehicle:
                 if self.plan(goal, to_point) is not None:
                     return Step(0.0, False, False, [], "", True)
             if self.path is None:
-                return Step(0.0, False, False, ["no path to the start at" if to_point else "no path to a view of"],
-                            "", False)
+                return Step(
+                    0.0,
+                    False,
+                    False,
+                    ["no path to the start at" if to_point else "no path to a view of"],
+                    "",
+                    False,
+                )
             self.keep_path(self.path)
             replanned = True
         # With keep_way_in_view the way on stays inside the camera's horizontal field, so that a
@@ -128,7 +157,9 @@ class Vehicle:
         # no further than keeps the way inside it with a margin.
         keep = math.radians(p["hfov_deg"]) / 2.0 * 0.8
         way_yaw = self.way_yaw(self.pose[:3]) if p["keep_way_in_view"] else None
-        turn_first = way_yaw is not None and abs(wrap(way_yaw - self.pose[3])) > math.radians(p["hfov_deg"]) / 2.0
+        turn_first = (
+            way_yaw is not None and abs(wrap(way_yaw - self.pose[3])) > math.radians(p["hfov_deg"]) / 2.0
+        )
         budget, position = 0.0 if turn_first else p["max_speed_mps"] * dt, self.pose[:3].copy()
         while budget > 1e-9 and len(self.path):
             step = self.path[0] - position
@@ -144,19 +175,30 @@ class Vehicle:
         heading = position - self.pose[:3]
         end = self.path[-1] if len(self.path) else position
         end_yaw = goal_yaw if to_point else math.atan2(goal[1] - end[1], goal[0] - end[0])
-        rest_m = float(np.linalg.norm(self.path[0] - position) + np.sum(np.linalg.norm(
-            np.diff(self.path, axis=0), axis=1))) if len(self.path) else 0.0
+        rest_m = (
+            float(
+                np.linalg.norm(self.path[0] - position)
+                + np.sum(np.linalg.norm(np.diff(self.path, axis=0), axis=1))
+            )
+            if len(self.path)
+            else 0.0
+        )
         end_turn = abs(wrap(end_yaw - self.pose[3]))
         way_yaw = self.way_yaw(position) if p["keep_way_in_view"] else None
         if turn_first:
             target_yaw = way_yaw
-        elif rest_m / p["max_speed_mps"] <= end_turn / p["yaw_rate_radps"] or np.hypot(heading[0], heading[1]) < 1e-6:
+        elif (
+            rest_m / p["max_speed_mps"] <= end_turn / p["yaw_rate_radps"]
+            or np.hypot(heading[0], heading[1]) < 1e-6
+        ):
             target_yaw = end_yaw
             if way_yaw is not None and abs(wrap(end_yaw - way_yaw)) > keep:
                 # The edge of the field on the shorter turn to the end yaw: with the end yaw
                 # behind, the side it is on stays (the way's direction wavers).
-                target_yaw = min((way_yaw - keep, way_yaw + keep), key=lambda edge: abs(
-                    wrap(edge - self.pose[3])) + abs(wrap(end_yaw - edge)))
+                target_yaw = min(
+                    (way_yaw - keep, way_yaw + keep),
+                    key=lambda edge: abs(wrap(edge - self.pose[3])) + abs(wrap(end_yaw - edge)),
+                )
         else:
             target_yaw = math.atan2(heading[1], heading[0]) if way_yaw is None else way_yaw
         turn = wrap(target_yaw - self.pose[3])
@@ -183,6 +225,7 @@ class Vehicle:
             self.pose[:3] = position
             return Step(moved, replanned, arrived, failures, "", False)
         failures.append("collided on the way to")
-        # The path is dropped, so the step leaves no plan to follow (sim_mav draws the plan of a step that made one).
+        # The path is dropped, so the step leaves no plan to follow (sim_mav draws the plan of a step
+        # that made one).
         self.path = None
         return Step(0.0, False, False, failures, collided, False)

@@ -42,8 +42,10 @@ class World:
                 raise ValueError("starts[%d] %s is outside bounds or inside a box" % (i, list(s[:3])))
             gap = np.linalg.norm(self.starts[:i, :3] - s[:3], axis=1).min()
             if gap < MIN_START_GAP_M:
-                raise ValueError("starts[%d] %s is %.2f m from another start (at least %.1f m)" % (
-                    i, list(s[:3]), gap, MIN_START_GAP_M))
+                raise ValueError(
+                    "starts[%d] %s is %.2f m from another start (at least %.1f m)"
+                    % (i, list(s[:3]), gap, MIN_START_GAP_M)
+                )
 
     def inside_bounds(self, p):
         p = np.asarray(p, dtype=float)
@@ -53,7 +55,9 @@ class World:
         """True if the sphere of `radius` (m) around p touches a box."""
         p = np.asarray(p, dtype=float)
         nearest = np.clip(p, self.boxes[:, :3], self.boxes[:, 3:])
-        return bool(np.any(np.sum((nearest - p) ** 2, axis=1) <= radius * radius)) if len(self.boxes) else False
+        return (
+            bool(np.any(np.sum((nearest - p) ** 2, axis=1) <= radius * radius)) if len(self.boxes) else False
+        )
 
     def distance(self, p):
         """Distance (m) from p to the nearest box (inf without boxes)."""

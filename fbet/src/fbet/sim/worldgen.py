@@ -26,23 +26,36 @@ def generate(seed, kind=None):
         raise ValueError("kind must be one of %s, not %r" % (", ".join(KINDS), kind))
     height = float(np.round(rng.uniform(2.5, 5.0), 1))
     builder = _Builder(rng, height)
-    description = {"rooms": builder.rooms, "corridor": builder.corridor, "hall": builder.hall,
-                   "racks": builder.racks}[kind]()
+    description = {
+        "rooms": builder.rooms,
+        "corridor": builder.corridor,
+        "hall": builder.hall,
+        "racks": builder.racks,
+    }[kind]()
     sx, sy = builder.size
     start = builder.start()
     # Drawn last, so that the rest of a seed's world is as it was before several MAVs.
     starts = builder.starts(start, MAX_STARTS)
-    return {"description": "generated %s world, seed %d: %s, %.0f x %.0f x %.1f m" % (kind, seed, description, sx, sy,
-                                                                                     height),
-            "bounds": [0.0, 0.0, 0.0, sx, sy, height], "start": start, "starts": starts, "boxes": builder.boxes}
+    return {
+        "description": "generated %s world, seed %d: %s, %.0f x %.0f x %.1f m"
+        % (kind, seed, description, sx, sy, height),
+        "bounds": [0.0, 0.0, 0.0, sx, sy, height],
+        "start": start,
+        "starts": starts,
+        "boxes": builder.boxes,
+    }
 
 
 def write(path, world):
     """Writes a generated world as a world file."""
     with open(path, "w") as f:
         f.write("# %s\n" % world["description"])
-        yaml.safe_dump({k: world[k] for k in ("bounds", "start", "starts", "boxes")}, f, default_flow_style=None,
-                       sort_keys=False)
+        yaml.safe_dump(
+            {k: world[k] for k in ("bounds", "start", "starts", "boxes")},
+            f,
+            default_flow_style=None,
+            sort_keys=False,
+        )
 
 
 class _Builder:
@@ -88,7 +101,9 @@ class _Builder:
         for side, (y_wall, lo, hi) in enumerate(((y0, 0.0, y0), (y1, y1, y1 + depth[1]))):
             if hi - lo <= 0.0:
                 continue
-            xs = self._splits(max(1, int(round(length / rng.uniform(3.5, 6.0)))), 3.0, 7.0, length, total=length)
+            xs = self._splits(
+                max(1, int(round(length / rng.uniform(3.5, 6.0)))), 3.0, 7.0, length, total=length
+            )
             for k in range(len(xs) - 1):
                 self._wall("y", y_wall, xs[k], xs[k + 1], True)
                 if k + 1 < len(xs) - 1:
@@ -173,8 +188,14 @@ class _Builder:
     def _shell(self, sx, sy):
         """Floor, ceiling and outer walls, just outside the bounds."""
         self.size, h, t = (float(sx), float(sy)), self.height, 0.2
-        for box in ([-t, -t, -t, sx + t, sy + t, 0.0], [-t, -t, h, sx + t, sy + t, h + t], [-t, -t, 0.0, 0.0, sy + t, h],
-                    [sx, -t, 0.0, sx + t, sy + t, h], [0.0, -t, 0.0, sx, 0.0, h], [0.0, sy, 0.0, sx, sy + t, h]):
+        for box in (
+            [-t, -t, -t, sx + t, sy + t, 0.0],
+            [-t, -t, h, sx + t, sy + t, h + t],
+            [-t, -t, 0.0, 0.0, sy + t, h],
+            [sx, -t, 0.0, sx + t, sy + t, h],
+            [0.0, -t, 0.0, sx, 0.0, h],
+            [0.0, sy, 0.0, sx, sy + t, h],
+        ):
             self.boxes.append([float(v) for v in box])
 
     def _wall(self, axis, at, lo, hi, door):
@@ -187,8 +208,11 @@ class _Builder:
             spans = [(lo, start), (start + width, hi)]
             self._wall_box(axis, at - w, at + w, start, start + width, DOOR_HEIGHT_M, h)  # the lintel
             c = CLEARANCE_M
-            self.keep_clear.append([at - c, start, at + c, start + width] if axis == "x" else
-                                   [start, at - c, start + width, at + c])
+            self.keep_clear.append(
+                [at - c, start, at + c, start + width]
+                if axis == "x"
+                else [start, at - c, start + width, at + c]
+            )
         for a, b in spans:
             self._wall_box(axis, at - w, at + w, a, b, 0.0, h)
 
@@ -207,20 +231,34 @@ class _Builder:
                 if kind == "shelf":  # against a wall, tall
                     depth, length = rng.uniform(0.3, 0.5), rng.uniform(0.8, 2.0)
                     side = int(rng.integers(4))
-                    inner = [room[0] + WALL_M / 2, room[1] + WALL_M / 2, room[2] - WALL_M / 2, room[3] - WALL_M / 2]
+                    inner = [
+                        room[0] + WALL_M / 2,
+                        room[1] + WALL_M / 2,
+                        room[2] - WALL_M / 2,
+                        room[3] - WALL_M / 2,
+                    ]
                     if side < 2:  # along x, at the south or north wall
                         x = rng.uniform(inner[0], inner[2] - length)
-                        fp = [x, inner[1], x + length, inner[1] + depth] if side == 0 else \
-                            [x, inner[3] - depth, x + length, inner[3]]
+                        fp = (
+                            [x, inner[1], x + length, inner[1] + depth]
+                            if side == 0
+                            else [x, inner[3] - depth, x + length, inner[3]]
+                        )
                     else:
                         y = rng.uniform(inner[1], inner[3] - length)
-                        fp = [inner[0], y, inner[0] + depth, y + length] if side == 2 else \
-                            [inner[2] - depth, y, inner[2], y + length]
+                        fp = (
+                            [inner[0], y, inner[0] + depth, y + length]
+                            if side == 2
+                            else [inner[2] - depth, y, inner[2], y + length]
+                        )
                     if self._place(fp, 0.0, min(self.height - 0.4, rng.uniform(1.5, 2.4)), against_wall=True):
                         break
                     continue
-                sx, sy = (rng.uniform(1.2, 1.8), rng.uniform(0.6, 0.9)) if kind == "desk" else \
-                    (rng.uniform(0.4, 0.8), rng.uniform(0.4, 0.8))
+                sx, sy = (
+                    (rng.uniform(1.2, 1.8), rng.uniform(0.6, 0.9))
+                    if kind == "desk"
+                    else (rng.uniform(0.4, 0.8), rng.uniform(0.4, 0.8))
+                )
                 c = CLEARANCE_M + WALL_M / 2
                 if room[2] - room[0] < sx + 2 * c or room[3] - room[1] < sy + 2 * c:
                     break
@@ -231,7 +269,9 @@ class _Builder:
                         self._place([x, y, x + 0.05, y + sy], 0.0, 0.72, clear=0.0)
                         self._place([x + sx - 0.05, y, x + sx, y + sy], 0.0, 0.72, clear=0.0)
                         break
-                elif self._place(fp, 0.0, rng.uniform(0.9, 1.5) if kind == "cabinet" else rng.uniform(0.3, 0.8)):
+                elif self._place(
+                    fp, 0.0, rng.uniform(0.9, 1.5) if kind == "cabinet" else rng.uniform(0.3, 0.8)
+                ):
                     break
 
     def _place(self, fp, z0, z1, clear=CLEARANCE_M, against_wall=False):
@@ -242,7 +282,9 @@ class _Builder:
             if any(_overlap(grown, k) for k in self.keep_clear):
                 return False
             # A piece against a wall needs room in front of it only.
-            self.keep_clear.append(fp if against_wall else [fp[0] - 0.05, fp[1] - 0.05, fp[2] + 0.05, fp[3] + 0.05])
+            self.keep_clear.append(
+                fp if against_wall else [fp[0] - 0.05, fp[1] - 0.05, fp[2] + 0.05, fp[3] + 0.05]
+            )
         self.boxes.append([float(np.round(v, 3)) for v in (fp[0], fp[1], z0, fp[2], fp[3], z1)])
         return True
 
@@ -250,8 +292,14 @@ class _Builder:
         """A start pose in the start area, 0.8 m or more from every box, at 1.2 m."""
         area, boxes = self.start_area, np.array(self.boxes).reshape(-1, 6)
         for _ in range(1000):
-            p = np.round([self.rng.uniform(area[0] + 0.5, area[2] - 0.5),
-                          self.rng.uniform(area[1] + 0.5, area[3] - 0.5), 1.2], 2)
+            p = np.round(
+                [
+                    self.rng.uniform(area[0] + 0.5, area[2] - 0.5),
+                    self.rng.uniform(area[1] + 0.5, area[3] - 0.5),
+                    1.2,
+                ],
+                2,
+            )
             if np.min(np.linalg.norm(np.clip(p, boxes[:, :3], boxes[:, 3:]) - p, axis=1)) >= 0.8:
                 return [float(v) for v in p] + [float(np.round(self.rng.uniform(-np.pi, np.pi), 2))]
         raise RuntimeError("no free start in %s" % area)
@@ -260,10 +308,13 @@ class _Builder:
         """start and up to n - 1 more starts in the start area, nearest to it first, each 0.7 m or
         more from every box and 1.2 m or more from the others (a team taking off together)."""
         area, boxes = self.start_area, np.array(self.boxes).reshape(-1, 6)
-        xs, ys = np.meshgrid(np.arange(area[0] + 0.4, area[2] - 0.35, 0.1), np.arange(area[1] + 0.4, area[3] - 0.35, 0.1))
+        xs, ys = np.meshgrid(
+            np.arange(area[0] + 0.4, area[2] - 0.35, 0.1), np.arange(area[1] + 0.4, area[3] - 0.35, 0.1)
+        )
         cells = np.round(np.column_stack([xs.ravel(), ys.ravel(), np.full(xs.size, start[2])]), 2)
-        clear = np.array([np.min(np.linalg.norm(np.clip(c, boxes[:, :3], boxes[:, 3:]) - c, axis=1)) >= 0.7
-                          for c in cells])
+        clear = np.array(
+            [np.min(np.linalg.norm(np.clip(c, boxes[:, :3], boxes[:, 3:]) - c, axis=1)) >= 0.7 for c in cells]
+        )
         cells = cells[clear]
         chosen = [np.array(start[:3])]
         for c in cells[np.argsort(np.linalg.norm(cells[:, :2] - chosen[0][:2], axis=1), kind="stable")]:
@@ -280,6 +331,7 @@ def _overlap(a, b):
 
 def main():
     import argparse
+
     parser = argparse.ArgumentParser(description="Writes a generated world file (fbet's world format).")
     parser.add_argument("seed", type=int)
     parser.add_argument("output", help="world file to write (.yaml)")
