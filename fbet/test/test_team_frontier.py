@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Two vehicles' fbet_frontier nodes on one map (with keep_goal, as the README advises for several
+"""Two vehicles' fbet_frontier nodes on one map (with keep_goal, as docs/fbet_frontier.md advises for several
 vehicles): from the same pose and map each would choose the other's goal; sharing goals on
 /team_goals, mav_b (whose id sorts after mav_a's) gives up a goal within claim_radius_m of mav_a's
 at its next update, and one that a vehicle sorting first claims; a region another vehicle

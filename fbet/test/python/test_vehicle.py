@@ -71,7 +71,7 @@ def test_a_goal_it_faces_but_does_not_see_vanish_fails_after_the_dwell():
 def test_the_dwell_at_a_view_holds_for_a_goal_that_moved_less_than_replan_distance_m():
     """A goal that moves by less than replan_distance_m keeps the path and the dwell: the goals
     that follow one another so near count as one place, given up view_dwell_s after the MAV
-    faced the first from its view (README, sim_mav)."""
+    faced the first from its view (docs/simulation.md, sim_mav)."""
     v = vehicle()
     first, moved = np.array([3.0, 0.8, 1.2]), np.array([3.0, 1.1, 1.2])
     dt, steps, switched, arrived = 0.1, [], None, None

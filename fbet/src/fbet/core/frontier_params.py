@@ -11,7 +11,7 @@ import numpy as np
 from fbet.core import evaluation, frontier
 
 # Goal-selection options whose default depends on the strategy: fbet's Eq. (1) with the rules its
-# benchmarks chose; the other strategies as they are defined (docs/fbet_frontier.md says why).
+# benchmarks chose; the other strategies as they are defined (docs/design.md says why).
 STRATEGY_DEFAULTS = {
     "fbet": {
         "min_goal_hold_s": 2.0,
