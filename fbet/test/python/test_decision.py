@@ -362,7 +362,7 @@ def test_poor_frontiers_wait_while_richer_ones_are_left():
     rich = {c: 0.5 for c in far}
     d = s.decide(frontiers(near, far), [], RES, robot, 0.0, gain_of({**{c: 0.05 for c in near}, **rich}))
     assert d.goal in far and d.reason == "nearest history frontier"
-    assert not s.deferred.allowed(center(near[1])[None])[0]  # looked at once for the run
+    assert not s.strategy.deferred.allowed(center(near[1])[None])[0]  # looked at once for the run
     # Nothing rich is left: the nearest cell after all, and exploration goes on.
     s = decision.GoalSelector(params(min_gain_fraction=0.1))
     d = s.decide(frontiers(near, far), [], RES, robot, 0.0, gain_of({}))
@@ -378,9 +378,9 @@ def test_poor_regions_set_aside_survive_a_larger_sphere():
     robot = center(near[1]) + [0, 0, 1.0]
     s = decision.GoalSelector(params(min_gain_fraction=0.1, sphere_radius_m=0.5))
     s.decide(frontiers(near, far), [], RES, robot, 0.0, gain_of({c: 0.5 for c in far}))
-    assert not s.deferred.allowed(center(near[1])[None])[0]
+    assert not s.strategy.deferred.allowed(center(near[1])[None])[0]
     s.p = params(min_gain_fraction=0.1, sphere_radius_m=4.0)  # reconfigured: regions of 2 m
     other = cluster(20)  # far has gone; only poor cells are left, and they are set aside
     d = s.decide(frontiers(other), [], RES, robot, 1.0, gain_of({}))
     assert d.goal in other and d.complete is False
-    assert not s.deferred.allowed(center(other[1])[None])[0]
+    assert not s.strategy.deferred.allowed(center(other[1])[None])[0]

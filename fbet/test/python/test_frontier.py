@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from fbet.core import clustering, evaluation, frontier, grid
+from fbet.core import clustering, evaluation, frontier, grid, strategies
 
 RES = 0.1
 BASE = np.array([32768, 32768, 32768])
@@ -259,10 +259,11 @@ def test_equation_1_by_hand():
     # w1 * 30/100 - w2 * 2 = 0.6 - 0.2; w1 * 0/50 - w2 * 0.5
     got = evaluation.scores([30, 0], [100, 50], [2.0, 0.5], w1=2.0, w2=0.1)
     np.testing.assert_allclose(got, [0.4, -0.05])
-    assert np.argmax(evaluation.strategy_scores("nearest", [30, 0], [100, 50], [2.0, 0.5], 2.0, 0.1)) == 1
-    assert np.argmax(evaluation.strategy_scores("gain", [30, 0], [100, 50], [2.0, 0.5], 2.0, 0.1)) == 0
+    assert np.argmax(strategies.make("nearest").scores([30, 0], [100, 50], [2.0, 0.5], 2.0, 0.1)) == 1
+    assert np.argmax(strategies.make("gain").scores([30, 0], [100, 50], [2.0, 0.5], 2.0, 0.1)) == 0
+    np.testing.assert_allclose(strategies.make("paper").scores([30, 0], [100, 50], [2.0, 0.5], 2.0, 0.1), got)
     with pytest.raises(ValueError):
-        evaluation.strategy_scores("random", [1], [1], [1], 1, 1)
+        strategies.make("random")
 
 
 def test_blacklist():

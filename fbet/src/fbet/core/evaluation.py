@@ -7,26 +7,12 @@ N counted over the sphere of radius R around the candidate, P_O the robot's posi
 import numpy as np
 from scipy.spatial import cKDTree
 
-STRATEGIES = ("fbet", "paper", "nearest", "gain")
-
 
 def scores(unknown, total, distances, w1, w2):
     """Eq. (1) per candidate; larger is better."""
     unknown = np.asarray(unknown, dtype=float)
     total = np.maximum(np.asarray(total, dtype=float), 1.0)
     return w1 * unknown / total - w2 * np.asarray(distances, dtype=float)
-
-
-def strategy_scores(strategy, unknown, total, distances, w1, w2):
-    """Scores under a goal-selection strategy: 'fbet' and 'paper' (Eq. 1), 'nearest' (the
-    closest frontier, as Yamauchi's), 'gain' (the largest share of unknown space only)."""
-    if strategy in ("fbet", "paper"):
-        return scores(unknown, total, distances, w1, w2)
-    if strategy == "nearest":
-        return -np.asarray(distances, dtype=float)
-    if strategy == "gain":
-        return np.asarray(unknown, dtype=float) / np.maximum(np.asarray(total, dtype=float), 1.0)
-    raise ValueError("strategy must be one of %s, not %r" % (", ".join(STRATEGIES), strategy))
 
 
 class Blacklist:

@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 
-from fbet.core import evaluation, frontier
+from fbet.core import frontier, strategies
 
 # Goal-selection options whose default depends on the strategy: fbet's Eq. (1) with the rules its
 # benchmarks chose; the other strategies as they are defined (docs/design.md says why).
@@ -136,10 +136,8 @@ def load(get, warn=lambda message: None):
     for name, default in DEFAULTS.items():
         value = get("~" + name, default)
         p[name] = value if value is None else _typed(name, value)
-    if p["strategy"] not in evaluation.STRATEGIES:
-        raise ValueError(
-            "~strategy must be one of %s, not %r" % (", ".join(evaluation.STRATEGIES), p["strategy"])
-        )
+    if p["strategy"] not in strategies.NAMES:
+        raise ValueError("~strategy must be one of %s, not %r" % (", ".join(strategies.NAMES), p["strategy"]))
     for name, default in STRATEGY_DEFAULTS.get(p["strategy"], OFF).items():
         if p[name] is None:
             # Path lengths are kept on a grid over the bounds: without bounds the straight line.

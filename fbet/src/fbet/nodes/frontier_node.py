@@ -334,7 +334,7 @@ class FrontierNode:
             if self.paused:
                 return TriggerResponse(success=False, message="already paused")
             self.paused = True
-            self.selector.goal = None  # the current goal is dropped: no goal while paused
+            self.selector.drop_goal()  # no goal while paused
             self.set_state(ExplorationState.PAUSED, "~pause called")
         return TriggerResponse(success=True, message="paused")
 
@@ -462,13 +462,10 @@ class FrontierNode:
             )
             self.failure = "get_changes failed: %s" % e
             return False
-        if self.epoch is not None and answer.epoch != self.epoch:
-            self.selector.deferred.clear()
-            if len(self.selector.blacklist):
-                rospy.loginfo(
-                    "fbet_frontier: the server has a new map (reset, load or restart): blacklist cleared"
-                )
-                self.selector.blacklist.clear()
+        if self.epoch is not None and answer.epoch != self.epoch and self.selector.new_map():
+            rospy.loginfo(
+                "fbet_frontier: the server has a new map (reset, load or restart): blacklist cleared"
+            )
         self.epoch = answer.epoch
         self.map_stamp = answer.stamp
         # Goal timeouts run on the map's stamps, which follow a simulated clock and arrive with the
@@ -702,8 +699,7 @@ class FrontierNode:
                 self.share_blacklisted(centre, self.p["blacklist_radius_m"], retries)
                 if self.tracker is not None:
                     self.blacklist_unseen_cluster(code, text)
-                if self.selector.goal == code:
-                    self.selector.goal = None
+                self.selector.drop_goal(code)
 
     def blacklist_unseen_cluster(self, code, reason):
         """With ~cannot_see_cluster_radius_m, a goal given up because the camera cannot see it (on
