@@ -721,11 +721,15 @@ class FrontierNode:
         none; a goal not sent because no server is there yet goes out at a later update."""
         if self.navigator is None or goal == self.sent_goal:
             return
-        if self.sent_goal is not None:
-            self.nav_handles[-1].cancel()
-            self.sent_goal = None
         if goal is None:
+            if self.sent_goal is not None:
+                self.nav_handles[-1].cancel()
+                self.sent_goal = None
             return
+        # A new goal preempts the one before (move_base's action server, sim_mav's): no cancel,
+        # which, sent before the server had accepted the goal, made actionlib's client mark that
+        # goal lost and log an ERROR for its result.
+        self.sent_goal = None
         if not self.nav_server_seen:
             rospy.logwarn_throttle(
                 10.0, "fbet_frontier: no action server on %s yet" % self.p["move_base_action"]
