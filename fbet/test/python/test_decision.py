@@ -384,3 +384,60 @@ def test_poor_regions_set_aside_survive_a_larger_sphere():
     d = s.decide(frontiers(other), [], RES, robot, 1.0, gain_of({}))
     assert d.goal in other and d.complete is False
     assert not s.strategy.deferred.allowed(center(other[1])[None])[0]
+
+
+def test_a_strategy_added_from_outside_plugs_into_the_shared_infrastructure():
+    """A strategy is a class answering the interface's questions; blacklist and completion stay
+    the selector's."""
+    from fbet.core import strategies
+
+    class Farthest(strategies.ClusterCentres):
+        def scores(self, unknown, total, distances, w1, w2):
+            return np.asarray(distances, dtype=float)
+
+    near, far = cluster(0), cluster(40)
+    s = decision.GoalSelector(params(strategy="nearest"))
+    s.strategy = Farthest()
+    robot = center(near[1]) + [0, 0, 1.0]
+    d = s.decide(frontiers(near, far), near + far, RES, robot, 0.0, gain_of({}))
+    assert d.goal in far and d.reason == "best cluster centre (nearest)"
+    s.blacklist.add(center(far[1]), 0.5)
+    s.drop_goal_if_blacklisted(RES)
+    assert s.goal is None
+    d = s.decide(frontiers(near, far), [], RES, robot, 1.0, gain_of({}))
+    assert d.goal in near
+    assert set(strategies.NAMES) == {"fbet", "paper", "nearest", "gain"}
+    with pytest.raises(ValueError, match="strategy must be one of"):
+        strategies.make("farthest")
+
+
+def test_a_new_map_forgets_the_blacklist_and_the_regions_set_aside():
+    near, far = cluster(0), cluster(40)
+    robot = center(near[1]) + [0, 0, 1.0]
+    s = decision.GoalSelector(params(min_gain_fraction=0.1))
+    s.decide(frontiers(near, far), [], RES, robot, 0.0, gain_of({c: 0.5 for c in far}))
+    s.blacklist.add(center(far[1]), 0.5)
+    assert not s.strategy.deferred.allowed(center(near[1])[None])[0]
+    assert s.new_map() == 1
+    assert len(s.blacklist) == 0 and s.strategy.deferred.allowed(center(near[1])[None])[0]
+
+
+@pytest.mark.parametrize(
+    "complete, return_home, outcome, distance, expected",
+    [
+        (False, True, None, 5.0, ("exploring", "frontiers to explore")),
+        (True, False, None, 5.0, ("complete", "no selectable frontier")),
+        (True, True, None, 5.0, ("returning", "exploration complete (no selectable frontier)")),
+        (True, True, None, 0.2, ("complete", "back at the start (0.20 m from it)")),
+        (
+            True,
+            True,
+            "could not return to the start: blocked",
+            5.0,
+            ("complete", "could not return to the start: blocked"),
+        ),
+    ],
+)
+def test_exploration_state_with_and_without_the_way_home(complete, return_home, outcome, distance, expected):
+    got = decision.exploration_state(complete, "no selectable frontier", return_home, outcome, distance, 0.3)
+    assert got == expected

@@ -217,6 +217,11 @@ class GoalSelector:
         if code is None or self.goal == code:
             self.goal = None
 
+    def drop_goal_if_blacklisted(self, resolution):
+        """No goal if the goal lies in a blacklisted region (one added outside a decision)."""
+        if self.goal is not None and not self.blacklist.allowed(_centers(self.goal, resolution))[0]:
+            self.goal = None
+
     def blacklist_cluster(self, frontiers, code, resolution, reach_m):
         """Blacklists the cells of code's frontier cluster within reach_m of it, in regions of
         blacklist_radius_m, each with goal_retries: a frontier the camera could not see from a
@@ -244,6 +249,22 @@ class GoalSelector:
         retries = self.blacklist.add(c, self.p["blacklist_radius_m"], self.p["goal_retries"])
         self.goal = None
         return c, self.p["blacklist_radius_m"], retries
+
+
+def exploration_state(complete, reason, return_home, home_outcome, distance_home_m, home_tolerance_m):
+    """("exploring", "complete" or "returning", reason) after a decision on a map with known cells.
+    With return_home, a complete exploration returns to the start until the robot is within
+    home_tolerance_m of it (distance_home_m) or the navigation ended the way back (home_outcome,
+    its text; None while it has not); new frontiers make it explore again."""
+    if not complete:
+        return "exploring", "frontiers to explore"
+    if not return_home:
+        return "complete", reason
+    if home_outcome is not None:
+        return "complete", home_outcome
+    if distance_home_m is not None and distance_home_m <= home_tolerance_m:
+        return "complete", "back at the start (%.2f m from it)" % distance_home_m
+    return "returning", "exploration complete (%s)" % reason
 
 
 def _unscored(goal, reason, complete, blacklisted, start):

@@ -1,31 +1,27 @@
 """fbet_frontier: extracts frontiers from fbet_server's state changes, clusters and scores them,
 and publishes the goal and what rviz shows. The ROS side only: the algorithms are in frontier,
 clustering and evaluation, the goal selection in decision."""
-import collections
 import contextlib
 import threading
 import time
 
-import actionlib
-from actionlib.action_client import CommState
 import diagnostic_updater
 import numpy as np
 import rospy
 import tf2_ros
-from actionlib_msgs.msg import GoalStatus, GoalStatusArray
+from actionlib_msgs.msg import GoalStatus
 from diagnostic_msgs.msg import DiagnosticStatus
 from dynamic_reconfigure.server import Server as ReconfigureServer
 from fbet.cfg import FrontierConfig
-from fbet.msg import ExplorationState, FrontierStats, MapUpdate, TeamBlacklist, TeamGoal
+from fbet.msg import ExplorationState, FrontierStats, MapUpdate
 from fbet.srv import BlacklistRegion, BlacklistRegionResponse
 from geometry_msgs.msg import Point, PoseStamped
-from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
 from std_msgs.msg import Bool, Header
 from std_srvs.srv import Empty, EmptyResponse, Trigger, TriggerResponse
 from visualization_msgs.msg import Marker, MarkerArray
 
-from fbet.core import coordination, decision, evaluation, frontier, frontier_params, grid, paths, visibility
-from fbet.nodes import conversions, markers
+from fbet.core import decision, evaluation, frontier, frontier_params, grid, paths, visibility
+from fbet.nodes import conversions, markers, navigation, team
 from fbet.nodes.map_client import MapClient, merge
 
 
@@ -64,6 +60,39 @@ class FrontierNode:
         self.sphere_bounds = (
             np.zeros(0, np.float32) if self.p["bounds"] is None else self.p["bounds"].astype(np.float32)
         )
+        self._advertise()
+        # Navigation through actionlib (move_base's interface), besides ~goal; a goal the server
+        # aborts or rejects is blacklisted.
+        self.navigator = (
+            navigation.Navigator(self.p["move_base_action"]) if self.p["move_base_action"] else None
+        )
+        self.goals_given_up = 0  # aborted, rejected or without progress: expected, so INFO lines
+        # ~return_home: the robot's first pose (position, quaternion), and how the way back ended
+        # through the action server (None: not ended).
+        self.home, self.home_outcome = None, None
+        self.paused, self.state = not self.p["autostart"], None
+        self.set_state(
+            ExplorationState.PAUSED if self.paused else ExplorationState.WAITING_FOR_MAP,
+            "~autostart is false: waiting for ~resume" if self.paused else "started",
+        )
+        self.map_stamp = rospy.Time(0)  # stamp of the newest cloud in the map, on all this node publishes
+        # Several vehicles: the others' goals (claims) and the regions each blacklists.
+        self.team = team.Team(self.p, self.on_team_region)
+        self._serve()
+
+        self.server.wait()
+        # Listening before the robot's tf comes: the first cloud and its tf come together.
+        rospy.Subscriber(self.server.ns + "map_updates", MapUpdate, self.on_map_update, queue_size=1)
+        self.wait_for_robot_pose(10.0)
+        with self.lock:
+            if self.tracker is None:  # no map update came yet
+                self.update(all_known=True)
+        # Between map updates too: the robot moves, and a goal it does not reach must time out.
+        # reset: the timer goes on when time jumps back (a restarted simulation, a looping bag).
+        rospy.Timer(rospy.Duration(self.p["idle_update_period_s"]), self.on_idle, reset=True)
+
+    def _advertise(self):
+        """The topics this node publishes."""
         self.cells_pub = rospy.Publisher("frontier_cells_vis_array", MarkerArray, queue_size=1, latch=True)
         self.goal_marker_pub = rospy.Publisher("frontier_goal_marker", Marker, queue_size=1, latch=True)
         self.goal_pub = rospy.Publisher("~goal", PoseStamped, queue_size=1, latch=True)
@@ -72,50 +101,9 @@ class FrontierNode:
         self.complete_pub = rospy.Publisher("~exploration_complete", Bool, queue_size=1, latch=True)
         self.stats_pub = rospy.Publisher("~stats", FrontierStats, queue_size=10)
         self.state_pub = rospy.Publisher("~state", ExplorationState, queue_size=1, latch=True)
-        # Navigation through actionlib (move_base's interface), besides ~goal: each new goal is sent,
-        # the one before cancelled; a goal the server aborts or rejects is blacklisted.
-        self.navigator, self.sent_goal, self.nav_server_seen = None, None, False
-        # The goals sent (their handles; a dropped handle would stop its callbacks), the newest last.
-        self.nav_handles = collections.deque(maxlen=8)
-        self.nav_results = collections.deque()  # (goal code, centre, state, text), from actionlib's thread
-        self.nav_succeeded = 0
-        self.goals_given_up = 0  # aborted, rejected or without progress: expected, so INFO lines
-        # ~return_home: the robot's first pose (position, quaternion), and how the way back ended
-        # through the action server (None: not ended).
-        self.home, self.home_outcome = None, None
-        if self.p["move_base_action"]:
-            self.navigator = actionlib.ActionClient(self.p["move_base_action"], MoveBaseAction)
-            self.goal_done_pub = rospy.Publisher("~goal_done", PoseStamped, queue_size=10)
-            # Whether a server is there, from its status messages: wait_for_server would wait on ROS
-            # time, which a lockstep simulation stops while it waits for this node.
-            rospy.Subscriber(
-                self.p["move_base_action"].rstrip("/") + "/status",
-                GoalStatusArray,
-                lambda _msg: setattr(self, "nav_server_seen", True),
-                queue_size=1,
-            )
-        self.paused, self.state = not self.p["autostart"], None
-        self.set_state(
-            ExplorationState.PAUSED if self.paused else ExplorationState.WAITING_FOR_MAP,
-            "~autostart is false: waiting for ~resume" if self.paused else "started",
-        )
-        self.map_stamp = rospy.Time(0)  # stamp of the newest cloud in the map, on all this node publishes
-        # Several vehicles: the others' goals (claims) and this one's, shared on one topic.
-        self.claims, self.claims_lock, self.team_pub = None, threading.Lock(), None
-        self.team_sent, self.team_sent_at = None, -float("inf")  # the goal last sent (None: none), ROS time
-        if self.p["team_goals_topic"]:
-            self.claims = coordination.Claims(self.p["robot_frame"], self.p["claim_timeout_s"])
-            self.team_pub = rospy.Publisher(self.p["team_goals_topic"], TeamGoal, queue_size=10)
-            rospy.Subscriber(self.p["team_goals_topic"], TeamGoal, self.on_team_goal, queue_size=100)
-        # and the regions each blacklists, so that every region is tried by one vehicle, not each.
-        self.team_blacklist_pub, self.blacklist_heard = None, 0
-        if self.p["team_blacklist_topic"]:
-            self.team_blacklist_pub = rospy.Publisher(
-                self.p["team_blacklist_topic"], TeamBlacklist, queue_size=100
-            )
-            rospy.Subscriber(
-                self.p["team_blacklist_topic"], TeamBlacklist, self.on_team_blacklist, queue_size=100
-            )
+
+    def _serve(self):
+        """Services, dynamic_reconfigure and diagnostics; the options in force, logged."""
         rospy.Service("~blacklist", BlacklistRegion, self.on_blacklist)
         rospy.Service("~clear_blacklist", Empty, self.on_clear_blacklist)
         rospy.Service("~pause", Trigger, self.on_pause)
@@ -142,17 +130,6 @@ class FrontierNode:
         self.diagnostics.add("Frontiers", self.diagnose)
         # Wall time: a simulated clock may stand still while the node is very much alive.
         threading.Thread(target=self.diagnose_loop, daemon=True).start()
-
-        self.server.wait()
-        # Listening before the robot's tf comes: the first cloud and its tf come together.
-        rospy.Subscriber(self.server.ns + "map_updates", MapUpdate, self.on_map_update, queue_size=1)
-        self.wait_for_robot_pose(10.0)
-        with self.lock:
-            if self.tracker is None:  # no map update came yet
-                self.update(all_known=True)
-        # Between map updates too: the robot moves, and a goal it does not reach must time out.
-        # reset: the timer goes on when time jumps back (a restarted simulation, a looping bag).
-        rospy.Timer(rospy.Duration(self.p["idle_update_period_s"]), self.on_idle, reset=True)
 
     def wait_for_robot_pose(self, timeout_s):
         """Waits (wall time: a simulated clock may not run yet) for the robot's tf, so that the
@@ -193,100 +170,13 @@ class FrontierNode:
         self.p = self.selector.p = proposed
         return config
 
-    def on_team_goal(self, msg):
-        """Another vehicle's goal; its claim is timed by this node's clock (the vehicles' clocks
-        may differ)."""
-        if msg.header.frame_id.lstrip("/") != self.p["frame_id"]:
-            rospy.logwarn_throttle(
-                10.0,
-                "fbet_frontier: ignoring %s's goal in frame '%s', not '%s'"
-                % (msg.vehicle, msg.header.frame_id, self.p["frame_id"]),
-            )
-            return
-        with self.claims_lock:
-            goal = (msg.goal.x, msg.goal.y, msg.goal.z) if msg.has_goal else None
-            if (
-                not self.claims.heard(msg.vehicle, goal, rospy.get_time())
-                and msg.vehicle != self.p["robot_frame"]
-            ):
-                rospy.logwarn_throttle(
-                    10.0,
-                    "fbet_frontier: ignoring %s's goal %s: not finite, or vehicles beyond "
-                    "%d" % (msg.vehicle, goal, self.claims.max_vehicles),
-                )
-
-    def others(self):
-        """(ids, goals) of the other vehicles' claims, or None without a team."""
-        if self.claims is None:
-            return None
-        with self.claims_lock:
-            return self.claims.active(rospy.get_time())
-
-    def on_team_blacklist(self, msg):
+    def on_team_region(self, centre, radius, retries):
         """A region another vehicle blacklisted: blacklisted here too, with its retries (at most
         this node's goal_retries: a region retried for ever would keep exploration from ending)."""
-        if msg.vehicle == self.p["robot_frame"]:
-            return
-        c = (msg.center.x, msg.center.y, msg.center.z)
-        if msg.header.frame_id.lstrip("/") != self.p["frame_id"]:
-            rospy.logwarn_throttle(
-                10.0,
-                "fbet_frontier: ignoring %s's blacklisted region in frame '%s', not '%s'"
-                % (msg.vehicle, msg.header.frame_id, self.p["frame_id"]),
-            )
-            return
-        try:
-            with self.lock:
-                s = self.selector
-                s.blacklist.add(c, msg.radius, min(msg.retries, self.p["goal_retries"]))
-                self.blacklist_heard += 1
-                if (
-                    s.goal is not None
-                    and self.tracker is not None
-                    and not s.blacklist.allowed(self.center(s.goal))[0]
-                ):
-                    s.goal = None
-        except ValueError as e:
-            rospy.logwarn_throttle(
-                10.0,
-                "fbet_frontier: ignoring %s's blacklisted region, %r m around %r: %s"
-                % (msg.vehicle, msg.radius, c, e),
-            )
-
-    def share_blacklisted(self, centre, radius, retries):
-        """A region this vehicle blacklisted, on the team topic."""
-        if self.team_blacklist_pub is not None:
-            self.team_blacklist_pub.publish(
-                TeamBlacklist(
-                    header=Header(stamp=rospy.Time.now(), frame_id=self.p["frame_id"]),
-                    vehicle=self.p["robot_frame"],
-                    center=Point(*centre),
-                    radius=radius,
-                    retries=retries,
-                )
-            )
-
-    def share_goal(self, position):
-        """This vehicle's goal on the team topic, when it changes and every claim_timeout_s / 2."""
-        if self.team_pub is None:
-            return
-        now = rospy.get_time()
-        same = (
-            position is None
-            if self.team_sent is None
-            else position is not None and np.array_equal(position, self.team_sent)
-        )
-        if same and 0.0 <= now - self.team_sent_at < self.p["claim_timeout_s"] / 2.0:
-            return
-        msg = TeamGoal(
-            header=Header(stamp=rospy.Time.now(), frame_id=self.p["frame_id"]),
-            vehicle=self.p["robot_frame"],
-            has_goal=position is not None,
-        )
-        if position is not None:
-            msg.goal = Point(*position)
-        self.team_pub.publish(msg)
-        self.team_sent, self.team_sent_at = position, now
+        with self.lock:
+            self.selector.blacklist.add(centre, radius, min(retries, self.p["goal_retries"]))
+            if self.tracker is not None:
+                self.selector.drop_goal_if_blacklisted(self.tracker.resolution)
 
     def on_blacklist(self, req):
         try:
@@ -306,12 +196,7 @@ class FrontierNode:
                         )[0]
                     )
                     self.blacklist_unseen_cluster(code, req.reason)
-                if (
-                    s.goal is not None
-                    and self.tracker is not None
-                    and not s.blacklist.allowed(self.center(s.goal))[0]
-                ):
-                    s.goal = None
+                    s.drop_goal_if_blacklisted(self.tracker.resolution)
         except ValueError as e:
             rospy.logwarn(
                 "fbet_frontier: refused to blacklist %r m around (%r, %r, %r): %s"
@@ -399,18 +284,19 @@ class FrontierNode:
         status.add("goal age (s)", "%.1f" % (now - self.goal_since))
         status.add("blacklisted regions", len(self.selector.blacklist))
         status.add("goals given up", self.goals_given_up)
-        if self.team_blacklist_pub is not None:
-            status.add("blacklisted regions heard from other vehicles", self.blacklist_heard)
-        others = self.others()
+        if self.team.blacklist_pub is not None:
+            status.add("blacklisted regions heard from other vehicles", self.team.heard)
+        others = self.team.others()
         if others is not None:
             status.add("other vehicles' claims", ", ".join(others[0]) or "none")
         status.add("robot pose age (s)", "%.2f" % self.pose_age)
         if self.navigator is not None:
             status.add(
                 "action server",
-                "%s (%s)" % (self.p["move_base_action"], "there" if self.nav_server_seen else "not seen yet"),
+                "%s (%s)"
+                % (self.p["move_base_action"], "there" if self.navigator.server_seen else "not seen yet"),
             )
-            status.add("navigation goals succeeded", self.nav_succeeded)
+            status.add("navigation goals succeeded", self.navigator.succeeded)
         self.failure = None
         return status
 
@@ -443,10 +329,7 @@ class FrontierNode:
             self.selector.restart_timeouts()
             self.clock = 0.0
             self.last_update_time = now
-            self.team_sent_at = -float("inf")
-            if self.claims is not None:
-                with self.claims_lock:
-                    self.claims.clear()
+            self.team.restart()
         self.latest_time = now
 
     # -- one update: changes, frontiers, clusters, evaluation, publishing --------------------
@@ -454,6 +337,36 @@ class FrontierNode:
     def update(self, all_known, idle=False):
         all_known = all_known or self.tracker is None  # a (re)started node rebuilds from the whole map
         t = [time.perf_counter()]
+        answer = self._fetch(all_known, idle)
+        if answer is None:
+            return False
+        states = np.frombuffer(answer.states, dtype=np.uint8)
+        keys, sizes = grid.leaves_of(answer.points, answer.sizes, answer.resolution)
+        codes = grid.codes_of(keys)
+        self.map_seen = (self.map_seen and not answer.full) or len(codes) > 0
+        t.append(time.perf_counter())
+        if answer.full or self.tracker is None:
+            check, new = codes, self._rebuild(answer.resolution, keys, sizes, codes, states)
+        else:
+            if self.pending is not None:
+                codes, states = merge(self.pending, (codes, states))
+            if np.any(states == frontier.UNKNOWN):
+                self.pending = None
+                return self.update(all_known=True, idle=idle)
+            check = self.tracker.cells_to_check(codes, states)
+            new = self._apply(codes, states, check)
+        if new is None:
+            return False
+        t.append(time.perf_counter())
+        candidates = self.select_goal(new, t, at_map_stamp=not idle)
+        self.publish(candidates)
+        t.append(time.perf_counter())
+        self._publish_stats(t, codes, check, new, candidates)
+        return True
+
+    def _fetch(self, all_known, idle):
+        """fbet_server's changes (or whole map), or None if the call failed. A new map (epoch)
+        voids what was learnt of the old one."""
         try:
             answer = self.server.get_changes(all_known=all_known)
         except (rospy.ServiceException, rospy.ROSException) as e:
@@ -461,7 +374,7 @@ class FrontierNode:
                 5.0, "fbet_frontier: get_changes failed, retrying at the next update: %s" % e
             )
             self.failure = "get_changes failed: %s" % e
-            return False
+            return None
         if self.epoch is not None and answer.epoch != self.epoch and self.selector.new_map():
             rospy.loginfo(
                 "fbet_frontier: the server has a new map (reset, load or restart): blacklist cleared"
@@ -471,73 +384,63 @@ class FrontierNode:
         # Goal timeouts run on the map's stamps, which follow a simulated clock and arrive with the
         # map (deterministic in lockstep), and on ROS time when clouds stop.
         self.clock = max(self.clock, self.map_stamp.to_sec(), rospy.get_time() if idle else 0.0)
-        states = np.frombuffer(answer.states, dtype=np.uint8)
-        keys, sizes = grid.leaves_of(answer.points, answer.sizes, answer.resolution)
-        codes = grid.codes_of(keys)
-        self.map_seen = (self.map_seen and not answer.full) or len(codes) > 0
-        t.append(time.perf_counter())
-        if answer.full or self.tracker is None:
-            if self.tracker is None or self.tracker.resolution != answer.resolution:
-                self.tracker = frontier.FrontierTracker(
-                    answer.resolution,
-                    self.p["bounds"],
-                    self.p["require_free_neighbor"],
-                    self.p["max_map_cells"],
-                )
-            self.pending = None
-            check = codes
-            try:
-                new = self.tracker.rebuild(codes, states, sizes)
-                if self.p["path_distance"] or self.p["visible_gain"]:
-                    if self.free_space is None or self.free_space.resolution != answer.resolution:
-                        self.free_space = paths.FreeSpace(
-                            answer.resolution,
-                            self.p["bounds"],
-                            self.p["path_resolution_m"],
-                            self.p["max_map_cells"],
-                        )
-                    self.free_space.paint(keys, sizes, states, full=True)
-            except ValueError as e:
-                self.tracker = None  # the next update asks for the whole map again
-                rospy.logerr_throttle(
-                    10.0,
-                    "fbet_frontier: cannot rebuild the frontiers: %s (~max_map_cells = %d)"
-                    % (e, self.p["max_map_cells"]),
-                )
-                self.failure = "cannot rebuild the frontiers: %s" % e
-                return False
-            rospy.loginfo(
-                "fbet_frontier: rebuilt from %d known leaves: %d frontier cells, %d of them new",
-                len(codes),
-                len(self.tracker.frontiers),
-                len(new),
+        return answer
+
+    def _rebuild(self, resolution, keys, sizes, codes, states):
+        """The frontier set (and the free space for path lengths) from a whole map; the codes of
+        its frontier cells, or None if it cannot be rebuilt."""
+        if self.tracker is None or self.tracker.resolution != resolution:
+            self.tracker = frontier.FrontierTracker(
+                resolution, self.p["bounds"], self.p["require_free_neighbor"], self.p["max_map_cells"]
             )
-        else:
-            if self.pending is not None:
-                codes, states = merge(self.pending, (codes, states))
-            if np.any(states == frontier.UNKNOWN):
-                self.pending = None
-                return self.update(all_known=True, idle=idle)
-            check = self.tracker.cells_to_check(codes, states)
-            try:
-                neighbor_states = self.server.neighbor_states(self.center(check))
-            except (rospy.ServiceException, rospy.ROSException) as e:
-                self.pending = (codes, states)
-                rospy.logwarn_throttle(
-                    5.0, "fbet_frontier: get_neighbors failed, retrying at the next update: %s" % e
-                )
-                self.failure = "get_neighbors failed: %s" % e
-                return False
-            self.pending = None
-            new = self.tracker.apply(codes, states, check, neighbor_states)
-            if self.free_space is not None:
-                self.free_space.paint(
-                    frontier.keys_from_codes(codes), np.ones(len(codes), dtype=np.int64), states, full=False
-                )
-        t.append(time.perf_counter())
-        candidates = self.select_goal(new, t, at_map_stamp=not idle)
-        self.publish(candidates)
-        t.append(time.perf_counter())
+        self.pending = None
+        try:
+            new = self.tracker.rebuild(codes, states, sizes)
+            if self.p["path_distance"] or self.p["visible_gain"]:
+                if self.free_space is None or self.free_space.resolution != resolution:
+                    self.free_space = paths.FreeSpace(
+                        resolution, self.p["bounds"], self.p["path_resolution_m"], self.p["max_map_cells"]
+                    )
+                self.free_space.paint(keys, sizes, states, full=True)
+        except ValueError as e:
+            self.tracker = None  # the next update asks for the whole map again
+            rospy.logerr_throttle(
+                10.0,
+                "fbet_frontier: cannot rebuild the frontiers: %s (~max_map_cells = %d)"
+                % (e, self.p["max_map_cells"]),
+            )
+            self.failure = "cannot rebuild the frontiers: %s" % e
+            return None
+        rospy.loginfo(
+            "fbet_frontier: rebuilt from %d known leaves: %d frontier cells, %d of them new",
+            len(codes),
+            len(self.tracker.frontiers),
+            len(new),
+        )
+        return new
+
+    def _apply(self, codes, states, check):
+        """The changes applied to the frontier set (the neighbours of the cells to check from
+        fbet_server); the new frontier cells' codes, or None if the neighbours cannot be had (the
+        changes are kept for the next update)."""
+        try:
+            neighbor_states = self.server.neighbor_states(self.center(check))
+        except (rospy.ServiceException, rospy.ROSException) as e:
+            self.pending = (codes, states)
+            rospy.logwarn_throttle(
+                5.0, "fbet_frontier: get_neighbors failed, retrying at the next update: %s" % e
+            )
+            self.failure = "get_neighbors failed: %s" % e
+            return None
+        self.pending = None
+        new = self.tracker.apply(codes, states, check, neighbor_states)
+        if self.free_space is not None:
+            self.free_space.paint(
+                frontier.keys_from_codes(codes), np.ones(len(codes), dtype=np.int64), states, full=False
+            )
+        return new
+
+    def _publish_stats(self, t, codes, check, new, candidates):
         ms = [1e3 * (b - a) for a, b in zip(t[:-1], t[1:])]
         stats = self.stats(self.map_stamp)
         stats.changed_cells, stats.checked_cells, stats.new_frontier_cells = len(codes), len(check), len(new)
@@ -553,7 +456,6 @@ class FrontierNode:
             len(new),
             *ms
         )
-        return True
 
     def stats(self, stamp):
         """FrontierStats with the decision as it stands (sizes and times are the caller's)."""
@@ -630,7 +532,7 @@ class FrontierNode:
             self.clock,
             self.sphere_gain,
             self.map_seen,
-            self.others(),
+            self.team.others(),
             None
             if not self.p["path_distance"]
             else lambda points: self.free_space.distances(position, points),
@@ -642,7 +544,7 @@ class FrontierNode:
                 "fbet_frontier: no progress towards (%.2f, %.2f, %.2f) for %.0f s: blacklisted"
                 % (tuple(d.blacklisted[0]) + (self.p["goal_timeout_s"],))
             )
-            self.share_blacklisted(*d.blacklisted)
+            self.team.share_blacklisted(*d.blacklisted)
         if d.complete is not None:
             self.set_complete(d.complete, len(self.tracker.frontiers))
         self.set_state(*self.exploration_state(d, position))
@@ -650,35 +552,33 @@ class FrontierNode:
         return d.candidates, d.scores
 
     def exploration_state(self, d, position):
-        """(state, reason) after a decision on a map with known cells. With return_home, a complete
-        exploration returns to the start until the robot is within home_tolerance_m of it or the
-        action server ends the way back; new frontiers make it explore again."""
+        """(state, reason) after a decision on a map with known cells (decision.exploration_state)."""
         if not d.complete:
             self.home_outcome = None
-            return ExplorationState.EXPLORING, "frontiers to explore"
-        if not self.p["return_home"]:
-            return ExplorationState.COMPLETE, d.reason
-        if self.home_outcome is not None:
-            return ExplorationState.COMPLETE, self.home_outcome
-        distance = float(np.linalg.norm(position - self.home[0]))
-        if distance <= self.p["home_tolerance_m"]:
-            return ExplorationState.COMPLETE, "back at the start (%.2f m from it)" % distance
-        return ExplorationState.RETURNING, "exploration complete (%s)" % d.reason
+        distance = None if self.home is None else float(np.linalg.norm(position - self.home[0]))
+        name, reason = decision.exploration_state(
+            d.complete,
+            d.reason,
+            self.p["return_home"],
+            self.home_outcome,
+            distance,
+            self.p["home_tolerance_m"],
+        )
+        return _STATES[name], reason
 
     def take_navigation_results(self):
         """Goals the action server aborted or rejected are blacklisted (blacklist_radius_m), as
         explore_lite does; successes are counted. The way home ends with its result."""
-        while self.nav_results:
-            code, centre, state, text = self.nav_results.popleft()
+        for code, centre, state, text in self.navigator.results() if self.navigator else ():
             if code == HOME:
                 if state == GoalStatus.SUCCEEDED:
-                    self.nav_succeeded += 1
+                    self.navigator.succeeded += 1
                     self.home_outcome = "back at the start (%s)" % self.p["move_base_action"]
                 elif state in (GoalStatus.ABORTED, GoalStatus.REJECTED):
                     self.home_outcome = "could not return to the start: %s" % (text or "no reason given")
                     rospy.logerr("fbet_frontier: %s %s" % (self.p["move_base_action"], self.home_outcome))
             elif state == GoalStatus.SUCCEEDED:
-                self.nav_succeeded += 1
+                self.navigator.succeeded += 1
             elif state in (GoalStatus.ABORTED, GoalStatus.REJECTED):
                 self.goals_given_up += 1
                 rospy.loginfo(
@@ -696,7 +596,7 @@ class FrontierNode:
                 retries = self.selector.blacklist.add(
                     centre, self.p["blacklist_radius_m"], self.p["goal_retries"]
                 )
-                self.share_blacklisted(centre, self.p["blacklist_radius_m"], retries)
+                self.team.share_blacklisted(centre, self.p["blacklist_radius_m"], retries)
                 if self.tracker is not None:
                     self.blacklist_unseen_cluster(code, text)
                 self.selector.drop_goal(code)
@@ -710,44 +610,17 @@ class FrontierNode:
             self.tracker.frontiers, code, self.tracker.resolution, self.p["cannot_see_cluster_radius_m"]
         )
         for region in regions:
-            self.share_blacklisted(*region)
+            self.team.share_blacklisted(*region)
         rospy.loginfo(
             "fbet_frontier: and %d regions over its frontier cluster within %.2f m"
             % (len(regions), self.p["cannot_see_cluster_radius_m"])
         )
 
     def navigate(self, goal, pose):
-        """Sends a new goal to the action server (cancelling the one before), or cancels when there is
-        none; a goal not sent because no server is there yet goes out at a later update."""
-        if self.navigator is None or goal == self.sent_goal:
-            return
-        if goal is None:
-            if self.sent_goal is not None:
-                self.nav_handles[-1].cancel()
-                self.sent_goal = None
-            return
-        # A new goal preempts the one before (move_base's action server, sim_mav's): no cancel,
-        # which, sent before the server had accepted the goal, made actionlib's client mark that
-        # goal lost and log an ERROR for its result.
-        self.sent_goal = None
-        if not self.nav_server_seen:
-            rospy.logwarn_throttle(
-                10.0, "fbet_frontier: no action server on %s yet" % self.p["move_base_action"]
-            )
-            return
-        centre = self.home[0] if goal == HOME else self.center(goal)[0]
-
-        def on_transition(handle):  # actionlib's thread, its lock held: only queue
-            if handle.get_comm_state() == CommState.DONE:
-                status = handle.get_goal_status()
-                self.nav_results.append((goal, centre, status, handle.get_goal_status_text()))
-                if status in (GoalStatus.SUCCEEDED, GoalStatus.ABORTED, GoalStatus.REJECTED):
-                    # The result and the next frame travel apart: a lockstep simulation waits for
-                    # this before it sends the frame, so the next update always takes the result.
-                    self.goal_done_pub.publish(pose)
-
-        self.nav_handles.append(self.navigator.send_goal(MoveBaseGoal(target_pose=pose), on_transition))
-        self.sent_goal = goal
+        """The goal to the action server (None: cancel), when there is one."""
+        if self.navigator is not None:
+            centre = None if goal is None else self.home[0] if goal == HOME else self.center(goal)[0]
+            self.navigator.navigate(goal, pose, centre)
 
     def sphere_gain(self, cands):
         """(unknown, total) cell counts of the spheres of Eq. (1) around the candidates, from
@@ -819,7 +692,7 @@ class FrontierNode:
             )
         self.goal_pose = None
         goal = HOME if self.state == ExplorationState.RETURNING else self.selector.goal
-        self.share_goal(None if goal is None or goal == HOME or self.paused else self.center(goal)[0])
+        self.team.share_goal(None if goal is None or goal == HOME or self.paused else self.center(goal)[0])
         if goal is None:
             self.navigate(None, None)
             if self.published_goal is not None:
@@ -849,6 +722,11 @@ class FrontierNode:
         self.goal_marker_pub.publish(markers.goal(header, pose.pose, res))
 
 
+_STATES = {
+    "exploring": ExplorationState.EXPLORING,
+    "complete": ExplorationState.COMPLETE,
+    "returning": ExplorationState.RETURNING,
+}
 _STATE_NAMES = {
     ExplorationState.WAITING_FOR_MAP: "waiting for the map",
     ExplorationState.EXPLORING: "exploring",
