@@ -86,7 +86,7 @@
     <param name="width" value="$(arg width)"/>
     <param name="height" value="$(arg height)"/>
     <param name="rate_hz" value="$(arg rate_hz)"/>
-    <param name="max_range_m" value="$(arg camera_max_range_m)"/>
+    <param name="camera_max_range_m" value="$(arg camera_max_range_m)"/>
     <param name="time_limit_s" value="$(arg time_limit_s)"/>
     <param name="seed" value="$(arg seed)"/>
     <param name="noise_stddev_m" value="$(arg noise_stddev_m)"/>

@@ -33,7 +33,7 @@
     <param name="height" value="$(arg height)"/>
     <param name="rate_hz" value="$(arg rate_hz)"/>
     <param name="noise_stddev_m" value="$(arg noise_stddev_m)"/>
-    <param name="max_range_m" value="$(arg camera_max_range_m)"/>
+    <param name="camera_max_range_m" value="$(arg camera_max_range_m)"/>
     <remap from="map_updates" to="fbet_server/map_updates"/>
   </node>
   <node if="$(arg demo)" pkg="fbet" type="mapping_demo" name="mapping_demo" output="screen" required="true">

@@ -26,6 +26,7 @@ def params(**changes):
         "goal_shift_radius_m": 0.0,
         "min_gain_fraction": 0.0,
         "robot_frame": "mav_b",
+        "vehicle_id": "mav_b",
         "claim_radius_m": 1.0,
         "sphere_radius_m": 1.5,
     }

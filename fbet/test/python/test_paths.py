@@ -128,6 +128,7 @@ def test_the_nearest_history_frontier_is_the_nearest_by_path():
         "goal_shift_radius_m": 0.0,
         "min_gain_fraction": 0.0,
         "robot_frame": "a",
+        "vehicle_id": "a",
         "claim_radius_m": 1.0,
         "sphere_radius_m": 1.5,
     }

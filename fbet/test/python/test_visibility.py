@@ -137,6 +137,7 @@ def test_the_decision_no_longer_goes_for_the_inside_of_a_box():
         "goal_shift_radius_m": 0.0,
         "min_gain_fraction": 0.0,
         "robot_frame": "mav",
+        "vehicle_id": "mav",
         "claim_radius_m": 1.0,
         "sphere_radius_m": R * res,
     }

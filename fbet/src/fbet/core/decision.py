@@ -28,7 +28,7 @@ class GoalSelector:
     """Chooses goals update after update: what every strategy shares. Parameters (a dict,
     replaced on reconfiguration): strategy, w1, w2, min_cluster_size, min_goal_distance_m,
     blacklist_radius_m, goal_timeout_s, max_blacklist_radius_m, goal_retries, keep_goal,
-    min_goal_hold_s, goal_shift_radius_m, robot_frame (this vehicle's id among others),
+    min_goal_hold_s, goal_shift_radius_m, vehicle_id (this vehicle's id among others),
     claim_radius_m, sphere_radius_m, min_gain_fraction. How a goal is chosen is the strategy's
     (fbet.core.strategies).
 
@@ -91,7 +91,7 @@ class GoalSelector:
         blacklisted = self._check_progress(resolution, position, now)
         ids, self.others = others if others is not None else ([], np.zeros((0, 3)))
         if self.goal is not None and coordination.yields(
-            self.p["robot_frame"],
+            self.p["vehicle_id"],
             _centers(self.goal, resolution)[0],
             ids,
             self.others,

@@ -29,7 +29,8 @@ OFF = {
     "cannot_see_cluster_radius_m": 0.0,
 }
 
-# The parameters read, with their defaults (None: from the strategy, or as documented below).
+# The parameters read, with their defaults (None: from the strategy, or as documented below;
+# vehicle_id: robot_frame).
 DEFAULTS = {
     "w1": 1.0,
     "w2": 0.1,
@@ -39,6 +40,7 @@ DEFAULTS = {
     "bounds": None,
     "frame_id": "map",
     "robot_frame": "base_link",
+    "vehicle_id": None,
     "require_free_neighbor": False,
     "goal_timeout_s": 20.0,
     "blacklist_radius_m": 0.5,
@@ -95,6 +97,7 @@ STRINGS = (
     "strategy",
     "frame_id",
     "robot_frame",
+    "vehicle_id",
     "move_base_action",
     "server",
     "team_goals_topic",
@@ -158,6 +161,10 @@ def load(get, warn=lambda message: None):
                 % (name, p[name], p[name].lstrip("/"))
             )
             p[name] = p[name].lstrip("/")
+    if p["vehicle_id"] is None:  # this vehicle's name among others (team topics, claims)
+        p["vehicle_id"] = p["robot_frame"]
+    if not p["vehicle_id"]:
+        raise ValueError("~vehicle_id must not be empty")
     check_weights(p)
     if p["bounds"] is not None:
         b = np.asarray(p["bounds"], dtype=float).reshape(-1)

@@ -11,8 +11,10 @@ from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
 
 
 class Navigator:
-    """Sends each new goal to the action server (a new goal preempts the one before, as a
-    MoveBase server does) and cancels when there is none; results come back through results()."""
+    """Sends each new goal to the action server, cancelling the one before, and cancels when
+    there is none; results come back through results(). A goal the server has not acknowledged
+    yet is cancelled once it has: a cancel that overtook the acknowledgement made actionlib's
+    client mark the goal lost and log an ERROR for its result."""
 
     def __init__(self, action):
         self.action = action
@@ -22,6 +24,7 @@ class Navigator:
         self.sent = None  # the goal sent last (a frontier cell's code, or the node's HOME), or None
         # The goals sent (their handles; a dropped handle would stop its callbacks), the newest last.
         self.handles = collections.deque(maxlen=8)
+        self.to_cancel = collections.deque(maxlen=8)  # goals to cancel once acknowledged
         self.queue = collections.deque()  # (goal, centre, state, text), from actionlib's thread
         self.succeeded = 0
         # Whether a server is there, from its status messages: wait_for_server would wait on ROS
@@ -34,16 +37,15 @@ class Navigator:
     def navigate(self, goal, pose, centre):
         """Sends goal (at pose; centre: where it is, m) unless it was sent already; None cancels.
         A goal not sent because no server is there yet goes out at a later call."""
+        self._cancel_acknowledged()
         if goal == self.sent:
             return
+        if self.sent is not None:
+            self.to_cancel.append(self.handles[-1])
+            self._cancel_acknowledged()
+            self.sent = None
         if goal is None:
-            if self.sent is not None:
-                self.handles[-1].cancel()
-                self.sent = None
             return
-        # No cancel before a new goal: sent before the server had accepted the goal, it made
-        # actionlib's client mark that goal lost and log an ERROR for its result.
-        self.sent = None
         if not self.server_seen:
             rospy.logwarn_throttle(10.0, "fbet_frontier: no action server on %s yet" % self.action)
             return
@@ -59,6 +61,15 @@ class Navigator:
 
         self.handles.append(self.client.send_goal(MoveBaseGoal(target_pose=pose), on_transition))
         self.sent = goal
+
+    def _cancel_acknowledged(self):
+        """Cancels the goals to cancel that the server has acknowledged (done ones need none)."""
+        for handle in list(self.to_cancel):
+            state = handle.get_comm_state()
+            if state != CommState.WAITING_FOR_GOAL_ACK:
+                self.to_cancel.remove(handle)
+                if state != CommState.DONE:
+                    handle.cancel()
 
     def results(self):
         """The results that came since the last call: (goal, centre, state, text) each."""

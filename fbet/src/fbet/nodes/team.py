@@ -13,7 +13,7 @@ from fbet.core import coordination
 
 
 class Team:
-    """p: fbet_frontier's parameters (frame_id, robot_frame: this vehicle's id, team_goals_topic,
+    """p: fbet_frontier's parameters (frame_id, vehicle_id: this vehicle's id, team_goals_topic,
     team_blacklist_topic, claim_timeout_s); on_region(centre, radius, retries) takes another
     vehicle's blacklisted region."""
 
@@ -22,7 +22,7 @@ class Team:
         self.claims, self.lock, self.goal_pub = None, threading.Lock(), None
         self.sent, self.sent_at = None, -float("inf")  # the goal last sent (None: none), ROS time
         if p["team_goals_topic"]:
-            self.claims = coordination.Claims(p["robot_frame"], p["claim_timeout_s"])
+            self.claims = coordination.Claims(p["vehicle_id"], p["claim_timeout_s"])
             self.goal_pub = rospy.Publisher(p["team_goals_topic"], TeamGoal, queue_size=10)
             rospy.Subscriber(p["team_goals_topic"], TeamGoal, self.on_goal, queue_size=100)
         self.blacklist_pub, self.heard = None, 0
@@ -49,7 +49,7 @@ class Team:
             goal = (msg.goal.x, msg.goal.y, msg.goal.z) if msg.has_goal else None
             if (
                 not self.claims.heard(msg.vehicle, goal, rospy.get_time())
-                and msg.vehicle != self.p["robot_frame"]
+                and msg.vehicle != self.p["vehicle_id"]
             ):
                 rospy.logwarn_throttle(
                     10.0,
@@ -66,7 +66,7 @@ class Team:
 
     def on_blacklist(self, msg):
         """A region another vehicle blacklisted: blacklisted here too (on_region)."""
-        if msg.vehicle == self.p["robot_frame"] or not self._in_frame(msg, "blacklisted region"):
+        if msg.vehicle == self.p["vehicle_id"] or not self._in_frame(msg, "blacklisted region"):
             return
         c = (msg.center.x, msg.center.y, msg.center.z)
         try:
@@ -85,7 +85,7 @@ class Team:
             self.blacklist_pub.publish(
                 TeamBlacklist(
                     header=Header(stamp=rospy.Time.now(), frame_id=self.p["frame_id"]),
-                    vehicle=self.p["robot_frame"],
+                    vehicle=self.p["vehicle_id"],
                     center=Point(*centre),
                     radius=radius,
                     retries=retries,
@@ -106,7 +106,7 @@ class Team:
             return
         msg = TeamGoal(
             header=Header(stamp=rospy.Time.now(), frame_id=self.p["frame_id"]),
-            vehicle=self.p["robot_frame"],
+            vehicle=self.p["vehicle_id"],
             has_goal=position is not None,
         )
         if position is not None:

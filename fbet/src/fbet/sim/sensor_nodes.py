@@ -11,6 +11,7 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Bool, Header
 
 from fbet.nodes import conversions
+from fbet.sim.params import get_renamed
 from fbet.sim import camera, trajectory, world as world_mod
 from fbet.sim.tum import TumSequence
 
@@ -102,7 +103,7 @@ def sim_camera_main():
             hfov_deg=rospy.get_param("~hfov_deg", 58.0),
             vfov_deg=rospy.get_param("~vfov_deg", 45.0),
             min_range=rospy.get_param("~min_range_m", 0.5),
-            max_range=rospy.get_param("~max_range_m", 4.0),
+            max_range=get_renamed(rospy.get_param, "camera_max_range_m", 4.0, "sim_camera", rospy.logwarn),
             noise_stddev=rospy.get_param("~noise_stddev_m", 0.0),
             seed=rospy.get_param("~seed", 0),
         )
@@ -118,15 +119,15 @@ def sim_camera_main():
         )
         poses = trajectory.sample_path(
             trajectory.np.asarray(waypoints, dtype=float),
-            rospy.get_param("~speed_mps", 0.5),
+            get_renamed(rospy.get_param, "max_speed_mps", 0.5, "sim_camera", rospy.logwarn),
             rospy.get_param("~yaw_rate_radps", 0.75),
             1.0 / rate_hz,
         )
     except (ValueError, OSError) as e:
         rospy.logfatal("sim_camera: %s" % e)
         raise SystemExit(1)
-    map_frame = rospy.get_param("~map_frame", "map")
-    base_frame = rospy.get_param("~base_frame", "base_link")
+    map_frame = get_renamed(rospy.get_param, "frame_id", "map", "sim_camera", rospy.logwarn)
+    base_frame = get_renamed(rospy.get_param, "robot_frame", "base_link", "sim_camera", rospy.logwarn)
     optical_frame = rospy.get_param("~optical_frame", "camera_depth_optical_frame")
     out = FramePublisher(map_frame)
     stamp0 = rospy.Time(1.0) if out.sim_time else rospy.Time.now()
@@ -175,7 +176,7 @@ def tum_player_main():
     except (ValueError, OSError) as e:
         rospy.logfatal("tum_player: %s" % e)
         raise SystemExit(1)
-    map_frame = rospy.get_param("~map_frame", "map")
+    map_frame = get_renamed(rospy.get_param, "frame_id", "map", "tum_player", rospy.logwarn)
     optical_frame = rospy.get_param("~optical_frame", "camera_depth_optical_frame")
     out = FramePublisher(map_frame)
     out.wait_for_server()

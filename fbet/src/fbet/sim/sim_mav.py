@@ -26,6 +26,7 @@ from visualization_msgs.msg import Marker
 from fbet.nodes import conversions
 from fbet.sim import camera, planner, report, world as world_mod
 from fbet.sim.pose_error import PoseError
+from fbet.sim.params import get_renamed
 from fbet.sim.vehicle import Vehicle
 from fbet.sim.sensor_nodes import FramePublisher
 
@@ -33,9 +34,9 @@ from fbet.sim.sensor_nodes import FramePublisher
 MAX_ROBOTS = 4
 
 
-def load_params(get=rospy.get_param):
+def load_params(get=rospy.get_param, warn=rospy.logwarn):
     p = {
-        name: get("~" + name, default)
+        name: get_renamed(get, name, default, "sim_mav", warn)
         for name, default in (
             ("world", "office"),
             ("width", 160),
@@ -43,7 +44,7 @@ def load_params(get=rospy.get_param):
             ("hfov_deg", 58.0),
             ("vfov_deg", 45.0),
             ("min_range_m", 0.5),
-            ("max_range_m", 4.0),
+            ("camera_max_range_m", 4.0),
             ("noise_stddev_m", 0.0),
             ("seed", 0),
             ("rate_hz", 10.0),
@@ -75,8 +76,8 @@ def load_params(get=rospy.get_param):
             ("strategy", "fbet"),
             ("interface", "action"),
             ("move_base_action", "move_base"),
-            ("map_frame", "map"),
-            ("base_frame", "base_link"),
+            ("frame_id", "map"),
+            ("robot_frame", "base_link"),
             ("optical_frame", "camera_depth_optical_frame"),
             ("server", "fbet_server"),
             ("frontier", "fbet_frontier"),
@@ -261,7 +262,7 @@ class Member:
         self.p, self.name, self.lockstep = p, name, lockstep
         prefix = name + "/" if name else ""
         self.label = name or "the MAV"
-        self.base_frame, self.optical_frame = prefix + p["base_frame"], prefix + p["optical_frame"]
+        self.base_frame, self.optical_frame = prefix + p["robot_frame"], prefix + p["optical_frame"]
         self.frontier = prefix + p["frontier"]
         self.action = prefix + p["move_base_action"]
         self.camera = camera.DepthCamera(
@@ -270,7 +271,7 @@ class Member:
             hfov_deg=p["hfov_deg"],
             vfov_deg=p["vfov_deg"],
             min_range=p["min_range_m"],
-            max_range=p["max_range_m"],
+            max_range=p["camera_max_range_m"],
             noise_stddev=p["noise_stddev_m"],
             seed=p["seed"] + k,
         )
@@ -283,7 +284,7 @@ class Member:
             if p["interface"] == "topic":
                 rospy.Subscriber(front + "goal", PoseStamped, self.goal, queue_size=1)
             rospy.Subscriber(front + "state", ExplorationState, lambda m: self.state(m.state), queue_size=1)
-        self.nav = NavigationServer(self.action, p["map_frame"]) if p["interface"] == "action" else None
+        self.nav = NavigationServer(self.action, p["frame_id"]) if p["interface"] == "action" else None
         if self.nav is not None:
             self.done_cond, self.goal_done = threading.Condition(), rospy.Time(0)
             self.done_sub = rospy.Subscriber(
@@ -472,7 +473,7 @@ class Member:
 
     def publish_path(self):
         m = Marker(
-            header=Header(stamp=rospy.Time.now(), frame_id=self.p["map_frame"]),
+            header=Header(stamp=rospy.Time.now(), frame_id=self.p["frame_id"]),
             ns="sim_mav_path",
             type=Marker.LINE_STRIP,
             action=Marker.ADD,
@@ -530,7 +531,7 @@ class SimMav:
                     "" if len(self.world.starts) == 1 else "s",
                 )
             )
-        self.out = FramePublisher(p["map_frame"])
+        self.out = FramePublisher(p["frame_id"])
         srv = p["server"].rstrip("/") + "/"
         self.server_ms = []
         rospy.Subscriber(
@@ -606,7 +607,7 @@ class SimMav:
                     reported = other.vehicle.pose_error.published(other.vehicle.pose)
                     tfs.append(
                         conversions.transform(
-                            p["map_frame"],
+                            p["frame_id"],
                             other.base_frame,
                             stamp,
                             reported[:3],
