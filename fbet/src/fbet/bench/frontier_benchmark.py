@@ -29,6 +29,7 @@ from std_msgs.msg import Header
 
 from fbet.core import frontier, grid
 from fbet.nodes import conversions
+from fbet.nodes.map_client import Persistent
 from fbet.sim import camera, trajectory, world as world_mod
 from fbet.bench.map_benchmark import fmt, stats
 
@@ -71,9 +72,7 @@ class Run:
         )
         self.bounds = b
         rospy.wait_for_service("/fbet_frontier/blacklist", 120.0)
-        self.get_changes = rospy.ServiceProxy(
-            "/fbet_server/get_changes", conversions.numpy_service(GetChanges), persistent=True
-        )
+        self.get_changes = Persistent("/fbet_server/get_changes", GetChanges)
         self.pub = rospy.Publisher("/bench/points", conversions.PointCloud2, queue_size=1)
         self.tf = tf2_ros.TransformBroadcaster()
         self.cond = threading.Condition()

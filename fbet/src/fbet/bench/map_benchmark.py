@@ -94,6 +94,7 @@ def round_trips(frames, resolution, cells=10000):
     from std_msgs.msg import Header
 
     from fbet.nodes import conversions
+    from fbet.nodes.map_client import Persistent
 
     server = subprocess.Popen(
         ["roslaunch", "fbet", "fbet_server.launch", "resolution:=%s" % resolution, "cloud_in:=/bench/points"],
@@ -103,9 +104,7 @@ def round_trips(frames, resolution, cells=10000):
     try:
         rospy.init_node("map_benchmark", disable_signals=True)
         rospy.wait_for_service("/fbet_server/get_changes", 60.0)
-        get_changes = rospy.ServiceProxy(
-            "/fbet_server/get_changes", conversions.numpy_service(GetChanges), persistent=True
-        )
+        get_changes = Persistent("/fbet_server/get_changes", GetChanges)
         get_neighbors = rospy.ServiceProxy(
             "/fbet_server/get_neighbors", conversions.numpy_service(GetNeighbors), persistent=True
         )

@@ -50,10 +50,10 @@ def child(bounds):
     from fbet.srv import GetChanges
 
     from fbet.core import grid
-    from fbet.nodes import conversions
+    from fbet.nodes.map_client import Persistent
 
     rospy.init_node("rebuild_client", anonymous=True, disable_signals=True)
-    call = rospy.ServiceProxy("/fbet_server/get_changes", conversions.numpy_service(GetChanges))
+    call = Persistent("/fbet_server/get_changes", GetChanges)
     rospy.wait_for_service("/fbet_server/get_changes", 60.0)
     start = time.perf_counter()
     answer = call(all_known=True)

@@ -6,13 +6,10 @@ The map's cells inside the exploration bounds are kept on a dense grid; a coarse
 path_resolution_m) may be passed if it holds a free cell and no occupied one. Path lengths are
 shortest paths over the passable coarse cells and their 26 neighbours."""
 import numpy as np
-from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from fbet.core import frontier, grid
-
-# Half of the 26 offsets: each undirected adjacency is built once.
-_HALF = frontier.OFFSETS[13:]
+from fbet.core.neighbor_graph import neighbor_graph
 
 
 class FreeSpace:
@@ -105,20 +102,8 @@ class FreeSpace:
         impassable ones by their best passable neighbour; None if start has none."""
         s = np.array(self.free.shape)
         passable = self._passable(np.s_[:])
-        index = np.full(tuple(s), -1, dtype=np.int64)
-        index[passable] = np.arange(int(passable.sum()))
-        rows, cols, weights = [], [], []
-        for off in _HALF:
-            a = tuple(slice(max(0, -o), n - max(0, o)) for o, n in zip(off, s))
-            b = tuple(slice(max(0, o), n - max(0, -o)) for o, n in zip(off, s))
-            both = passable[a] & passable[b]
-            rows.append(index[a][both])
-            cols.append(index[b][both])
-            weights.append(np.full(len(rows[-1]), self.step * np.linalg.norm(off)))
-        n = len(index[passable])
-        graph = coo_matrix(
-            (np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n)
-        )
+        graph, index, _ = neighbor_graph(passable, self.step)
+        index, n = index.reshape(passable.shape), graph.shape[0]
         start = np.asarray(start)
         if np.all((start >= 0) & (start < s)) and passable[tuple(start)]:
             seeds, offsets = [index[tuple(start)]], [0.0]
@@ -132,7 +117,7 @@ class FreeSpace:
             seeds, offsets = index[near[free, 0], near[free, 1], near[free, 2]], lengths[free]
         lengths = np.full(n, np.inf)
         if n:
-            per_seed = dijkstra(graph.tocsr(), directed=False, indices=np.asarray(seeds))
+            per_seed = dijkstra(graph, directed=False, indices=np.asarray(seeds))
             lengths = np.min(np.atleast_2d(per_seed) + np.asarray(offsets)[:, None], axis=0)
         field = np.full(tuple(s), np.inf)
         field[passable] = lengths

@@ -11,7 +11,7 @@ from fbet.srv import GetChanges, SaveMap
 from std_msgs.msg import Bool
 
 from fbet.core import grid
-from fbet.nodes import conversions
+from fbet.nodes.map_client import Persistent
 from fbet.sim import world as world_mod
 
 
@@ -46,7 +46,7 @@ def main():
     time.sleep(0.5)  # let the last update arrive
 
     rospy.wait_for_service("get_changes", 30.0)
-    answer = rospy.ServiceProxy("get_changes", conversions.numpy_service(GetChanges))(all_known=True)
+    answer = Persistent("get_changes", GetChanges)(all_known=True)
     keys, states = grid.expand_leaves(
         *grid.leaves_of(answer.points, answer.sizes, answer.resolution),
         np.frombuffer(answer.states, dtype=np.uint8)

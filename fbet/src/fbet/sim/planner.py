@@ -3,10 +3,10 @@ the MAV's radius. numpy in, numpy out.
 """
 import numpy as np
 from scipy import ndimage
-from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from fbet.core import frontier, grid
+from fbet.core.neighbor_graph import neighbor_graph
 
 
 class LocalMap:
@@ -393,24 +393,7 @@ class Planner:
             if face
         ]
         complete = not any(np.take(safe, k, axis=a).any() for a, k in inner)
-        flat = np.flatnonzero(safe)
-        index_of = -np.ones(safe.size, dtype=np.int64)
-        index_of[flat] = np.arange(len(flat))
-        coords = np.stack(np.unravel_index(flat, safe.shape), axis=1)
-        rows, cols, weights = [], [], []
-        for off in frontier.OFFSETS[13:]:
-            nb = coords + off
-            ok = np.all((nb >= 0) & (nb < np.array(safe.shape)), axis=1)
-            target = np.full(len(coords), -1, dtype=np.int64)
-            target[ok] = index_of[np.ravel_multi_index(nb[ok].T, safe.shape)]
-            hit = target >= 0
-            rows.append(np.nonzero(hit)[0])
-            cols.append(target[hit])
-            weights.append(np.full(hit.sum(), np.linalg.norm(off) * self.resolution))
-        graph = coo_matrix(
-            (np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols))),
-            shape=(len(flat), len(flat)),
-        ).tocsr()
+        graph, index_of, coords = neighbor_graph(safe, self.resolution)
         source = int(index_of[np.ravel_multi_index(start_idx, safe.shape)])
         dist, pred = dijkstra(graph, directed=False, indices=source, return_predecessors=True)
         centers = origin + (coords + 0.5) * self.resolution

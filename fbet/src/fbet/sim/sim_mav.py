@@ -24,6 +24,7 @@ from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker
 
 from fbet.nodes import conversions
+from fbet.nodes.map_client import Persistent
 from fbet.sim import camera, planner, report, world as world_mod
 from fbet.sim.pose_error import PoseError
 from fbet.sim.params import get_renamed
@@ -539,7 +540,7 @@ class SimMav:
         )
         for name in ("get_changes", "save_map"):
             rospy.wait_for_service(srv + name, 60.0)
-        self.changes_service, self.get_changes = srv + "get_changes", None
+        self.get_changes = Persistent(srv + "get_changes", GetChanges)
         self.save_map = rospy.ServiceProxy(srv + "save_map", SaveMap)
         names = [""] if p["robots"] == 1 else ["mav%d" % k for k in range(p["robots"])]
         self.team = [Member(p, name, k, self.world, self.out.lockstep) for k, name in enumerate(names)]
@@ -719,16 +720,9 @@ class SimMav:
         """This frame's map changes, or None while fbet_server is away (killed, restarting): its
         next answer is then the whole new map, which replaces this node's copy."""
         try:
-            if self.get_changes is None:
-                self.get_changes = rospy.ServiceProxy(
-                    self.changes_service, conversions.numpy_service(GetChanges), persistent=True
-                )
             return self.get_changes(all_known=False)
         except (rospy.ServiceException, rospy.ROSException) as e:
             rospy.logwarn_throttle(5.0, "sim_mav: get_changes failed (fbet_server restarting?): %s" % e)
-            if self.get_changes is not None:
-                self.get_changes.close()
-            self.get_changes = None
             return None
 
     def finish(self, times, coverage, trajectory, stop_reason, wall_s, claim_overlap):
