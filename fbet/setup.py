@@ -3,6 +3,7 @@ from setuptools import setup
 
 setup(
     **generate_distutils_setup(
-        packages=["fbet", "fbet.core", "fbet.nodes", "fbet.sim", "fbet.bench"], package_dir={"": "src"}
+        packages=["fbet", "fbet.core", "fbet.nodes", "fbet.sim", "fbet.sim_nodes", "fbet.bench"],
+        package_dir={"": "src"},
     )
 )

@@ -105,14 +105,14 @@ def test_with_forget_detached_only_remembered_cells_next_to_an_occupied_one_stay
 
 @pytest.mark.parametrize("name", ("forget_detached_obstacles", "keep_way_in_view"))
 def test_the_obstacle_and_view_options_must_be_bools(name):
-    from fbet.sim.sim_mav import load_params
+    from fbet.sim.mav_params import load as load_params
 
     with pytest.raises(ValueError, match=name):
         load_params(lambda n, default: 1 if n == "~" + name else default)
 
 
 def test_obstacle_sightings_must_be_an_integer_from_1():
-    from fbet.sim.sim_mav import load_params
+    from fbet.sim.mav_params import load as load_params
 
     for value in (0, -1, 1.5, "2", True, 256):
         with pytest.raises(ValueError, match="obstacle_sightings"):
@@ -133,7 +133,7 @@ NOISE = (
 def test_with_noise_the_planner_forgets_what_was_seen_occupied_once_and_with_depth_noise_detached_cells(
     noise,
 ):
-    from fbet.sim.sim_mav import load_params
+    from fbet.sim.mav_params import load as load_params
 
     clean = load_params(lambda n, default: default)
     assert (clean["obstacle_sightings"], clean["forget_detached_obstacles"]) == (1, False)
@@ -149,7 +149,7 @@ def test_with_noise_the_planner_forgets_what_was_seen_occupied_once_and_with_dep
 
 @pytest.mark.parametrize("noise", NOISE)
 def test_with_pose_noise_the_mav_keeps_the_way_in_view(noise):
-    from fbet.sim.sim_mav import load_params
+    from fbet.sim.mav_params import load as load_params
 
     assert not load_params(lambda n, default: default)["keep_way_in_view"]
     assert load_params(lambda n, default: 0.01 if n == noise else default)["keep_way_in_view"] == (
@@ -162,7 +162,7 @@ def test_with_pose_noise_the_mav_keeps_the_way_in_view(noise):
 
 
 def test_the_margins_and_the_noise_must_be_finite_and_not_negative():
-    from fbet.sim.sim_mav import load_params
+    from fbet.sim.mav_params import load as load_params
 
     for name in ("~clearance_margin_m", "~vertical_margin_m") + NOISE:
         assert load_params(lambda n, default: 0.3 if n == name else default)[name[1:]] == 0.3
@@ -172,7 +172,7 @@ def test_the_margins_and_the_noise_must_be_finite_and_not_negative():
 
 
 def test_view_max_m_must_not_be_below_view_min_m():
-    from fbet.sim.sim_mav import load_params
+    from fbet.sim.mav_params import load as load_params
 
     assert load_params(lambda n, default: 0.8 if n == "~view_max_m" else default)["view_max_m"] == 0.8
     with pytest.raises(ValueError, match="view_max_m"):

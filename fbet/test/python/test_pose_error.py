@@ -59,7 +59,7 @@ def test_with_an_altitude_reference_the_height_does_not_drift_and_the_rest_drift
 
 
 def test_sim_mav_s_height_does_not_drift_unless_set():
-    from fbet.sim.sim_mav import load_params
+    from fbet.sim.mav_params import load as load_params
 
     params = {"~pose_drift_m": 0.005}
     assert load_params(lambda n, default: params.get(n, default))["pose_drift_z_m"] == 0.0

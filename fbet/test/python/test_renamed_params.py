@@ -18,11 +18,10 @@ def test_the_new_name_wins_and_the_old_one_is_taken_with_a_warning():
 
 
 def test_sim_mav_reads_the_old_names():
-    import pytest
+    from fbet.sim import mav_params
 
-    sim_mav = pytest.importorskip("fbet.sim.sim_mav", reason="needs rospy (the catkin workspace)")
     warned = []
     given = {"~max_range_m": 6.0, "~base_frame": "body"}
-    p = sim_mav.load_params(lambda n, d: given.get(n, d), warn=warned.append)
+    p = mav_params.load(lambda n, d: given.get(n, d), warn=warned.append)
     assert (p["camera_max_range_m"], p["robot_frame"], p["frame_id"]) == (6.0, "body", "map")
     assert len(warned) == 2 and set(RENAMED.values()) >= {"camera_max_range_m", "robot_frame"}
