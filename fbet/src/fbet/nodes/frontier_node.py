@@ -10,7 +10,6 @@ import numpy as np
 import rospy
 import tf2_ros
 from actionlib_msgs.msg import GoalStatus
-from diagnostic_msgs.msg import DiagnosticStatus
 from dynamic_reconfigure.server import Server as ReconfigureServer
 from fbet.cfg import FrontierConfig
 from fbet.msg import ExplorationState, FrontierStats, MapUpdate
@@ -21,7 +20,7 @@ from std_srvs.srv import Empty, EmptyResponse, Trigger, TriggerResponse
 from visualization_msgs.msg import Marker, MarkerArray
 
 from fbet.core import decision, evaluation, frontier, frontier_params, grid, paths, visibility
-from fbet.nodes import conversions, markers, navigation, team
+from fbet.nodes import conversions, diagnostics, markers, navigation, team
 from fbet.nodes.map_client import MapClient, merge
 
 
@@ -254,49 +253,8 @@ class FrontierNode:
                 self.diagnostics.force_update()
 
     def diagnose(self, status):
-        """/diagnostics: state, update rate, stage times, frontier cells, goal age, blacklist."""
-        now = time.monotonic()
-        rate = self.updates / max(now - self.diagnosed_at, 1e-3)
-        self.updates, self.diagnosed_at = 0, now
-        state = _STATE_NAMES[self.state]
-        if self.failure is not None:
-            status.summary(DiagnosticStatus.WARN, self.failure)
-        elif not self.pose_age <= self.p["max_pose_age_s"] and self.tracker is not None:
-            status.summary(
-                DiagnosticStatus.WARN,
-                "no fresh robot pose (%s in %s): no decisions" % (self.p["robot_frame"], self.p["frame_id"]),
-            )
-        else:
-            status.summary(DiagnosticStatus.OK, state)
-        status.add("state", state)
-        status.add("update rate (Hz)", "%.1f" % rate)
-        s = self.last_stats
-        if s is not None:
-            for name in ("fetch", "frontier", "clustering", "evaluation", "publish"):
-                status.add("%s time (ms)" % name, "%.2f" % getattr(s, name + "_ms"))
-        status.add("frontier cells", len(self.tracker.frontiers) if self.tracker else 0)
-        status.add(
-            "goal",
-            "none"
-            if self.selector.goal is None
-            else "(%.2f, %.2f, %.2f)" % tuple(self.center(self.selector.goal)[0]),
-        )
-        status.add("goal age (s)", "%.1f" % (now - self.goal_since))
-        status.add("blacklisted regions", len(self.selector.blacklist))
-        status.add("goals given up", self.goals_given_up)
-        if self.team.blacklist_pub is not None:
-            status.add("blacklisted regions heard from other vehicles", self.team.heard)
-        others = self.team.others()
-        if others is not None:
-            status.add("other vehicles' claims", ", ".join(others[0]) or "none")
-        status.add("robot pose age (s)", "%.2f" % self.pose_age)
-        if self.navigator is not None:
-            status.add(
-                "action server",
-                "%s (%s)"
-                % (self.p["move_base_action"], "there" if self.navigator.server_seen else "not seen yet"),
-            )
-            status.add("navigation goals succeeded", self.navigator.succeeded)
+        """/diagnostics (diagnostics.frontier_status); the failure reported is cleared."""
+        status = diagnostics.frontier_status(status, self, _STATE_NAMES[self.state])
         self.failure = None
         return status
 
