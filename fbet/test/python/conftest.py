@@ -12,3 +12,29 @@ TUM_CABINET = os.path.join(HERE, "..", "data", "tum_fr3_cabinet")
 _spec = importlib.util.find_spec("fbet")
 if _spec is None or _spec.origin is None:
     sys.path.insert(0, os.path.join(HERE, "..", "..", "src"))
+
+
+def decision_params(**changes):
+    """A GoalSelector's parameters for tests on small hand-built maps (clusters of 3 cells, a
+    10 s goal timeout, no retries, none of strategy fbet's rules), with changes."""
+    p = {
+        "strategy": "fbet",
+        "w1": 1.0,
+        "w2": 0.1,
+        "min_cluster_size": 3,
+        "min_goal_distance_m": 0.5,
+        "blacklist_radius_m": 0.5,
+        "goal_timeout_s": 10.0,
+        "max_blacklist_radius_m": 5.0,
+        "keep_goal": False,
+        "goal_retries": 0,
+        "min_goal_hold_s": 0.0,
+        "goal_shift_radius_m": 0.0,
+        "min_gain_fraction": 0.0,
+        "robot_frame": "mav_b",
+        "vehicle_id": "mav_b",
+        "claim_radius_m": 1.0,
+        "sphere_radius_m": 1.5,
+    }
+    p.update(changes)
+    return p

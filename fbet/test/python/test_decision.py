@@ -3,6 +3,7 @@ history fallback, goal persistence, the blacklist, goal timeouts and completion.
 import numpy as np
 import pytest
 
+from conftest import decision_params
 from fbet.core import decision, grid
 
 RES = 0.1
@@ -11,27 +12,7 @@ FAR = np.array([100.0, 100.0, 100.0])  # a robot far from every cell: every cell
 
 
 def params(**changes):
-    p = {
-        "strategy": "fbet",
-        "w1": 1.0,
-        "w2": 0.1,
-        "min_cluster_size": 3,
-        "min_goal_distance_m": 0.5,
-        "blacklist_radius_m": 0.5,
-        "goal_timeout_s": 10.0,
-        "max_blacklist_radius_m": 5.0,
-        "keep_goal": False,
-        "goal_retries": 0,
-        "min_goal_hold_s": 0.0,
-        "goal_shift_radius_m": 0.0,
-        "min_gain_fraction": 0.0,
-        "robot_frame": "mav_b",
-        "vehicle_id": "mav_b",
-        "claim_radius_m": 1.0,
-        "sphere_radius_m": 1.5,
-    }
-    p.update(changes)
-    return p
+    return decision_params(**changes)
 
 
 def cluster(x, n=3):

@@ -4,6 +4,7 @@ term of the decision."""
 import numpy as np
 import pytest
 
+from conftest import decision_params
 from fbet.core import decision, frontier, grid, paths
 
 RES = 0.1
@@ -113,25 +114,7 @@ def test_the_nearest_history_frontier_is_the_nearest_by_path():
     through_wall = grid.codes_of(grid.keys_of([[4.55 + 0.1 * i, 3.05, 0.65] for i in range(3)], RES))
     same_room = grid.codes_of(grid.keys_of([[0.55, 0.55 + 0.1 * i, 0.65] for i in range(3)], RES))
     cells = {int(c): 1 for c in np.concatenate([through_wall, same_room])}
-    p = {
-        "strategy": "fbet",
-        "w1": 1.0,
-        "w2": 0.1,
-        "min_cluster_size": 3,
-        "min_goal_distance_m": 0.5,
-        "blacklist_radius_m": 0.5,
-        "goal_timeout_s": 10.0,
-        "max_blacklist_radius_m": 5.0,
-        "keep_goal": False,
-        "goal_retries": 0,
-        "min_goal_hold_s": 0.0,
-        "goal_shift_radius_m": 0.0,
-        "min_gain_fraction": 0.0,
-        "robot_frame": "a",
-        "vehicle_id": "a",
-        "claim_radius_m": 1.0,
-        "sphere_radius_m": 1.5,
-    }
+    p = decision_params(robot_frame="a", vehicle_id="a")
 
     def no_gain(codes):
         return None

@@ -3,6 +3,7 @@ space, a wall, a sealed box and a box with a hole, the bounds, batches."""
 import numpy as np
 import pytest
 
+from conftest import decision_params
 from fbet.core import frontier, visibility
 
 R = 15.0  # cells: 1.5 m at 0.1 m, the default
@@ -122,25 +123,7 @@ def test_the_decision_no_longer_goes_for_the_inside_of_a_box():
             cells, cells.shape, frontier.keys_from_codes(np.asarray(codes)) - base, sphere
         )
 
-    params = {
-        "strategy": "fbet",
-        "w1": 1.0,
-        "w2": 0.1,
-        "min_cluster_size": 3,
-        "min_goal_distance_m": 0.5,
-        "blacklist_radius_m": 0.5,
-        "goal_timeout_s": 10.0,
-        "max_blacklist_radius_m": 5.0,
-        "keep_goal": False,
-        "goal_retries": 0,
-        "min_goal_hold_s": 0.0,
-        "goal_shift_radius_m": 0.0,
-        "min_gain_fraction": 0.0,
-        "robot_frame": "mav",
-        "vehicle_id": "mav",
-        "claim_radius_m": 1.0,
-        "sphere_radius_m": R * res,
-    }
+    params = decision_params(robot_frame="mav", vehicle_id="mav", sphere_radius_m=R * res)
     cells_of = {c: 1 for c in by_box + by_pocket}
     for gain, winner in ((whole_sphere, by_box[1]), (seen, by_pocket[1])):
         d = decision.GoalSelector(params).decide(cells_of, by_box + by_pocket, res, robot, 0.0, gain)
