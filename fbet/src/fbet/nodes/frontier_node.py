@@ -702,7 +702,8 @@ def quiet_at_shutdown():
     try:
         yield
     except rospy.ROSException:
-        if not rospy.is_shutdown():
+        # rospy closes the topics in its shutdown hooks, before is_shutdown() turns true.
+        if not (rospy.is_shutdown() or rospy.core.is_shutdown_requested()):
             raise
 
 
