@@ -23,9 +23,6 @@ from fbet.sim_nodes.member import Member
 from fbet.sim_nodes.sensor_nodes import FramePublisher
 
 
-MAX_ROBOTS = mav_params.MAX_ROBOTS
-
-
 def load_params(get=rospy.get_param, warn=rospy.logwarn):
     """sim_mav's parameters (mav_params has the rules)."""
     return mav_params.load(get, warn)
