@@ -321,6 +321,8 @@ def test_goal_faces_the_unknown():
         ("~min_gain_fraction", -0.1),
         ("~min_gain_fraction", 1.5),
         ("~min_gain_fraction", float("nan")),
+        ("~bounds", ["a"] * 6),
+        ("~bounds", [0, 0, 0, float("nan"), 1, 1]),
     ],
 )
 def test_invalid_frontier_parameters_are_refused_by_name(name, value):

@@ -167,7 +167,10 @@ def load(get, warn=lambda message: None):
         raise ValueError("~vehicle_id must not be empty")
     check_weights(p)
     if p["bounds"] is not None:
-        b = np.asarray(p["bounds"], dtype=float).reshape(-1)
+        try:
+            b = np.asarray(p["bounds"], dtype=float).reshape(-1)
+        except (TypeError, ValueError):
+            b = np.zeros(0)
         if b.size != 6 or not np.all(np.isfinite(b)) or np.any(b[:3] >= b[3:]):
             raise ValueError("~bounds must be [xmin, ymin, zmin, xmax, ymax, zmax] with each min < max")
         p["bounds"] = b
