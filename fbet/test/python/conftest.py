@@ -15,6 +15,8 @@ if _spec is None or _spec.origin is None:
 
 
 def decision_params(**changes):
+    from fbet.core import frontier_params
+
     """A GoalSelector's parameters for tests on small hand-built maps (clusters of 3 cells, a
     10 s goal timeout, no retries, none of strategy fbet's rules), with changes."""
     p = {
@@ -37,4 +39,4 @@ def decision_params(**changes):
         "sphere_radius_m": 1.5,
     }
     p.update(changes)
-    return p
+    return frontier_params.FrontierParams(**p)

@@ -336,14 +336,14 @@ def test_default_frontier_parameters():
     from fbet.core.frontier_params import load as load_params
 
     p = load_params(lambda n, default: default)
-    assert (p["w1"], p["w2"], p["sphere_radius_m"], p["strategy"], p["bounds"]) == (
+    assert (p.w1, p.w2, p.sphere_radius_m, p.strategy, p.bounds) == (
         1.0,
         0.1,
         1.5,
         "fbet",
         None,
     )
-    assert p["goal_timeout_s"] == 20.0
+    assert p.goal_timeout_s == 20.0
 
 
 @pytest.mark.parametrize("strategy", ["fbet", "paper", "nearest", "gain"])
@@ -355,18 +355,18 @@ def test_strategy_defaults_are_the_benchmarked_ones_and_a_given_value_wins(strat
     p = load_params(lambda n, default: given.get(n, default))
     fbet = strategy == "fbet"
     assert (
-        p["min_goal_hold_s"],
-        p["goal_shift_radius_m"],
-        p["min_gain_fraction"],
-        p["path_distance"],
-        p["cannot_see_cluster_radius_m"],
+        p.min_goal_hold_s,
+        p.goal_shift_radius_m,
+        p.min_gain_fraction,
+        p.path_distance,
+        p.cannot_see_cluster_radius_m,
     ) == ((2.0, 1.0, 0.3, True, 1.5) if fbet else (0.0, 0.0, 0.0, False, 0.0))
-    assert p["sphere_radius_m"] == (4.0 if strategy == "paper" else 1.5)  # the paper's R: the sensor range
+    assert p.sphere_radius_m == (4.0 if strategy == "paper" else 1.5)  # the paper's R: the sensor range
     # Without bounds, path lengths (a grid over the bounds) are off; given values win over defaults.
     del given["~bounds"]
     given.update({"~min_gain_fraction": 0.1, "~sphere_radius_m": 2.5})
     p = load_params(lambda n, default: given.get(n, default))
-    assert (p["path_distance"], p["min_gain_fraction"], p["sphere_radius_m"]) == (False, 0.1, 2.5)
+    assert (p.path_distance, p.min_gain_fraction, p.sphere_radius_m) == (False, 0.1, 2.5)
 
 
 @pytest.mark.parametrize(

@@ -63,17 +63,15 @@ def test_the_robot_with_a_bounds_argument_runs_the_same_configuration():
     # The world file also holds the simulation's boxes and starts, which fbet_frontier does not read.
     assert set(sim) - set(robot) == {"boxes", "start", "starts"}
     a, b = effective(sim, 4.0), effective(robot, 4.0)
-    assert a.keys() == b.keys()
-    for k in a:
-        assert str(a[k]) == str(b[k]), k
+    assert a == b
     # The benchmarked fbet defaults (docs/benchmarks.md).
     assert (
-        a["min_goal_hold_s"],
-        a["goal_shift_radius_m"],
-        a["min_gain_fraction"],
-        a["path_distance"],
-        a["cannot_see_cluster_radius_m"],
-        a["goal_timeout_s"],
+        a.min_goal_hold_s,
+        a.goal_shift_radius_m,
+        a.min_gain_fraction,
+        a.path_distance,
+        a.cannot_see_cluster_radius_m,
+        a.goal_timeout_s,
     ) == (2.0, 1.0, 0.3, True, 1.5, 20.0)
 
 

@@ -15,12 +15,10 @@ checked), as a tool without change detection must do.
 import argparse
 import json
 import os
-import subprocess
 import threading
 import time
 
 import numpy as np
-import rosgraph
 import rospy
 import tf2_ros
 from fbet.msg import FrontierStats
@@ -31,7 +29,8 @@ from fbet.core import frontier, grid
 from fbet.nodes import conversions
 from fbet.nodes.map_client import Persistent
 from fbet.sim import camera, trajectory, world as world_mod
-from fbet.bench.map_benchmark import fmt, stats
+from fbet.bench import common
+from fbet.bench.common import fmt, stats
 
 # Table I of the paper: (frontier cells, extraction time in s) on the authors' EPIA-P910.
 PAPER_TABLE_I = [
@@ -57,28 +56,16 @@ class Run:
 
     def __init__(self, world, resolution):
         b = world.bounds
-        self.launch = subprocess.Popen(
-            [
-                "roslaunch",
-                "fbet",
-                "fbet.launch",
-                "cloud_in:=/bench/points",
-                "resolution:=%s" % resolution,
-                "robot_frame:=bench_base",
-                "bounds:=[%s]" % ", ".join("%g" % v for v in b),
-            ],
-            stdout=subprocess.DEVNULL,
-            stderr=subprocess.DEVNULL,
-        )
+        self.launch = common.fbet_launch(resolution, b)
         self.bounds = b
         rospy.wait_for_service("/fbet_frontier/blacklist", 120.0)
         self.get_changes = Persistent("/fbet_server/get_changes", GetChanges)
-        self.pub = rospy.Publisher("/bench/points", conversions.PointCloud2, queue_size=1)
+        self.pub = rospy.Publisher(common.CLOUD_TOPIC, conversions.PointCloud2, queue_size=1)
         self.tf = tf2_ros.TransformBroadcaster()
         self.cond = threading.Condition()
         self.stats = {}  # stamp -> (FrontierStats, arrival time)
         self.subs = [rospy.Subscriber("/fbet_frontier/stats", FrontierStats, self._on_stats, queue_size=50)]
-        while self.pub.get_num_connections() == 0 or not _subscribed(
+        while self.pub.get_num_connections() == 0 or not common.subscribed(
             "/fbet_server/map_updates", "/fbet_frontier"
         ):
             # fbet_frontier starts once it knows where the robot is.
@@ -139,11 +126,6 @@ class Run:
             s.unregister()
         self.launch.terminate()
         self.launch.wait()
-
-
-def _subscribed(topic, node):
-    _, subscribers, _ = rosgraph.Master("/frontier_benchmark").getSystemState()
-    return any(t == topic and node in nodes for t, nodes in subscribers)
 
 
 def flight(world_name, resolution, frames, full_every, width=640, height=480):
@@ -231,19 +213,13 @@ def main():
     parser.add_argument("--full-every", type=int, default=5, help="full recomputation every N frames")
     parser.add_argument("--json", help="also write the figures to this file")
     args = parser.parse_args(rospy_args[1:])
-    master = subprocess.Popen(["roscore"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    try:
-        time.sleep(2.0)
-        rospy.init_node("frontier_benchmark", disable_signals=True)
+    with common.master("frontier_benchmark"):
         print("Office at 0.1 m, %d frames:" % args.office_frames, flush=True)
         office = flight("office", 0.1, args.office_frames, args.full_every)
         print("Office at 0.05 m, %d frames:" % args.office_frames, flush=True)
         office_fine = flight("office", 0.05, args.office_frames, args.full_every)
         print("Floor (40 x 20 m) at 0.05 m, %d frames:" % args.floor_frames, flush=True)
         floor = flight("floor", 0.05, args.floor_frames, args.full_every)
-    finally:
-        master.terminate()
-        master.wait()
 
     results = {
         "table_i": table_i(office + office_fine + floor),

@@ -18,22 +18,9 @@ import time
 
 import numpy as np
 
+from fbet.bench.common import fmt, stats
 from fbet.sim import camera, trajectory, world as world_mod
 from fbet.sim.tum import TumSequence
-
-
-def stats(values):
-    v = np.asarray(values, dtype=float)
-    return {
-        "median": float(np.median(v)),
-        "p5": float(np.percentile(v, 5)),
-        "p95": float(np.percentile(v, 95)),
-        "n": int(len(v)),
-    }
-
-
-def fmt(s, unit="ms"):
-    return "median %8.2f %s   (p5 %7.2f, p95 %7.2f, n = %d)" % (s["median"], unit, s["p5"], s["p95"], s["n"])
 
 
 def office_frames(count, width=640, height=480):

@@ -19,7 +19,6 @@ import subprocess
 import time
 
 import numpy as np
-import rosgraph
 import rospy
 import tf2_ros
 from fbet.msg import FrontierStats, MapUpdate
@@ -27,7 +26,8 @@ from std_msgs.msg import Header
 
 from fbet.nodes import conversions
 from fbet.sim import camera, trajectory, world as world_mod
-from fbet.bench.map_benchmark import fmt, stats
+from fbet.bench import common
+from fbet.bench.common import fmt, stats
 
 
 def render_frames(world, count, width, height):
@@ -44,11 +44,6 @@ def render_frames(world, count, width, height):
     return poses, clouds
 
 
-def _subscribed(topic, node):
-    _, subscribers, _ = rosgraph.Master("/realtime_benchmark").getSystemState()
-    return any(t == topic and node in nodes for t, nodes in subscribers)
-
-
 def run(world, poses, clouds, resolution, seconds, rate_hz, frontier, vehicles=1):
     bounds = "[%s]" % ", ".join("%g" % v for v in world.bounds)
     frames = (
@@ -58,20 +53,7 @@ def run(world, poses, clouds, resolution, seconds, rate_hz, frontier, vehicles=1
     )
     nodes = ["/fbet_frontier"] if vehicles == 1 else ["/mav%d/fbet_frontier" % k for k in range(vehicles)]
     launch = [
-        subprocess.Popen(
-            [
-                "roslaunch",
-                "fbet",
-                "fbet.launch",
-                "cloud_in:=/bench/points",
-                "resolution:=%s" % resolution,
-                "robot_frame:=bench_base",
-                "frontier:=%s" % str(frontier and vehicles == 1).lower(),
-                "bounds:=" + bounds,
-            ],
-            stdout=subprocess.DEVNULL,
-            stderr=subprocess.DEVNULL,
-        )
+        common.fbet_launch(resolution, world.bounds, "frontier:=%s" % str(frontier and vehicles == 1).lower())
     ]
     if frontier and vehicles > 1:
         launch += [
@@ -91,7 +73,7 @@ def run(world, poses, clouds, resolution, seconds, rate_hz, frontier, vehicles=1
             )
             for node, (base, _) in zip(nodes, frames)
         ]
-    pub = rospy.Publisher("/bench/points", conversions.PointCloud2, queue_size=10)
+    pub = rospy.Publisher(common.CLOUD_TOPIC, conversions.PointCloud2, queue_size=10)
     tf = tf2_ros.TransformBroadcaster()
     map_lat, decision_lat, insert_ms, last = [], [], [], {}
 
@@ -113,7 +95,7 @@ def run(world, poses, clouds, resolution, seconds, rate_hz, frontier, vehicles=1
     offsets = [k * len(order) // vehicles for k in range(vehicles)]
     try:
         while pub.get_num_connections() == 0 or (
-            frontier and not all(_subscribed("/fbet_server/map_updates", node) for node in nodes)
+            frontier and not all(common.subscribed("/fbet_server/map_updates", node) for node in nodes)
         ):
             tf.sendTransform(
                 [
@@ -189,11 +171,8 @@ def main():
     world = world_mod.load_world("office")
     print("Rendering %d frames of 640 x 480..." % args.frames, flush=True)
     poses, clouds = render_frames(world, args.frames, 640, 480)
-    master = subprocess.Popen(["roscore"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     results = []
-    try:
-        time.sleep(2.0)
-        rospy.init_node("realtime_benchmark", disable_signals=True)
+    with common.master("realtime_benchmark"):
         for resolution in args.resolution:
             for k in range(args.runs):
                 r = run(
@@ -228,9 +207,6 @@ def main():
                     ),
                     flush=True,
                 )
-    finally:
-        master.terminate()
-        master.wait()
     print(
         "\nfbet real-time benchmark (%s, %d cores): 640 x 480 at %.0f Hz%s for %.0f s, %s"
         % (

@@ -47,8 +47,8 @@ class GoalSelector:
 
     def __init__(self, params):
         self.p = params
-        self.strategy = strategies.make(params["strategy"])
-        self.blacklist = evaluation.Blacklist(params["max_blacklist_radius_m"])
+        self.strategy = strategies.make(params.strategy)
+        self.blacklist = evaluation.Blacklist(params.max_blacklist_radius_m)
         self.goal = None
         self.others = np.zeros((0, 3))  # the other vehicles' goals in this decision
         self._history = None  # the update's big clusters, built once (history())
@@ -56,7 +56,7 @@ class GoalSelector:
 
     def restart_timeouts(self):
         """Forgets the goal progress records (time went back)."""
-        self.progress = evaluation.GoalProgress(self.p["blacklist_radius_m"], self.p["goal_timeout_s"])
+        self.progress = evaluation.GoalProgress(self.p.blacklist_radius_m, self.p.goal_timeout_s)
         self.goal_since = -np.inf  # when the goal was taken
 
     def selectable_mask(self, codes, resolution, position):
@@ -68,8 +68,8 @@ class GoalSelector:
         if len(codes):
             centers = _centers(codes, resolution)
             keep = self.blacklist.allowed(centers)
-            keep &= np.sum((centers - position) ** 2, axis=1) >= self.p["min_goal_distance_m"] ** 2
-            keep &= coordination.unclaimed(centers, self.others, self.p["claim_radius_m"])
+            keep &= np.sum((centers - position) ** 2, axis=1) >= self.p.min_goal_distance_m**2
+            keep &= coordination.unclaimed(centers, self.others, self.p.claim_radius_m)
         return keep
 
     def decide(
@@ -91,11 +91,11 @@ class GoalSelector:
         blacklisted = self._check_progress(resolution, position, now)
         ids, self.others = others if others is not None else ([], np.zeros((0, 3)))
         if self.goal is not None and coordination.yields(
-            self.p["vehicle_id"],
+            self.p.vehicle_id,
             _centers(self.goal, resolution)[0],
             ids,
             self.others,
-            self.p["claim_radius_m"],
+            self.p.claim_radius_m,
         ):
             self.goal = None
         u = Update(
@@ -151,7 +151,7 @@ class GoalSelector:
             return True, cands, nearest, reason, False
         codes = np.fromiter(u.frontiers, dtype=np.int64)
         claimed = len(self.others) > 0 and not np.all(
-            coordination.unclaimed(_centers(codes, u.resolution), self.others, self.p["claim_radius_m"])
+            coordination.unclaimed(_centers(codes, u.resolution), self.others, self.p.claim_radius_m)
         )
         # Nothing left but blacklisted regions that may be tried again: they are, before
         # exploration is called complete (the map may offer a path or a view now).
@@ -177,11 +177,9 @@ class GoalSelector:
             centers = _centers(cands, u.resolution)
             # What another vehicle's goal will see is no gain of this one's.
             unknown = np.asarray(counts[0], dtype=float) * (
-                1.0 - coordination.seen_by_others(centers, self.others, self.p["sphere_radius_m"])
+                1.0 - coordination.seen_by_others(centers, self.others, self.p.sphere_radius_m)
             )
-            scores = self.strategy.scores(
-                unknown, counts[1], u.distances(centers), self.p["w1"], self.p["w2"]
-            )
+            scores = self.strategy.scores(unknown, counts[1], u.distances(centers), self.p.w1, self.p.w2)
             best = int(np.argmax(scores))
             self.goal, score = int(cands[best]), float(scores[best])
             if self.goal == previous:
@@ -194,7 +192,7 @@ class GoalSelector:
         """The update's big clusters of all frontier cells (specks dropped), built once."""
         if self._history is None:
             self._history = clustering.BigClusters(
-                u.frontiers, self.p["min_cluster_size"], lambda codes: self.selectable(codes, u)
+                u.frontiers, self.p.min_cluster_size, lambda codes: self.selectable(codes, u)
             )
         return self._history
 
@@ -222,18 +220,52 @@ class GoalSelector:
         if self.goal is not None and not self.blacklist.allowed(_centers(self.goal, resolution))[0]:
             self.goal = None
 
+    def give_up(self, frontiers, code, centre, resolution, reason):
+        """A goal the navigation gave up (aborted or rejected it, for reason): its region is
+        blacklisted (blacklist_radius_m, goal_retries), so is its frontier cluster when the camera
+        could not see it (unseen_cluster), and it is no longer the goal. Returns the regions added
+        ((centre, radius, retries) each), for the other vehicles."""
+        radius = self.p.blacklist_radius_m
+        regions = [(centre, radius, self.blacklist.add(centre, radius, self.p.goal_retries))]
+        if frontiers is not None:
+            regions += self.unseen_cluster(frontiers, code, resolution, reason)
+        self.drop_goal(code)
+        return regions
+
+    def blacklist_region(self, centre, radius, reason, frontiers, resolution):
+        """A region a caller blacklists (~blacklist): with a navigator's reason a goal given up,
+        tried again as an aborted goal's region is; without one (a no-go zone) for good. Returns
+        the cluster regions added with it (unseen_cluster). ValueError for a bad region."""
+        self.blacklist.add(centre, radius, self.p.goal_retries if reason else 0)
+        if frontiers is None:
+            return []
+        regions = self.unseen_cluster(
+            frontiers, int(grid.codes_of(grid.keys_of(centre, resolution))[0]), resolution, reason
+        )
+        self.drop_goal_if_blacklisted(resolution)
+        return regions
+
+    def unseen_cluster(self, frontiers, code, resolution, reason):
+        """With cannot_see_cluster_radius_m, a goal given up because the camera cannot see it
+        (reason "cannot see ...", on either interface) blacklists its frontier cluster within that
+        distance too (blacklist_cluster); the regions added."""
+        reach = self.p.cannot_see_cluster_radius_m
+        if not (reason or "").startswith("cannot see") or reach <= 0.0:
+            return []
+        return self.blacklist_cluster(frontiers, code, resolution, reach)
+
     def blacklist_cluster(self, frontiers, code, resolution, reach_m):
         """Blacklists the cells of code's frontier cluster within reach_m of it, in regions of
         blacklist_radius_m, each with goal_retries: a frontier the camera could not see from a
         view facing it lies most often in a gap between furniture and a wall, and so do the cells
         of its cluster next to it. Returns the regions added ((centre, radius, retries) each);
         none once the blacklist is full."""
-        radius, regions = self.p["blacklist_radius_m"], []
+        radius, regions = self.p.blacklist_radius_m, []
         points = _centers(clustering.connected_within(frontiers, code, resolution, reach_m), resolution)
         while len(points) and len(self.blacklist) < self.blacklist.max_regions:
             centre = points[0]
             regions.append(
-                (centre, radius, self.blacklist.add(centre, radius, self.p["goal_retries"], failed=False))
+                (centre, radius, self.blacklist.add(centre, radius, self.p.goal_retries, failed=False))
             )
             points = points[np.sum((points - centre) ** 2, axis=1) > radius**2]
         return regions
@@ -246,9 +278,31 @@ class GoalSelector:
         c = _centers(np.array([self.goal]), resolution)[0]
         if not self.progress.failed(self.goal, c, float(np.linalg.norm(c - position)), now):
             return None
-        retries = self.blacklist.add(c, self.p["blacklist_radius_m"], self.p["goal_retries"])
+        retries = self.blacklist.add(c, self.p.blacklist_radius_m, self.p.goal_retries)
         self.goal = None
-        return c, self.p["blacklist_radius_m"], retries
+        return c, self.p.blacklist_radius_m, retries
+
+
+class ReturnHome:
+    """~return_home's state: the start (the robot's first pose: position, quaternion) and how
+    the navigation ended the way back (outcome, a text; None while it has not)."""
+
+    def __init__(self, enabled, tolerance_m):
+        self.enabled, self.tolerance_m = enabled, tolerance_m
+        self.start, self.outcome = None, None
+
+    def saw(self, pose):
+        """A pose of the robot: the first is the start."""
+        if self.start is None:
+            self.start = pose
+
+    def state(self, complete, reason, position):
+        """(state name, reason) after a decision (exploration_state); new frontiers forget how a
+        way back ended."""
+        if not complete:
+            self.outcome = None
+        distance = None if self.start is None else float(np.linalg.norm(position - self.start[0]))
+        return exploration_state(complete, reason, self.enabled, self.outcome, distance, self.tolerance_m)
 
 
 def exploration_state(complete, reason, return_home, home_outcome, distance_home_m, home_tolerance_m):

@@ -69,13 +69,13 @@ class DepthFirst(Strategy):
             np.fromiter((c in u.frontiers for c in pending.tolist()), dtype=bool, count=len(pending))
         ]
         new = np.union1d(pending, u.new) if len(pending) else u.new
-        cands, _ = clustering.candidates(new, u.resolution, sel.p["min_cluster_size"], sel.selectable(new, u))
-        if sel.p["min_gain_fraction"] > 0.0:
+        cands, _ = clustering.candidates(new, u.resolution, sel.p.min_cluster_size, sel.selectable(new, u))
+        if sel.p.min_gain_fraction > 0.0:
             cands = cands[self._gainful(sel, cands, u.gain)]
         return cands, "best new frontier (Eq. 1)"
 
     def nearest(self, sel, u, history, codes, lengths):
-        if sel.p["min_gain_fraction"] > 0.0:
+        if sel.p.min_gain_fraction > 0.0:
             return self._nearest_gainful(sel, u, history, codes, lengths)
         return history.nearest(codes, lengths)
 
@@ -85,7 +85,7 @@ class DepthFirst(Strategy):
         counts = gain(codes) if len(codes) else None
         if counts is None:
             return np.ones(len(codes), dtype=bool)
-        return np.asarray(counts[0], float) >= sel.p["min_gain_fraction"] * np.maximum(
+        return np.asarray(counts[0], float) >= sel.p.min_gain_fraction * np.maximum(
             np.asarray(counts[1], float), 1.0
         )
 
@@ -96,7 +96,7 @@ class DepthFirst(Strategy):
         looked at in batches, nearest first, at least sphere_radius_m apart. A cell found poorer
         than that defers the cells within half the radius for the rest of the run (the unknown
         around a cell only shrinks), so that each part of the history is looked at about once."""
-        radius = sel.p["sphere_radius_m"]
+        radius = sel.p.sphere_radius_m
         centers = sel.centers(codes, u)
         order = np.argsort(np.asarray(lengths), kind="stable")
         order = order[self.deferred.allowed(centers[order])]
@@ -139,15 +139,15 @@ class Fbet(DepthFirst):
         p = sel.p
         if sel.goal is None:
             return None
-        if p["goal_shift_radius_m"] > 0.0:
+        if p.goal_shift_radius_m > 0.0:
             self._shift_goal(sel, u)
-        if not (p["keep_goal"] or u.now - sel.goal_since < p["min_goal_hold_s"]):
+        if not (p.keep_goal or u.now - sel.goal_since < p.min_goal_hold_s):
             return None
         # A goal that moves at every update makes a planner re-plan at every update; the goal
         # still borders unknown space, so flying on to it still explores.
         if not sel.history(u).holds(sel.goal):
             return None
-        if not p["keep_goal"]:  # evaluated when the hold ends
+        if not p.keep_goal:  # evaluated when the hold ends
             self.unevaluated = np.union1d(self.unevaluated, u.new)
         return "goal kept: still a frontier"
 
@@ -161,7 +161,7 @@ class Fbet(DepthFirst):
             return
         codes = np.fromiter(u.frontiers.keys(), dtype=np.int64, count=len(u.frontiers))
         d2 = np.sum((sel.centers(codes, u) - sel.centers(sel.goal, u)[0]) ** 2, axis=1)
-        near = d2 <= sel.p["goal_shift_radius_m"] ** 2
+        near = d2 <= sel.p.goal_shift_radius_m**2
         shifted = history.nearest(codes[near], d2[near])
         if shifted is not None:
             sel.goal = shifted
@@ -187,8 +187,8 @@ class ClusterCentres(Strategy):
     clusters for ever)."""
 
     def history_candidates(self, sel, u, codes, mask):
-        cands, _ = clustering.candidates(codes, u.resolution, sel.p["min_cluster_size"], mask)
-        return cands, "best cluster centre (%s)" % sel.p["strategy"]
+        cands, _ = clustering.candidates(codes, u.resolution, sel.p.min_cluster_size, mask)
+        return cands, "best cluster centre (%s)" % sel.p.strategy
 
 
 class Nearest(ClusterCentres):

@@ -21,22 +21,22 @@ class Team:
         self.p, self.on_region = p, on_region
         self.claims, self.lock, self.goal_pub = None, threading.Lock(), None
         self.sent, self.sent_at = None, -float("inf")  # the goal last sent (None: none), ROS time
-        if p["team_goals_topic"]:
-            self.claims = coordination.Claims(p["vehicle_id"], p["claim_timeout_s"])
-            self.goal_pub = rospy.Publisher(p["team_goals_topic"], TeamGoal, queue_size=10)
-            rospy.Subscriber(p["team_goals_topic"], TeamGoal, self.on_goal, queue_size=100)
+        if p.team_goals_topic:
+            self.claims = coordination.Claims(p.vehicle_id, p.claim_timeout_s)
+            self.goal_pub = rospy.Publisher(p.team_goals_topic, TeamGoal, queue_size=10)
+            rospy.Subscriber(p.team_goals_topic, TeamGoal, self.on_goal, queue_size=100)
         self.blacklist_pub, self.heard = None, 0
-        if p["team_blacklist_topic"]:
-            self.blacklist_pub = rospy.Publisher(p["team_blacklist_topic"], TeamBlacklist, queue_size=100)
-            rospy.Subscriber(p["team_blacklist_topic"], TeamBlacklist, self.on_blacklist, queue_size=100)
+        if p.team_blacklist_topic:
+            self.blacklist_pub = rospy.Publisher(p.team_blacklist_topic, TeamBlacklist, queue_size=100)
+            rospy.Subscriber(p.team_blacklist_topic, TeamBlacklist, self.on_blacklist, queue_size=100)
 
     def _in_frame(self, msg, what):
-        if msg.header.frame_id.lstrip("/") == self.p["frame_id"]:
+        if msg.header.frame_id.lstrip("/") == self.p.frame_id:
             return True
         rospy.logwarn_throttle(
             10.0,
             "fbet_frontier: ignoring %s's %s in frame '%s', not '%s'"
-            % (msg.vehicle, what, msg.header.frame_id, self.p["frame_id"]),
+            % (msg.vehicle, what, msg.header.frame_id, self.p.frame_id),
         )
         return False
 
@@ -49,7 +49,7 @@ class Team:
             goal = (msg.goal.x, msg.goal.y, msg.goal.z) if msg.has_goal else None
             if (
                 not self.claims.heard(msg.vehicle, goal, rospy.get_time())
-                and msg.vehicle != self.p["vehicle_id"]
+                and msg.vehicle != self.p.vehicle_id
             ):
                 rospy.logwarn_throttle(
                     10.0,
@@ -66,7 +66,7 @@ class Team:
 
     def on_blacklist(self, msg):
         """A region another vehicle blacklisted: blacklisted here too (on_region)."""
-        if msg.vehicle == self.p["vehicle_id"] or not self._in_frame(msg, "blacklisted region"):
+        if msg.vehicle == self.p.vehicle_id or not self._in_frame(msg, "blacklisted region"):
             return
         c = (msg.center.x, msg.center.y, msg.center.z)
         try:
@@ -84,8 +84,8 @@ class Team:
         if self.blacklist_pub is not None:
             self.blacklist_pub.publish(
                 TeamBlacklist(
-                    header=Header(stamp=rospy.Time.now(), frame_id=self.p["frame_id"]),
-                    vehicle=self.p["vehicle_id"],
+                    header=Header(stamp=rospy.Time.now(), frame_id=self.p.frame_id),
+                    vehicle=self.p.vehicle_id,
                     center=Point(*centre),
                     radius=radius,
                     retries=retries,
@@ -102,11 +102,11 @@ class Team:
             if self.sent is None
             else position is not None and np.array_equal(position, self.sent)
         )
-        if same and 0.0 <= now - self.sent_at < self.p["claim_timeout_s"] / 2.0:
+        if same and 0.0 <= now - self.sent_at < self.p.claim_timeout_s / 2.0:
             return
         msg = TeamGoal(
-            header=Header(stamp=rospy.Time.now(), frame_id=self.p["frame_id"]),
-            vehicle=self.p["vehicle_id"],
+            header=Header(stamp=rospy.Time.now(), frame_id=self.p.frame_id),
+            vehicle=self.p.vehicle_id,
             has_goal=position is not None,
         )
         if position is not None:
