@@ -47,6 +47,8 @@ add_executable(fbet_map_benchmark benchmark/map_benchmark.cpp)
 target_link_libraries(fbet_map_benchmark fbet_map)
 add_executable(fbet_grid_to_bt benchmark/grid_to_bt.cpp)
 target_link_libraries(fbet_grid_to_bt ${OCTOMAP_LIBRARIES})
+add_executable(fbet_boxes_to_bt benchmark/boxes_to_bt.cpp)
+target_link_libraries(fbet_boxes_to_bt ${OCTOMAP_LIBRARIES})
 
 catkin_install_python(PROGRAMS
   scripts/sim_camera scripts/tum_player scripts/mapping_demo scripts/map_benchmark scripts/fbet_frontier
@@ -55,6 +57,7 @@ catkin_install_python(PROGRAMS
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 install(TARGETS fbet_map fbet_server_ros fbet_server fbet_server_nodelet fbet_map_benchmark fbet_grid_to_bt
+  fbet_boxes_to_bt
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
@@ -87,6 +90,7 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(test/robot_launch.test)
   add_rostest(test/launch_files.test)
   add_rostest(test/claims.test)
+  add_rostest(test/large_map.test)
 
   # Each launch file here (launch/include through the files that include it); launch/examples name
   # driver and SLAM packages fbet does not depend on,

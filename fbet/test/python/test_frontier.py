@@ -458,3 +458,54 @@ def test_blacklist_retries_lift_a_region_once_per_retry_and_a_refailed_one_keeps
     assert b.retry() == 0 and not b.allowed([[0, 0, 0]])[0]
     b.add([9, 9, 9], 1.0, retries=2)  # elsewhere: a count of its own
     assert b.retry() == 1
+
+
+def _random_octree(rng, origin, size, leaves):
+    """Leaves of a random octree cube at origin (keys, edge size): unknown ones left out."""
+    if size > 1 and rng.random() < (0.85 if size > 8 else 0.55):
+        half = size // 2
+        for d in np.ndindex(2, 2, 2):
+            _random_octree(rng, origin + half * np.array(d), half, leaves)
+        return
+    state = rng.choice([frontier.UNKNOWN, frontier.FREE, frontier.FREE, frontier.OCCUPIED])
+    if state != frontier.UNKNOWN:
+        leaves.append((origin, size, state))
+
+
+def _brute_force_frontiers(keys, sizes, states, bounds):
+    """Every free cell inside bounds with an unknown neighbour inside bounds, by looking at all
+    26 neighbours of every expanded cell: {code: mask}."""
+    cell_keys, cell_states = grid.expand_leaves(keys, sizes, states)
+    known = dict(zip(grid.codes_of(cell_keys).tolist(), cell_states.tolist()))
+    free = grid.codes_of(cell_keys[cell_states == frontier.FREE])
+    free = free[frontier.in_box(free, RES, bounds)]
+    nb = frontier.neighbor_codes(free)
+    unknown = np.vectorize(lambda c: c not in known)(nb) & frontier.in_box(nb.ravel(), RES, bounds).reshape(
+        nb.shape
+    )
+    masks = (unknown.astype(np.int64) << np.arange(26, dtype=np.int64)).sum(axis=1)
+    return {c: m for c, m in zip(free.tolist(), masks.tolist()) if m}
+
+
+@pytest.mark.parametrize("seed", range(4))
+@pytest.mark.parametrize("bounded", [False, True])
+def test_the_sparse_rebuild_equals_looking_at_every_cell(seed, bounded):
+    """Random octrees (leaves of 1 to 64 cells, so some fill whole blocks) in two cubes far apart:
+    the rebuild's frontiers are exactly those found by looking at every cell's 26 neighbours."""
+    rng = np.random.default_rng(seed)
+    leaves = []
+    for origin in (
+        [grid.KEY_OFFSET - 64] * 3,
+        [grid.KEY_OFFSET + 2048, grid.KEY_OFFSET, grid.KEY_OFFSET - 64],
+    ):
+        _random_octree(rng, np.array(origin), 64, leaves)
+    keys = np.array([k for k, _, _ in leaves])
+    sizes = np.array([s for _, s, _ in leaves])
+    states = np.array([st for _, _, st in leaves], dtype=np.uint8)
+    assert sizes.max() >= frontier.BLOCK
+    bounds = [-4.1, -6.3, -3.05, 2.3, 5.3, 2.9] if bounded else None
+    expected = _brute_force_frontiers(keys, sizes, states, bounds)
+    found = frontier.full_frontiers(grid.codes_of(keys), states, RES, bounds, sizes=sizes)
+    assert found == expected
+    assert len(expected) > 100
+    assert list(found) == sorted(found)  # ascending codes: rebuilds in the same order every time

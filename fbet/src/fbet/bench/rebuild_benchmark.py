@@ -30,10 +30,18 @@ def write_map(world, resolution, path):
         a, b = np.maximum(a, lo) - lo, np.minimum(b, hi) - lo + 1
         if np.all(b > a):
             states[a[0] : b[0], a[1] : b[1], a[2] : b[2]] = frontier.OCCUPIED
+    return int(np.prod(shape)), write_grids([(lo, states)], resolution, path)
+
+
+def write_grids(grids, resolution, path):
+    """Dense grids ((lowest key, uint8 states) each) as one pruned .bt file; its leaf count."""
     grid_file = path + ".grid"
     with open(grid_file, "wb") as f:
-        f.write(np.asarray(lo, dtype=np.int32).tobytes() + np.asarray(shape, dtype=np.int32).tobytes())
-        f.write(states.tobytes())
+        for lo, states in grids:
+            f.write(
+                np.asarray(lo, dtype=np.int32).tobytes() + np.asarray(states.shape, dtype=np.int32).tobytes()
+            )
+            f.write(np.ascontiguousarray(states, dtype=np.uint8).tobytes())
     out = subprocess.run(
         ["rosrun", "fbet", "fbet_grid_to_bt", grid_file, str(resolution), path],
         check=True,
@@ -41,7 +49,7 @@ def write_map(world, resolution, path):
         text=True,
     ).stdout
     os.remove(grid_file)
-    return int(np.prod(shape)), out.split()[0]
+    return out.split()[0]
 
 
 def child(bounds):

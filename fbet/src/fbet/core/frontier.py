@@ -81,7 +81,16 @@ def keys_from_codes(codes):
 
 
 OUTSIDE = 3  # an unknown cell beyond the bounds: not to be explored, so it makes no frontier
-MAX_MAP_CELLS = 50000000
+# A rebuild works on blocks of BLOCK^3 cells, and paints only the blocks at the known space's
+# surface (where a frontier can be) and their neighbours: its cost follows the known space's
+# blocks and surface, not the volume of its bounding box.
+BLOCK = 16
+_BLOCK_KEYS = (1 << 16) // BLOCK
+# Memory guards that no real map reaches (a 300 x 300 x 30 m yard at 0.05 m covers 5.3 M blocks):
+# the blocks the known space covers, and the cells painted (one byte each).
+MAX_BLOCKS = 1 << 24
+MAX_PAINTED_CELLS = 1 << 30
+_CHUNK_BLOCKS = 1024  # surface blocks examined at once (their 18^3 neighbourhoods: 6 MB)
 
 
 def box_keys(bounds, resolution):
@@ -93,68 +102,168 @@ def box_keys(bounds, resolution):
     )
 
 
-def _border_cells(codes, states, resolution, bounds, sizes, max_cells):
+def _block_codes(block_keys):
+    return (block_keys[:, 0] << 24) | (block_keys[:, 1] << 12) | block_keys[:, 2]
+
+
+def _find(sorted_codes, codes):
+    """Index of each code in sorted_codes, -1 where it is not there."""
+    i = np.searchsorted(sorted_codes, codes)
+    i = np.minimum(i, len(sorted_codes) - 1)
+    return np.where((len(sorted_codes) > 0) & (sorted_codes[i] == codes), i, -1)
+
+
+def _filled_blocks(keys, sizes, states, clip_lo, clip_hi):
+    """The blocks filled by leaves of BLOCK cells or more, within block keys [clip_lo, clip_hi]:
+    (block codes, states). ValueError beyond MAX_BLOCKS (a hostile or unbounded map)."""
+    lo, hi = keys // BLOCK, (keys + sizes[:, None]) // BLOCK  # hi exclusive
+    lo, hi = np.maximum(lo, clip_lo), np.minimum(hi, clip_hi + 1)
+    count = np.prod(np.maximum(hi - lo, 0).astype(float), axis=1)
+    if count.sum() > MAX_BLOCKS:
+        raise ValueError(
+            "the known space covers more than %d blocks of %d^3 cells: set the exploration bounds"
+            % (MAX_BLOCKS, BLOCK)
+        )
+    codes, values = [np.zeros(0, np.int64)], [np.zeros(0, np.uint8)]
+    whole = np.all((lo == keys // BLOCK) & (hi == (keys + sizes[:, None]) // BLOCK), axis=1)
+    for size in np.unique(sizes[whole]):  # leaves within the clip: all of a size at once
+        group = np.flatnonzero(whole & (sizes == size))
+        span = np.arange(size // BLOCK)
+        offsets = np.stack(np.meshgrid(span, span, span, indexing="ij"), axis=-1).reshape(-1, 3)
+        codes.append(_block_codes((lo[group][:, None, :] + offsets[None, :, :]).reshape(-1, 3)))
+        values.append(np.repeat(states[group], len(offsets)))
+    for i in np.flatnonzero(~whole & (count > 0)):  # the few leaves the clip cuts
+        axes = [np.arange(lo[i, a], hi[i, a]) for a in range(3)]
+        block_keys = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+        codes.append(_block_codes(block_keys))
+        values.append(np.full(len(block_keys), states[i], np.uint8))
+    return np.concatenate(codes), np.concatenate(values)
+
+
+def _paint_blocks(cells, block_codes, keys, sizes, states, filled):
+    """Paints the leaves smaller than a block into cells[i] (block block_codes[i]), and fills the
+    blocks a larger leaf fills (filled: codes, states)."""
+    index = _find(block_codes, _block_codes(keys // BLOCK))
+    for size in np.unique(sizes):
+        group = np.flatnonzero((sizes == size) & (index >= 0))
+        span = np.arange(size)
+        offsets = np.stack(np.meshgrid(span, span, span, indexing="ij"), axis=-1).reshape(-1, 3)
+        for chunk in np.array_split(group, max(1, len(group) * size**3 // 250000)):
+            local = ((keys[chunk] % BLOCK)[:, None, :] + offsets[None, :, :]).reshape(-1, 3)
+            at = np.repeat(index[chunk], size**3)
+            cells[at, local[:, 0], local[:, 1], local[:, 2]] = np.repeat(states[chunk], size**3)
+    at = _find(block_codes, filled[0])
+    cells[at[at >= 0]] = filled[1][at >= 0, None, None, None]
+
+
+def _neighbourhoods(cells, block_codes, core_keys):
+    """The 18^3 cells around each core block (its cells and one of each neighbour's), unknown
+    where no known leaf lies."""
+    out = np.full((len(core_keys), BLOCK + 2, BLOCK + 2, BLOCK + 2), UNKNOWN, dtype=np.uint8)
+    parts = {-1: (slice(BLOCK - 1, BLOCK), slice(0, 1)), 0: (slice(0, BLOCK), slice(1, BLOCK + 1))}
+    parts[1] = (slice(0, 1), slice(BLOCK + 1, BLOCK + 2))
+    for d in OFFSETS.tolist() + [[0, 0, 0]]:
+        n = core_keys + d
+        ok = np.all((n >= 0) & (n < _BLOCK_KEYS), axis=1)
+        at = np.full(len(n), -1)
+        at[ok] = _find(block_codes, _block_codes(n[ok]))
+        has = np.flatnonzero(at >= 0)
+        src = tuple(parts[v][0] for v in d)
+        dst = tuple(parts[v][1] for v in d)
+        out[(has,) + dst] = cells[(at[has],) + src]
+    return out
+
+
+def _border_cells(codes, states, resolution, bounds, sizes):
     """The free cells (inside bounds) with an unknown neighbour of a whole known map given as
-    leaves, on a dense grid over the free space: one byte per cell, whatever the leaves' sizes.
-    Returns (codes, unknown-neighbour masks, has a free neighbour)."""
+    leaves. Returns (codes ascending, unknown-neighbour masks, has a free neighbour)."""
     codes = np.asarray(codes, dtype=np.int64)
     states = np.asarray(states, dtype=np.uint8)
     sizes = np.ones(len(codes), dtype=np.int64) if sizes is None else np.asarray(sizes, dtype=np.int64)
     none = np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0, dtype=bool)
-    free = states == FREE
-    if not free.any():
+    if not np.any(states == FREE):
         return none
     keys = keys_from_codes(codes)
-    # Frontiers lie in free leaves; their neighbours one cell around them.
-    lo = keys[free].min(axis=0) - 1
-    hi = (keys[free] + sizes[free, None]).max(axis=0) + 1  # exclusive
-    inner_lo, inner_hi = lo + 1, hi - 1
+    clip_lo, clip_hi = np.zeros(3, np.int64), np.full(3, _BLOCK_KEYS - 1)
     if bounds is not None:
         b_lo, b_hi = box_keys(bounds, resolution)
-        inner_lo, inner_hi = np.maximum(inner_lo, b_lo), np.minimum(inner_hi, b_hi + 1)
-        if np.any(inner_hi <= inner_lo):
+        if np.any(b_hi < b_lo):
             return none
-        lo, hi = np.maximum(lo, inner_lo - 1), np.minimum(hi, inner_hi + 1)
-    shape = hi - lo
-    if np.prod(shape.astype(float)) > max_cells:
-        raise ValueError(
-            "the free space spans %d x %d x %d cells, more than %d: set the exploration bounds"
-            % (shape[0], shape[1], shape[2], max_cells)
-        )
-    cells = np.zeros(tuple(shape), dtype=np.uint8)
-    grid.paint_leaves(cells, lo, keys, sizes, states)
-    a, b = inner_lo - lo, inner_hi - lo  # the cells that may be frontiers: cells[a:b]
+        clip_lo, clip_hi = np.maximum(b_lo // BLOCK - 1, 0), np.minimum(b_hi // BLOCK + 1, _BLOCK_KEYS - 1)
+    small = sizes < BLOCK
+    filled = _filled_blocks(keys[~small], sizes[~small], states[~small], clip_lo, clip_hi)
+    # Per block: the cells the known leaves cover, and whether one of them is free.
+    small_blocks = keys[small] // BLOCK
+    inside = np.all((small_blocks >= clip_lo) & (small_blocks <= clip_hi), axis=1)
+    all_codes = np.concatenate([_block_codes(small_blocks[inside]), filled[0]])
+    block_codes, inverse = np.unique(all_codes, return_inverse=True)
+    known = np.bincount(
+        inverse,
+        np.concatenate([sizes[small][inside] ** 3, np.full(len(filled[0]), BLOCK**3)]),
+        len(block_codes),
+    )
+    free = np.concatenate([states[small][inside], filled[1]]) == FREE
+    has_free = np.bincount(inverse, free, len(block_codes)) > 0
+    full = known >= BLOCK**3
+    # A frontier lies in a block with a free cell that is not full, or has a neighbour not full.
+    block_keys = np.stack([block_codes >> 24, (block_codes >> 12) & 0xFFF, block_codes & 0xFFF], axis=1)
+    core = has_free & ~full
+    candidates = np.flatnonzero(has_free & full)
+    for d in OFFSETS:
+        if not len(candidates):
+            break
+        at = _find(block_codes, _block_codes(block_keys[candidates] + d))
+        open_side = at < 0
+        open_side[~open_side] = ~full[at[~open_side]]
+        core[candidates[open_side]] = True
+        candidates = candidates[~open_side]
     if bounds is not None:
-        for axis in range(3):  # the margin layers that lie beyond the bounds
-            for layer in ({0} if lo[axis] < b_lo[axis] else set()) | (
-                {shape[axis] - 1} if hi[axis] - 1 > b_hi[axis] else set()
-            ):
-                view = cells.take(layer, axis=axis)
-                view[view == UNKNOWN] = OUTSIDE
-                index = [slice(None)] * 3
-                index[axis] = layer
-                cells[tuple(index)] = view
-    # Free cells with an unknown cell in their 3 x 3 x 3 block; one whole-box temporary at a time.
-    near_unknown = ndimage.maximum_filter(cells == UNKNOWN, size=3, mode="constant", cval=False)
-    inner = tuple(slice(a[i], b[i]) for i in range(3))
-    border = cells[inner] == FREE
-    border &= near_unknown[inner]
-    del near_unknown
-    idx = np.argwhere(border) + a
-    del border
-    nb = idx[:, None, :] + OFFSETS[None, :, :]
-    masks, has_free = neighbor_masks(cells[nb[..., 0], nb[..., 1], nb[..., 2]])
-    return grid.codes_of(idx + lo), masks, has_free
+        core &= np.all((block_keys >= b_lo // BLOCK) & (block_keys <= b_hi // BLOCK), axis=1)
+    core = np.flatnonzero(core)
+    if not core.size:
+        return none
+    # The blocks painted: the core blocks and their neighbours.
+    near = np.unique(_block_codes((block_keys[core][:, None, :] + OFFSETS[None, :, :]).reshape(-1, 3)))
+    painted = np.union1d(block_codes[core], near[_find(block_codes, near) >= 0])
+    if len(painted) * BLOCK**3 > MAX_PAINTED_CELLS:
+        raise ValueError(
+            "the known space's surface spans %d blocks of %d^3 cells, more than %d cells: set the "
+            "exploration bounds" % (len(painted), BLOCK, MAX_PAINTED_CELLS)
+        )
+    cells = np.zeros((len(painted), BLOCK, BLOCK, BLOCK), dtype=np.uint8)
+    _paint_blocks(cells, painted, keys[small], sizes[small], states[small], filled)
+    out = [[], [], []]
+    for chunk in np.array_split(core, max(1, len(core) // _CHUNK_BLOCKS)):
+        origin = block_keys[chunk] * BLOCK
+        hood = _neighbourhoods(cells, painted, block_keys[chunk])
+        candidate = np.ones((len(chunk), BLOCK, BLOCK, BLOCK), dtype=bool)
+        if bounds is not None:
+            # Unknown cells beyond the bounds are not to be explored; cells beyond them are no frontiers.
+            k = origin[:, :, None] - 1 + np.arange(BLOCK + 2)[None, None, :]
+            ok = (k >= b_lo[None, :, None]) & (k <= b_hi[None, :, None])
+            within = ok[:, 0, :, None, None] & ok[:, 1, None, :, None] & ok[:, 2, None, None, :]
+            hood[(hood == UNKNOWN) & ~within] = OUTSIDE
+            candidate = within[:, 1:-1, 1:-1, 1:-1]
+        inner = (slice(None), slice(1, -1), slice(1, -1), slice(1, -1))
+        near_unknown = ndimage.maximum_filter(hood == UNKNOWN, size=(1, 3, 3, 3), mode="constant")
+        border = (hood[inner] == FREE) & near_unknown[inner] & candidate
+        idx = np.argwhere(border)
+        nb = idx[:, None, 1:] + 1 + OFFSETS[None, :, :]
+        masks, has_free_nb = neighbor_masks(hood[idx[:, :1], nb[..., 0], nb[..., 1], nb[..., 2]])
+        out[0].append(grid.codes_of(origin[idx[:, 0]] + idx[:, 1:]))
+        out[1].append(masks)
+        out[2].append(has_free_nb)
+    border_codes, masks, has_free_nb = (np.concatenate(v) for v in out)
+    order = np.argsort(border_codes)
+    return border_codes[order], masks[order], has_free_nb[order]
 
 
-def full_frontiers(
-    codes, states, resolution, bounds=None, require_free_neighbor=False, sizes=None, max_cells=MAX_MAP_CELLS
-):
+def full_frontiers(codes, states, resolution, bounds=None, require_free_neighbor=False, sizes=None):
     """The frontier cells of a whole known map (every known cell, or leaf with its edge in cells
     in `sizes`, as code and state), recomputed from scratch: the reference the incremental update
-    must always equal. Returns {code: unknown-neighbour mask}. ValueError if the free space spans
-    more than max_cells cells (a hostile or unbounded map)."""
-    border, masks, has_free = _border_cells(codes, states, resolution, bounds, sizes, max_cells)
+    must always equal. Returns {code: unknown-neighbour mask}. ValueError if the map passes the
+    memory guards (MAX_BLOCKS, MAX_PAINTED_CELLS: a hostile map)."""
+    border, masks, has_free = _border_cells(codes, states, resolution, bounds, sizes)
     keep = has_free if require_free_neighbor else np.ones(len(border), dtype=bool)
     return dict(zip(border[keep].tolist(), masks[keep].tolist()))
 
@@ -174,11 +283,10 @@ class FrontierTracker:
     turns free, so borders are tracked even while they are not frontiers.
     """
 
-    def __init__(self, resolution, bounds=None, require_free_neighbor=False, max_cells=MAX_MAP_CELLS):
+    def __init__(self, resolution, bounds=None, require_free_neighbor=False):
         self.resolution = resolution
         self.bounds = bounds
         self.require_free_neighbor = require_free_neighbor
-        self.max_cells = max_cells
         self.frontiers = {}  # code -> mask of unknown neighbours (bit n: OFFSETS[n])
         self.borders = {} if require_free_neighbor else self.frontiers
 
@@ -187,9 +295,7 @@ class FrontierTracker:
         returns the codes that became frontiers, as apply() does: a whole map fetched again (a
         client the server forgot) must not make the old frontiers new ones. ValueError if the map
         is too large."""
-        border, masks, has_free = _border_cells(
-            codes, states, self.resolution, self.bounds, sizes, self.max_cells
-        )
+        border, masks, has_free = _border_cells(codes, states, self.resolution, self.bounds, sizes)
         before = self.frontiers
         self.borders = dict(zip(border.tolist(), masks.tolist()))
         self.frontiers = (

@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from fbet.core import frontier, strategies
+from fbet.core import paths, strategies
 
 # Goal-selection options whose default depends on the strategy: fbet's Eq. (1) with the rules its
 # benchmarks chose; the other strategies as they are defined (docs/design.md says why).
@@ -85,7 +85,7 @@ class FrontierParams:
     max_pose_age_s: float = 1.0
     goal_republish_period_s: float = 5.0
     max_blacklist_radius_m: float = 5.0
-    max_map_cells: int = frontier.MAX_MAP_CELLS
+    max_map_cells: int = paths.MAX_MAP_CELLS
     autostart: bool = True
     return_home: bool = False
     home_tolerance_m: float = 0.3

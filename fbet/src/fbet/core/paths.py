@@ -11,11 +11,15 @@ from scipy.sparse.csgraph import dijkstra
 from fbet.core import frontier, grid
 from fbet.core.neighbor_graph import neighbor_graph
 
+# The map inside the bounds at one byte a cell: a memory guard (a 100 x 100 x 15 m building at 0.05 m
+# is 1.2e9 cells; ~max_map_cells).
+MAX_MAP_CELLS = 50000000
+
 
 class FreeSpace:
     """The map's states inside bounds, and path lengths from a position to points."""
 
-    def __init__(self, resolution, bounds, step_m, max_cells=frontier.MAX_MAP_CELLS):
+    def __init__(self, resolution, bounds, step_m, max_cells=MAX_MAP_CELLS):
         self.resolution = resolution
         self.lo, hi = frontier.box_keys(bounds, resolution)
         self.inside = (

@@ -86,9 +86,7 @@ class FrontierMap:
         cells, or None if it cannot be rebuilt."""
         p = self.p
         if self.tracker is None or self.tracker.resolution != resolution:
-            self.tracker = frontier.FrontierTracker(
-                resolution, p.bounds_array(), p.require_free_neighbor, p.max_map_cells
-            )
+            self.tracker = frontier.FrontierTracker(resolution, p.bounds_array(), p.require_free_neighbor)
         self.pending = None
         try:
             new = self.tracker.rebuild(codes, states, sizes)
@@ -102,8 +100,7 @@ class FrontierMap:
             self.tracker = None  # the next update asks for the whole map again
             rospy.logerr_throttle(
                 10.0,
-                "fbet_frontier: cannot rebuild the frontiers: %s (~max_map_cells = %d)"
-                % (e, p.max_map_cells),
+                "fbet_frontier: cannot rebuild the frontiers: %s" % e,
             )
             self.failure = "cannot rebuild the frontiers: %s" % e
             return None

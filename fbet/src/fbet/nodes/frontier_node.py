@@ -339,7 +339,10 @@ class FrontierNode:
         for region in regions:
             self.team.share_blacklisted(*region)
         if regions:
-            rospy.loginfo("fbet_frontier: and %d regions over its frontier cluster" % len(regions))
+            rospy.loginfo(
+                "fbet_frontier: and %d regions over its frontier cluster within %.2f m"
+                % (len(regions), self.p.cannot_see_cluster_radius_m)
+            )
 
     def navigate(self, goal, pose):
         """The goal to the action server (None: cancel), when there is one."""
