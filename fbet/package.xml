@@ -40,6 +40,7 @@
   <exec_depend>roslaunch</exec_depend>
   <exec_depend>actionlib</exec_depend>
   <exec_depend>move_base_msgs</exec_depend>
+  <exec_depend>depth_image_proc</exec_depend>
 
   <test_depend>rostest</test_depend>
   <test_depend>rosunit</test_depend>

@@ -16,6 +16,7 @@ packages=(
   libpcl-ros-dev libpcl-conversions-dev libpcl-dev liboctomap-dev libeigen3-dev
   python3-dynamic-reconfigure libdynamic-reconfigure-config-init-mutex-dev
   python3-numpy python3-scipy python3-yaml python3-pil python3-matplotlib python3-pytest python3-psutil
+  libdepth-image-proc0d libdepth-image-proc-dev
   libgtest-dev googletest rviz xvfb imagemagick flake8 clang-format
 )
 if ! dpkg-query -W -f='${Status}\n' "${packages[@]}" 2>/dev/null | grep -qv '^install ok installed$' \

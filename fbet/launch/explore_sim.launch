@@ -51,6 +51,7 @@
   <arg name="robots" default="1" doc="how many MAVs explore together (1 to 4)"/>
   <arg name="claim_radius_m" default="" doc="with several MAVs: no goal within this distance of another's, m (empty: the node's default, 1.5)"/>
   <arg name="rviz" default="false"/>
+  <arg name="camera_output" default="cloud" doc="cloud: sim_mav publishes its clouds; depth: depth images and camera_info through depth_image_proc's point_cloud_xyz (the standard pipeline), fbet_server a nodelet beside it"/>
 
   <param name="/use_sim_time" value="$(eval not realtime)"/>
   <param name="fbet_server/occupancy_max_z" value="$(arg marker_max_z)"/>
@@ -61,6 +62,13 @@
     <arg name="frontier" value="$(eval robots == 1)"/>
     <arg name="bounds_file" value="$(arg world_file)"/>
     <arg name="move_base_action" value="$(eval 'move_base' if interface == 'action' else '')"/>
+    <arg name="manager" value="$(eval 'fbet_nodelet_manager' if camera_output == 'depth' else '')"/>
+  </include>
+  <include if="$(eval camera_output == 'depth')" file="$(find fbet)/launch/include/depth_to_cloud.launch">
+    <arg name="manager" value="fbet_nodelet_manager"/>
+    <arg name="depth_image" value="camera/depth/image_rect"/>
+    <arg name="camera_info" value="camera/depth/camera_info"/>
+    <arg name="points" value="camera/depth/points"/>
   </include>
   <!-- Several vehicles: one fbet_frontier each, in its namespace. roslaunch has no loops. -->
   <include if="$(eval robots >= 2)" file="$(find fbet)/launch/include/explore_sim_vehicle.launch" pass_all_args="true">
@@ -83,6 +91,7 @@
     <param name="world" value="$(arg world_file)"/>
     <param name="strategy" value="$(arg strategy)"/>
     <param name="interface" value="$(arg interface)"/>
+    <param name="output" value="$(arg camera_output)"/>
     <param name="width" value="$(arg width)"/>
     <param name="height" value="$(arg height)"/>
     <param name="rate_hz" value="$(arg rate_hz)"/>

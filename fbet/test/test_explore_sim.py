@@ -47,7 +47,7 @@ class ExploreSim(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         rospy.init_node("test_explore_sim")
-        cls.dirs = [tempfile.mkdtemp(prefix="fbet_explore_") for _ in range(7)]
+        cls.dirs = [tempfile.mkdtemp(prefix="fbet_explore_") for _ in range(8)]
         cls.runs = [
             explore(d, "time_limit_s:=150", *args)
             for d, args in zip(cls.dirs, ([], [], ["interface:=topic"]))
@@ -80,6 +80,7 @@ class ExploreSim(unittest.TestCase):
                 "pose_noise_yaw_rad:=0.005",
             )
         )
+        cls.runs.append(explore(cls.dirs[7], "time_limit_s:=150", "camera_output:=depth"))
 
     def test_small_room_is_explored_to_95_percent_without_collisions(self):
         report, rows = self.runs[0]
@@ -116,6 +117,17 @@ class ExploreSim(unittest.TestCase):
         self.assertEqual(report["collisions"], 0)
         self.assertGreaterEqual(report["final_coverage"], 0.95)
         self.assertTrue(np.all((rows[:, 2:5] >= [0, 0, 0]) & (rows[:, 2:5] <= [4.0, 3.0, 2.4])))
+
+    def test_depth_images_through_depth_image_proc_explore_the_small_room(self):
+        """The standard pipeline: sim_mav's depth images and camera_info, point_cloud_xyz, and
+        fbet_server as a nodelet in the same manager."""
+        report, _ = self.runs[7]
+        self.assertEqual(report["collisions"], 0)
+        self.assertGreaterEqual(report["final_coverage"], 0.95)
+        with open(os.path.join(self.dirs[7], "roslaunch.log")) as f:
+            log = f.read()
+        self.assertIn("point_cloud_xyz", log)
+        self.assertEqual([line for line in log.splitlines() if "[WARN]" in line or "[ERROR]" in line], [])
 
     def test_the_same_seed_gives_the_same_run(self):
         (a, rows_a), (b, rows_b) = self.runs[:2]

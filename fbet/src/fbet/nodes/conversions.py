@@ -1,11 +1,11 @@
-"""numpy <-> ROS message conversions (clouds, poses). The only module besides the nodes that
+"""numpy <-> ROS message conversions (clouds, depth images, poses). The only module besides the nodes that
 knows ROS message types."""
 import io
 
 import numpy as np
 from geometry_msgs.msg import TransformStamped
 from rospy.numpy_msg import numpy_msg
-from sensor_msgs.msg import PointCloud2, PointField
+from sensor_msgs.msg import CameraInfo, Image, PointCloud2, PointField
 
 _XYZ_FIELDS = [
     PointField(name=n, offset=4 * i, datatype=PointField.FLOAT32, count=1) for i, n in enumerate("xyz")
@@ -43,6 +43,35 @@ def cloud_to_xyz(msg):
             n, msg.point_step
         )
     return np.stack([rows[:, offsets[c] : offsets[c] + 4].copy().view("<f4")[:, 0] for c in "xyz"], axis=1)
+
+
+def depth_image(depth_m, header, encoding="32FC1"):
+    """A depth Image (H x W array of metres, NaN for no reading) as an RGB-D driver publishes it:
+    32FC1 in metres with NaN, or 16UC1 in millimetres with 0 (REP 118)."""
+    depth_m = np.asarray(depth_m, dtype=np.float64)
+    if encoding == "32FC1":
+        data = depth_m.astype("<f4")
+    elif encoding == "16UC1":
+        mm = np.rint(np.nan_to_num(depth_m, nan=0.0) * 1000.0)
+        data = np.where((mm > 0) & (mm <= 65535), mm, 0).astype("<u2")
+    else:
+        raise ValueError("depth encoding must be 32FC1 or 16UC1, not %r" % encoding)
+    msg = Image(header=header, height=depth_m.shape[0], width=depth_m.shape[1], encoding=encoding)
+    msg.is_bigendian = False
+    msg.step = data.dtype.itemsize * msg.width
+    msg.data = data.tobytes()
+    return msg
+
+
+def camera_info(header, width, height, fx, fy, cx, cy):
+    """The CameraInfo of an ideal pinhole camera (no distortion), cx, cy in ROS's pixel convention
+    (the first pixel's centre is 0)."""
+    msg = CameraInfo(header=header, width=int(width), height=int(height), distortion_model="plumb_bob")
+    msg.D = [0.0] * 5
+    msg.K = [fx, 0.0, cx, 0.0, fy, cy, 0.0, 0.0, 1.0]
+    msg.R = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
+    msg.P = [fx, 0.0, cx, 0.0, 0.0, fy, cy, 0.0, 0.0, 0.0, 1.0, 0.0]
+    return msg
 
 
 def serialized_size(msg):

@@ -63,6 +63,11 @@ class DepthCamera:
         ).reshape(-1, 3)
         self.rng = np.random.default_rng(seed)
 
+    def intrinsics(self):
+        """(fx, fy, cx, cy) in pixels, in ROS's convention (the first pixel's centre is 0): the rays
+        go through the pixels' centres."""
+        return self.fx, self.fy, self.width / 2.0 - 0.5, self.height / 2.0 - 0.5
+
     def render(self, world, position, yaw):
         """Points (height*width x 3, float32, optical frame) seen from the body pose; NaN where there
         is no return within [min_range, max_range], as an RGB-D driver reports it."""

@@ -44,6 +44,11 @@ class TumSequence:
         xyz = np.stack([(u - k["cx"]) * z / k["fx"], (v - k["cy"]) * z / k["fy"], z], axis=-1)
         return xyz.reshape(-1, 3).astype(np.float32), (w, h)
 
+    def intrinsics_of(self, step=1):
+        """(fx, fy, cx, cy) in pixels of the images points() reads with step."""
+        k = self.intrinsics
+        return k["fx"] / step, k["fy"] / step, k["cx"] / step, k["cy"] / step
+
     def pose(self, index):
         """(stamp, translation xyz, quaternion xyzw) of the optical frame in the world frame."""
         stamp, _, p = self.frames[index]

@@ -9,7 +9,11 @@ furniture, so that no free space is closed off or hidden in a gap no camera look
 import numpy as np
 import yaml
 
+from fbet.sim import large_worlds
+
 KINDS = ("rooms", "corridor", "hall", "racks")
+# Chosen by name only (a seed alone picks among KINDS): whole buildings and yards (large_worlds).
+LARGE_KINDS = ("building", "yard")
 WALL_M = 0.15  # interior wall thickness
 DOOR_WIDTH_M = (1.0, 1.4)
 DOOR_HEIGHT_M = 2.1
@@ -17,10 +21,14 @@ CLEARANCE_M = 0.9  # free space kept around free-standing furniture and in front
 MAX_STARTS = 4  # starts written for several MAVs
 
 
-def generate(seed, kind=None):
+def generate(seed, kind=None, size_m=(100.0, 100.0), storeys=4):
     """A world as a dict (bounds, start, boxes, description) from a seed; kind None picks one
-    from the seed too."""
+    from the seed too. size_m (x, y) and storeys are the large kinds' (LARGE_KINDS)."""
     rng = np.random.default_rng(seed)
+    if kind == "building":
+        return _seeded(large_worlds.building(rng, size_m[0], size_m[1], storeys), kind, seed)
+    if kind == "yard":
+        return _seeded(large_worlds.yard(rng, size_m[0], size_m[1]), kind, seed)
     kind = KINDS[rng.integers(len(KINDS))] if kind is None else kind
     if kind not in KINDS:
         raise ValueError("kind must be one of %s, not %r" % (", ".join(KINDS), kind))
@@ -44,6 +52,13 @@ def generate(seed, kind=None):
         "starts": starts,
         "boxes": builder.boxes,
     }
+
+
+def _seeded(world, kind, seed):
+    world["description"] = world["description"].replace(
+        "generated %s" % kind, "generated %s, seed %d" % (kind, seed)
+    )
+    return world
 
 
 def write(path, world):
@@ -335,8 +350,14 @@ def main():
     parser = argparse.ArgumentParser(description="Writes a generated world file (fbet's world format).")
     parser.add_argument("seed", type=int)
     parser.add_argument("output", help="world file to write (.yaml)")
-    parser.add_argument("--kind", choices=KINDS, help="default: chosen by the seed")
+    parser.add_argument(
+        "--kind", choices=KINDS + LARGE_KINDS, help="default: chosen by the seed among %s" % (KINDS,)
+    )
+    parser.add_argument(
+        "--size-m", type=float, nargs=2, default=[100.0, 100.0], help="x and y of a large kind, m"
+    )
+    parser.add_argument("--storeys", type=int, default=4, help="of a building")
     args = parser.parse_args()
-    world = generate(args.seed, args.kind)
+    world = generate(args.seed, args.kind, args.size_m, args.storeys)
     write(args.output, world)
     print("%s: %s" % (args.output, world["description"]))

@@ -1,8 +1,10 @@
 """The two input nodes: the simulated RGB-D camera (sim_camera) and the TUM RGB-D player
-(tum_player). Both publish a PointCloud2 and its tf, and can run in lockstep with fbet_server."""
+(tum_player). Both publish a PointCloud2 (or, with ~output depth, a depth image and its
+camera_info, as an RGB-D driver does) and its tf, and can run in lockstep with fbet_server."""
 import threading
 import time
 
+import numpy as np
 import rosgraph
 import rospy
 import tf2_ros
@@ -28,7 +30,15 @@ class FramePublisher:
         if self.lockstep_timeout_s <= 0:
             raise ValueError("~lockstep_timeout_s must be > 0")
         self.sim_time = rospy.get_param("/use_sim_time", False)
-        self.cloud_pub = rospy.Publisher("camera/depth/points", conversions.PointCloud2, queue_size=2)
+        self.output = rospy.get_param("~output", "cloud")
+        self.depth_encoding = rospy.get_param("~depth_encoding", "32FC1")
+        if self.output not in ("cloud", "depth") or self.depth_encoding not in ("32FC1", "16UC1"):
+            raise ValueError("~output must be cloud or depth, ~depth_encoding 32FC1 or 16UC1")
+        if self.output == "cloud":
+            self.cloud_pub = rospy.Publisher("camera/depth/points", conversions.PointCloud2, queue_size=2)
+        else:  # for depth_image_proc/point_cloud_xyz in camera/depth
+            self.cloud_pub = rospy.Publisher("camera/depth/image_rect", conversions.Image, queue_size=2)
+            self.info_pub = rospy.Publisher("camera/depth/camera_info", conversions.CameraInfo, queue_size=2)
         self.clock_pub = rospy.Publisher("/clock", Clock, queue_size=1) if self.sim_time else None
         self.done_pub = rospy.Publisher("~done", Bool, queue_size=1, latch=True)
         self.tf_pub = tf2_ros.TransformBroadcaster()
@@ -65,15 +75,21 @@ class FramePublisher:
         """Frame times: fixed steps of simulated time, or the wall clock."""
         return start + rospy.Duration.from_sec(index / rate_hz) if self.sim_time else rospy.Time.now()
 
-    def publish(self, stamp, transforms, points, frame_id, width, height):
+    def publish(self, stamp, transforms, points, frame_id, width, height, intrinsics=None):
         """Publishes the clock, the transforms and the cloud (and in lockstep waits for it to be
-        inserted); returns the cloud's size on the wire, bytes."""
+        inserted); returns the cloud's size on the wire, bytes. points: organised (width x height),
+        in the optical frame; intrinsics (fx, fy, cx, cy, pixels) give the depth image's camera_info."""
         if self.clock_pub is not None:
             self.clock_pub.publish(Clock(clock=stamp))
         self.tf_pub.sendTransform(transforms)
         time.sleep(0.002)  # tf first, as from a driver: the server's tf filter then never waits
         header = Header(stamp=stamp, frame_id=frame_id)
-        cloud = conversions.xyz_to_cloud(points, header, width, height)
+        if self.output == "cloud":
+            cloud = conversions.xyz_to_cloud(points, header, width, height)
+        else:
+            depth = np.asarray(points, dtype=np.float64)[:, 2].reshape(height, width)
+            cloud = conversions.depth_image(depth, header, self.depth_encoding)
+            self.info_pub.publish(conversions.camera_info(header, width, height, *intrinsics))
         self.cloud_pub.publish(cloud)
         if self.lockstep:
             with self._inserted:
@@ -154,7 +170,7 @@ def sim_camera_main():
         tf = conversions.transform(
             map_frame, base_frame, stamp, pose[:3], conversions.yaw_quaternion(pose[3])
         )
-        out.publish(stamp, [tf], points, optical_frame, cam.width, cam.height)
+        out.publish(stamp, [tf], points, optical_frame, cam.width, cam.height, cam.intrinsics())
         if rate is not None:
             rate.sleep()
     out.finish()
@@ -190,7 +206,7 @@ def tum_player_main():
         points, (w, h) = seq.points(i, step)
         stamp = out.stamp(stamp0, i, rate_hz)
         tf = conversions.transform(map_frame, optical_frame, stamp, translation, quaternion)
-        out.publish(stamp, [tf], points, optical_frame, w, h)
+        out.publish(stamp, [tf], points, optical_frame, w, h, seq.intrinsics_of(step))
         if rate is not None:
             rate.sleep()
     out.finish()

@@ -163,7 +163,7 @@ class SimMav:
                     )
                 )
             m.bytes_sent += self.out.publish(
-                stamp, tfs, points, m.optical_frame, m.camera.width, m.camera.height
+                stamp, tfs, points, m.optical_frame, m.camera.width, m.camera.height, m.camera.intrinsics()
             ) + conversions.serialized_size(tfs[k])
             if self.out.lockstep:
                 for member in self.team:
