@@ -47,10 +47,13 @@ def test_example_launch_file_loads_and_wires_fbet(tmp_path, path):
     if os.path.basename(path) == "openni2.launch":  # a nodelet in the driver's manager
         assert "nodelet/nodelet" in nodes
         assert server_args == "load fbet/MapServerNodelet camera/camera_nodelet_manager"
+    elif os.path.basename(path) == "depth_camera.launch":  # beside point_cloud_xyz, in one manager
+        assert server_args == "load fbet/MapServerNodelet fbet_nodelet_manager"
+        assert "camera_info>camera/depth/camera_info" in remaps and "points>camera/depth/points" in remaps
     else:
         assert "fbet/fbet_server" in nodes
     assert "cloud_in>" in remaps  # the camera's or SLAM's cloud goes to fbet_server
 
 
 def test_there_are_examples():
-    assert len(glob.glob(os.path.join(EXAMPLES, "*.launch"))) == 2
+    assert len(glob.glob(os.path.join(EXAMPLES, "*.launch"))) == 3

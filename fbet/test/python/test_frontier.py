@@ -314,7 +314,6 @@ def test_goal_faces_the_unknown():
         ("~min_goal_hold_s", float("nan")),
         ("~goal_shift_radius_m", -0.5),
         ("~goal_shift_radius_m", float("inf")),
-        ("~path_distance", True),
         ("~path_resolution_m", 0.0),
         ("~visible_gain", True),
         ("~cannot_see_cluster_radius_m", -1.0),
@@ -362,11 +361,11 @@ def test_strategy_defaults_are_the_benchmarked_ones_and_a_given_value_wins(strat
         p.cannot_see_cluster_radius_m,
     ) == ((2.0, 1.0, 0.3, True, 1.5) if fbet else (0.0, 0.0, 0.0, False, 0.0))
     assert p.sphere_radius_m == (4.0 if strategy == "paper" else 1.5)  # the paper's R: the sensor range
-    # Without bounds, path lengths (a grid over the bounds) are off; given values win over defaults.
+    # Without bounds the same (path lengths run over the known space); given values win over defaults.
     del given["~bounds"]
     given.update({"~min_gain_fraction": 0.1, "~sphere_radius_m": 2.5})
     p = load_params(lambda n, default: given.get(n, default))
-    assert (p.path_distance, p.min_gain_fraction, p.sphere_radius_m) == (False, 0.1, 2.5)
+    assert (p.path_distance, p.min_gain_fraction, p.sphere_radius_m) == (fbet, 0.1, 2.5)
 
 
 @pytest.mark.parametrize(

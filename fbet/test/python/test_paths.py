@@ -86,7 +86,7 @@ def test_path_lengths_are_computed_again_only_when_passability_changes():
 def test_changes_give_what_a_whole_map_gives():
     space, keys, states = room_with_wall()
     whole, _, _ = room_with_wall(door=False)
-    door = states != whole.cells[tuple((keys - whole.lo).T)]
+    door = states != whole.states_at(keys - whole.lo)
     # The door opens in one batch that has each of its cells twice: the last state counts.
     batch = np.concatenate([keys[door], keys[door]])
     twice = np.concatenate([np.full(int(door.sum()), frontier.UNKNOWN, dtype=np.uint8), states[door]])
@@ -103,9 +103,89 @@ def test_an_origin_far_from_the_free_space_gives_straight_lines():
     np.testing.assert_allclose(space.distances([0.5, 0.5, 0.5], points), np.linalg.norm(points - 0.5, axis=1))
 
 
-def test_bounds_larger_than_max_cells_are_refused():
-    with pytest.raises(ValueError, match="more than"):
-        paths.FreeSpace(RES, BOUNDS, 0.4, max_cells=1000)
+def _dense_reference(space_keys, states, bounds, origin, points, step=0.4):
+    """Path lengths as a dense grid over the bounds gives them (the 26-neighbour graph of the
+    passable coarse cells, Dijkstra, impassable cells through their best neighbour)."""
+    from scipy.sparse.csgraph import dijkstra
+
+    from fbet.core.neighbor_graph import neighbor_graph
+
+    f = int(round(step / RES))
+    lo, hi = frontier.box_keys(bounds, RES)
+    shape = -(-(hi - lo + 1) // f) * f
+    cells = np.zeros(tuple(shape), np.uint8)
+    k = space_keys - lo
+    ok = np.all((k >= 0) & (k < shape), axis=1)
+    cells[tuple(k[ok].T)] = states[ok]
+    blocks = cells.reshape(shape[0] // f, f, shape[1] // f, f, shape[2] // f, f)
+    passable = ((blocks == frontier.FREE).sum(axis=(1, 3, 5)) > 0) & (
+        (blocks == frontier.OCCUPIED).sum(axis=(1, 3, 5)) == 0
+    )
+    graph, index, _ = neighbor_graph(passable, f * RES)
+    start = (grid.keys_of(np.array([origin]), RES)[0] - lo) // f
+    lengths = dijkstra(
+        graph, directed=False, indices=index[np.ravel_multi_index(tuple(start), passable.shape)]
+    )
+    field = np.full(passable.shape, np.inf)
+    field[passable] = lengths
+    c = np.clip((grid.keys_of(np.asarray(points), RES) - lo) // f, 0, np.array(passable.shape) - 1)
+    out = []
+    for cell in c:
+        if passable[tuple(cell)]:
+            out.append(field[tuple(cell)])
+            continue
+        best = np.inf
+        for off in frontier.OFFSETS:
+            n = cell + off
+            if np.all((n >= 0) & (n < passable.shape)):
+                best = min(best, field[tuple(n)] + f * RES * np.linalg.norm(off))
+        out.append(best)
+    return np.array(out)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_path_lengths_equal_a_dense_grid_over_the_bounds(seed):
+    """Random free and occupied cells (and unknown ones) in the bounds and beyond them: the same
+    path lengths as a dense grid over the bounds, for points reached."""
+    rng = np.random.default_rng(seed)
+    lo, hi = frontier.box_keys(BOUNDS, RES)
+    keys = np.argwhere(np.ones(tuple(hi - lo + 7), dtype=bool)) + lo - 3
+    centres = grid.centers_of(keys, RES)
+    states = np.full(len(keys), frontier.FREE, np.uint8)
+    for _ in range(8):  # walls and blocks, and a region never seen
+        a = rng.uniform([0, 0, 0], [7.0, 3.5, 1.0])
+        b = a + rng.uniform([0.1, 0.1, 0.1], [1.5, 1.5, 1.0])
+        inside = np.all((centres > a) & (centres < b), axis=1)
+        states[inside] = rng.choice([frontier.OCCUPIED, frontier.OCCUPIED, frontier.UNKNOWN])
+    states[np.linalg.norm(centres - [2.05, 2.05, 0.65], axis=1) < 0.5] = frontier.FREE  # the origin
+    known = states != frontier.UNKNOWN
+    keys, states = keys[known], states[known]
+    space = paths.FreeSpace(RES, BOUNDS, 0.4)
+    space.paint(keys, np.ones(len(keys), dtype=np.int64), states, full=True)
+    origin = [2.05, 2.05, 0.65]
+    points = rng.uniform([0, 0, 0], [8.0, 4.0, 1.2], size=(200, 3))
+    expected = _dense_reference(keys, states, BOUNDS, origin, points)
+    got = space.distances(origin, points)
+    reached = np.isfinite(expected)
+    assert reached.sum() > 100
+    np.testing.assert_allclose(got[reached], expected[reached])
+
+
+def test_without_bounds_paths_run_over_the_known_space_far_from_the_origin():
+    """No bounds: the two rooms of room_with_wall moved 300 m away, joined by their door."""
+    far = (
+        grid.keys_of(np.array([[300.0, 300.0, 0.0]]), RES)[0]
+        - grid.keys_of(np.array([[0.0, 0.0, 0.0]]), RES)[0]
+    )
+    _, keys, states = room_with_wall()
+    space = paths.FreeSpace(RES, None, 0.4)
+    space.paint(keys + far, np.ones(len(keys), dtype=np.int64), states, full=True)
+    bounded, _, _ = room_with_wall()
+    shift = np.array([300.0, 300.0, 0.0])
+    origin, points = np.array([3.0, 3.0, 0.6]), np.array([[5.2, 3.0, 0.6], [3.0, 1.0, 0.6]])
+    d = space.distances(origin + shift, points + shift)
+    np.testing.assert_allclose(d, bounded.distances(origin, points), atol=0.4 * np.sqrt(3))
+    assert d[0] > 2.0 * np.linalg.norm(points[0] - origin)
 
 
 def test_the_nearest_history_frontier_is_the_nearest_by_path():

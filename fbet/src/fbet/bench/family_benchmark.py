@@ -23,8 +23,18 @@ import numpy as np
 from fbet.sim import worldgen, world as world_mod
 
 
+# Baselines given fbet's infrastructure, which is not a goal-selection rule: path lengths and the
+# rule that blacklists a frontier cluster the camera cannot see (fbet's defaults). The plain
+# "nearest" runs as the strategy is defined; "nearest_equipped" is the comparison that measures
+# the strategy rather than the infrastructure.
+VARIANTS = {"nearest_equipped": ("nearest", ["path_distance:=true", "cannot_see_cluster_radius_m:=1.5"])}
+BASELINES = ("nearest", "nearest_equipped")
+
+
 def run_one(job):
-    world_file, strategy, out, time_limit_s, port, extra = job
+    world_file, name, out, time_limit_s, port, extra = job
+    strategy, variant_args = VARIANTS.get(name, (name, []))
+    extra = variant_args + extra
     report = os.path.join(out, "report.json")
     if not os.path.exists(report):
         os.makedirs(out, exist_ok=True)
@@ -88,14 +98,19 @@ def main():
     parser.add_argument("--worlds", type=int, default=20, help="generated worlds")
     parser.add_argument("--first-seed", type=int, default=0)
     parser.add_argument("--builtins", nargs="*", default=["office", "meeting_room", "small_room"])
-    parser.add_argument("--strategies", nargs="+", default=["fbet", "paper", "nearest", "gain"])
+    parser.add_argument(
+        "--strategies",
+        nargs="+",
+        default=["fbet", "paper", "nearest", "nearest_equipped", "gain"],
+        help="strategies, or %s" % ", ".join(VARIANTS),
+    )
     parser.add_argument("--time-limit-s", type=float, default=1500.0)
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--port", type=int, default=11500, help="first ROS master port")
     parser.add_argument("extra", nargs="*", help="more explore_sim.launch arguments (name:=value)")
     args = parser.parse_args()
-    if "nearest" not in args.strategies:
-        parser.error("the ratios are to nearest: --strategies must include it")
+    if not set(BASELINES) & set(args.strategies):
+        parser.error("the ratios are to a baseline: --strategies must include %s" % " or ".join(BASELINES))
     family = worlds(args)
     jobs = [
         (
@@ -113,12 +128,15 @@ def main():
     runs = {
         (name, s): r for ((name, _), s), r in zip(((w, s) for w in family for s in args.strategies), results)
     }
-    print(table(family, args, runs))
+    for baseline in BASELINES:
+        if baseline in args.strategies:
+            print(table(family, args, runs, baseline) + "\n")
 
 
-def table(family, args, runs):
+def table(family, args, runs, baseline="nearest"):
     lines = [
-        "| world | strategy | coverage | to 95 % | / nearest | path | goals | switches/min | collisions |",
+        "| world | strategy | coverage | to 95 %% | / %s | path | goals | switches/min | collisions |"
+        % baseline,
         "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     rows = {
@@ -126,7 +144,7 @@ def table(family, args, runs):
     }  # (generated, ratio or None, coverage, switches, collisions, curve)
     failed = []
     for name, _ in family:
-        base = runs.get((name, "nearest"))
+        base = runs.get((name, baseline))
         for s in args.strategies:
             r = runs.get((name, s))
             if r is None:
@@ -182,10 +200,10 @@ def table(family, args, runs):
 
     lines += [
         "",
-        "Time to 95 % as a ratio to nearest on the same world (median / 80th percentile / worst):",
+        "Time to 95 %% as a ratio to %s on the same world (median / 80th percentile / worst):" % baseline,
         "",
-        "| worlds | strategy | t95 / nearest | final coverage (median / worst) | "
-        "switches per minute (median) | collisions |",
+        "| worlds | strategy | t95 / %s | final coverage (median / worst) | "
+        "switches per minute (median) | collisions |" % baseline,
         "| --- | --- | --- | --- | --- | --- |",
     ]
     for generated in (True, False):
@@ -212,8 +230,12 @@ def table(family, args, runs):
         coverage = [row[2] for row in rows["fbet"]]
         collisions = sum(row[4] for row in rows["fbet"])
         checks = [
-            ("median time to 95 % over the generated worlds <= 0.8 x nearest's", d[0] <= 0.8, "%.3f" % d[0]),
-            ("no generated world above 1.2 x nearest's", d[2] <= 1.2, "worst %.2f" % d[2]),
+            (
+                "median time to 95 %% over the generated worlds <= 0.8 x %s's" % baseline,
+                d[0] <= 0.8,
+                "%.3f" % d[0],
+            ),
+            ("no generated world above 1.0 x %s's" % baseline, d[2] <= 1.0, "worst %.2f" % d[2]),
             (
                 "median goal switches <= 12 per minute",
                 np.median(switches) <= 12.0,
@@ -236,7 +258,7 @@ def table(family, args, runs):
         args.time_limit_s,
     )
     text = "\n".join(lines)
-    with open(os.path.join(args.out, "family.md"), "w") as f:
+    with open(os.path.join(args.out, "family_%s.md" % baseline), "w") as f:
         f.write(text + "\n")
     return text
 

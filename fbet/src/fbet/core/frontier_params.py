@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from fbet.core import paths, strategies
+from fbet.core import strategies
 
 # Goal-selection options whose default depends on the strategy: fbet's Eq. (1) with the rules its
 # benchmarks chose; the other strategies as they are defined (docs/design.md says why).
@@ -85,7 +85,6 @@ class FrontierParams:
     max_pose_age_s: float = 1.0
     goal_republish_period_s: float = 5.0
     max_blacklist_radius_m: float = 5.0
-    max_map_cells: int = paths.MAX_MAP_CELLS
     autostart: bool = True
     return_home: bool = False
     home_tolerance_m: float = 0.3
@@ -112,8 +111,7 @@ class FrontierParams:
             put("bounds", _bounds(self.bounds))
         for name, default in STRATEGY_DEFAULTS.get(self.strategy, OFF).items():
             if getattr(self, name) is None:
-                # Path lengths are kept on a grid over the bounds: without bounds the straight line.
-                put(name, default and self.bounds is not None if name == "path_distance" else default)
+                put(name, default)
         if self.sphere_radius_m is None:
             put("sphere_radius_m", SPHERE_RADIUS_DEFAULT_M)
         for field in dataclasses.fields(self):
@@ -136,11 +134,8 @@ class FrontierParams:
                 raise ValueError("~%s must be >= 0 and finite" % name)
         if self.blacklist_radius_m > self.max_blacklist_radius_m:
             raise ValueError("~blacklist_radius_m must be <= ~max_blacklist_radius_m")
-        for name in ("path_distance", "visible_gain"):
-            if getattr(self, name) and self.bounds is None:
-                raise ValueError("~%s needs ~bounds: the map is kept on a grid over them" % name)
-        if self.max_map_cells < 1:
-            raise ValueError("~max_map_cells must be >= 1")
+        if self.visible_gain and self.bounds is None:
+            raise ValueError("~visible_gain needs ~bounds: only the unknown inside them is counted")
         if self.goal_retries < 0:
             raise ValueError("~goal_retries must be >= 0")
         if not 0.0 <= self.min_gain_fraction <= 1.0:

@@ -1,5 +1,6 @@
-"""The 26-neighbour graph of the true cells of a boolean grid, for shortest paths: fbet_frontier's
-path lengths (paths) and the simulated MAV's planner. numpy in, scipy's sparse graph out."""
+"""The 26-neighbour graph of cells, for shortest paths: of the true cells of a boolean grid (the
+simulated MAV's planner), or of cells given by their codes (fbet_frontier's path lengths, paths,
+over the known space only). numpy in, scipy's sparse graph out."""
 import numpy as np
 from scipy.sparse import coo_matrix
 
@@ -28,3 +29,20 @@ def neighbor_graph(mask, step):
         (np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols))), shape=(len(flat), len(flat))
     ).tocsr()
     return graph, index, np.stack(np.unravel_index(flat, mask.shape), axis=1)
+
+
+def code_graph(nodes, step):
+    """The 26-neighbour graph of coarse cells (codes ascending), edges weighing step times their
+    distance in cells, each undirected edge once."""
+    rows, cols, weights = [], [], []
+    for off in frontier.OFFSETS[13:]:
+        other = nodes + ((off[0] << 32) + (off[1] << 16) + off[2])
+        i = np.minimum(np.searchsorted(nodes, other), max(len(nodes) - 1, 0))
+        both = nodes[i] == other if len(nodes) else np.zeros(0, dtype=bool)
+        rows.append(np.flatnonzero(both))
+        cols.append(i[both])
+        weights.append(np.full(int(both.sum()), np.linalg.norm(off) * step))
+    n = len(nodes)
+    return coo_matrix(
+        (np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n)
+    ).tocsr()

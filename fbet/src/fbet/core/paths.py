@@ -2,72 +2,108 @@
 path_distance): a straight line ranks a frontier behind a wall as near as one in the same room.
 numpy in, numpy out.
 
-The map's cells inside the exploration bounds are kept on a dense grid; a coarse cell (step of
-path_resolution_m) may be passed if it holds a free cell and no occupied one. Path lengths are
-shortest paths over the passable coarse cells and their 26 neighbours."""
+The map's cells (inside the exploration bounds, if any) are kept in the coarse cells of
+path_resolution_m that hold a known cell; a coarse cell may be passed if it holds a free cell and no
+occupied one. Path lengths are shortest paths over the passable coarse cells and their 26
+neighbours."""
 import numpy as np
 from scipy.sparse.csgraph import dijkstra
 
 from fbet.core import frontier, grid
-from fbet.core.neighbor_graph import neighbor_graph
-
-# The map inside the bounds at one byte a cell: a memory guard (a 100 x 100 x 15 m building at 0.05 m
-# is 1.2e9 cells; ~max_map_cells).
-MAX_MAP_CELLS = 50000000
+from fbet.core.neighbor_graph import code_graph
 
 
 class FreeSpace:
-    """The map's states inside bounds, and path lengths from a position to points."""
+    """The map's states in coarse cells of step_m (inside bounds, or everywhere with bounds None),
+    and path lengths from a position to points. Only coarse cells that hold a known cell are
+    kept (their cells one byte each), so memory follows the known space, not a box around it."""
 
-    def __init__(self, resolution, bounds, step_m, max_cells=MAX_MAP_CELLS):
+    def __init__(self, resolution, bounds, step_m):
         self.resolution = resolution
-        self.lo, hi = frontier.box_keys(bounds, resolution)
-        self.inside = (
-            hi - self.lo + 1
-        )  # the grid's part within bounds; the rest pads it to whole coarse cells
-        self.factor = max(1, int(round(step_m / resolution)))
-        shape = -(-(hi - self.lo + 1) // self.factor) * self.factor
-        if np.prod(shape.astype(float)) > max_cells:
-            raise ValueError(
-                "the bounds span %d x %d x %d cells, more than %d" % (tuple(shape) + (max_cells,))
-            )
-        self.cells = np.zeros(tuple(shape), dtype=np.uint8)
-        # Per coarse cell, how many of its cells are free and occupied: kept with each change, so
-        # that the passable cells cost no pass over the whole grid.
-        self.free = np.zeros(tuple(shape // self.factor), dtype=np.int32)
-        self.occupied = np.zeros_like(self.free)
-        self.step = self.factor * resolution
+        self.factor = f = max(1, int(round(step_m / resolution)))
+        self.step = f * resolution
+        if bounds is None:
+            self.lo, self.shape = np.zeros(3, np.int64), None
+        else:
+            # Coarse cells from the bounds' lowest cell, whole ones: the last may reach past them.
+            self.lo, hi = frontier.box_keys(bounds, resolution)
+            self.shape = -(-(hi - self.lo + 1) // f)
+            self.inside = hi - self.lo + 1  # the cells within bounds, from lo (for visibility)
+        self.codes = np.zeros(0, np.int64)  # the coarse cells kept, ascending (C order)
+        self.rows = np.zeros(0, np.int64)  # each one's row in cells
+        self.cells = np.zeros((0, f**3), np.uint8)  # per row, its cells' states (C order)
+        self.free = np.zeros(0, np.int32)  # per row, its free and occupied cells
+        self.occupied = np.zeros(0, np.int32)
         # Counts the changes of passability: path lengths depend on nothing else, and most of a
         # map's changes late in a run (cells seen again, a free cell more in a free coarse cell)
         # leave it as it was; with several vehicles the map changes at every update.
         self.revision = 0
-        self.field = None  # (revision, start cell, path lengths per coarse cell)
+        self.field = None  # (revision, start cell, passable codes, path lengths)
 
     def paint(self, keys, sizes, states, full):
         """Takes the map's cells (or leaves, sizes in cells): the whole known map if full, else
         the cells whose state changed."""
+        f = self.factor
         if full:
-            self.cells[:] = frontier.UNKNOWN
-            grid.paint_leaves(self.cells, self.lo, keys, sizes, states)
-            blocks = self._blocks(self.cells)
-            self.free[:] = (blocks == frontier.FREE).sum(axis=(1, 3, 5))
-            self.occupied[:] = (blocks == frontier.OCCUPIED).sum(axis=(1, 3, 5))
-        else:
-            keys = np.asarray(keys, dtype=np.int64).reshape(-1, 3) - self.lo
-            states = np.asarray(states, dtype=np.uint8)
-            inside = np.all((keys >= 0) & (keys < self.cells.shape), axis=1)
-            # The last state of a cell changed twice in the batch counts.
-            _, last = np.unique(grid.codes_of(keys[inside][::-1]), return_index=True)
-            keys, states = keys[inside][::-1][last], states[inside][::-1][last]
-            cell, coarse = tuple(keys.T), tuple((keys // self.factor).T)
-            was = self._passable(coarse)
-            old = self.cells[cell]
-            for counts, state in ((self.free, frontier.FREE), (self.occupied, frontier.OCCUPIED)):
-                np.add.at(counts, coarse, (states == state).astype(np.int32) - (old == state))
-            self.cells[cell] = states
-            if np.array_equal(was, self._passable(coarse)):
-                return
-        self.revision += 1
+            self.codes, self.rows = np.zeros(0, np.int64), np.zeros(0, np.int64)
+            self.cells = np.zeros((0, f**3), np.uint8)
+            self.free, self.occupied = np.zeros(0, np.int32), np.zeros(0, np.int32)
+            for cells, values in _cells_of(keys, sizes, states, self.lo, self._limit()):
+                self._write(cells, values)
+            self.revision += 1
+            return
+        keys = np.asarray(keys, dtype=np.int64).reshape(-1, 3) - self.lo
+        states = np.asarray(states, dtype=np.uint8)
+        limit = self._limit()
+        inside = np.all((keys >= 0) & (keys < limit), axis=1)
+        # The last state of a cell changed twice in the batch counts.
+        _, last = np.unique(grid.codes_of(keys[inside][::-1]), return_index=True)
+        keys, states = keys[inside][::-1][last], states[inside][::-1][last]
+        coarse = grid.codes_of(keys // f)
+        was = self._passable(self._find(coarse))
+        self._write(keys, states)
+        if not np.array_equal(was, self._passable(self._find(coarse))):
+            self.revision += 1
+
+    def states_at(self, keys):
+        """The states of cells (keys from lo), unknown where nothing is kept."""
+        keys = np.asarray(keys, dtype=np.int64).reshape(-1, 3)
+        at = self._find(grid.codes_of(keys // self.factor))
+        out = np.full(len(keys), frontier.UNKNOWN, np.uint8)
+        ok = at >= 0
+        out[ok] = self.cells[at[ok], _local(keys[ok], self.factor)]
+        return out
+
+    def _limit(self):
+        return np.full(3, 1 << 16) if self.shape is None else self.shape * self.factor
+
+    def _find(self, coarse_codes):
+        """Rows of coarse cells (-1: not kept)."""
+        i = np.minimum(np.searchsorted(self.codes, coarse_codes), max(len(self.codes) - 1, 0))
+        found = (len(self.codes) > 0) & (self.codes[i] == coarse_codes) if len(self.codes) else False
+        return np.where(found, self.rows[i] if len(self.rows) else -1, -1)
+
+    def _write(self, keys, values):
+        """Cells (keys from lo, each once) take values; their free and occupied counts follow."""
+        f = self.factor
+        coarse = grid.codes_of(keys // f)
+        at = self._find(coarse)
+        new = np.unique(coarse[at < 0])
+        if len(new):
+            first = len(self.cells)
+            self.cells = np.concatenate([self.cells, np.zeros((len(new), f**3), np.uint8)])
+            self.free = np.concatenate([self.free, np.zeros(len(new), np.int32)])
+            self.occupied = np.concatenate([self.occupied, np.zeros(len(new), np.int32)])
+            codes = np.concatenate([self.codes, new])
+            rows = np.concatenate([self.rows, np.arange(first, first + len(new))])
+            order = np.argsort(codes, kind="stable")
+            self.codes, self.rows = codes[order], rows[order]
+            at = self._find(coarse)
+        local = _local(keys, f)
+        old = self.cells[at, local]
+        for counts, state in ((self.free, frontier.FREE), (self.occupied, frontier.OCCUPIED)):
+            np.add.at(counts, at, (values == state).astype(np.int32) - (old == state))
+        self.cells[at, local] = values
 
     def distances(self, origin, points):
         """Path lengths (m) from origin to the points, for points in coarse cells that may not
@@ -79,58 +115,83 @@ class FreeSpace:
         line = np.linalg.norm(points - np.asarray(origin, dtype=float), axis=1)
         start = self._coarse(np.asarray(origin, dtype=float).reshape(1, 3))[0]
         if self.field is None or self.field[:2] != (self.revision, tuple(start)):
-            self.field = (self.revision, tuple(start), self._field(start))
-        field = self.field[2]
-        if field is None:
+            self.field = (self.revision, tuple(start)) + self._field(start)
+        nodes, lengths = self.field[2:]
+        if lengths is None:
             return line
-        c = np.clip(self._coarse(points), 0, np.array(field.shape) - 1)
-        d = field[c[:, 0], c[:, 1], c[:, 2]]
+        c = self._coarse(points)
+        if self.shape is not None:
+            c = np.clip(c, 0, self.shape - 1)
+        codes = grid.codes_of(c)
+        d = self._length_at(nodes, lengths, codes)
+        # Cells next to walls are not passable; a point in one is reached from a neighbour.
+        around = np.full(len(codes), np.inf)
+        for off in frontier.OFFSETS:
+            near = self._length_at(nodes, lengths, grid.codes_of(c + off))
+            np.minimum(around, near + self.step * np.linalg.norm(off), out=around)
+        i = np.minimum(np.searchsorted(nodes, codes), max(len(nodes) - 1, 0))
+        passable = nodes[i] == codes if len(nodes) else np.zeros(len(codes), dtype=bool)
+        d = np.where(passable, d, around)
         reached = np.isfinite(d)
         far = d[reached].max() if reached.any() else 0.0
         return np.where(reached, d, line + far)
 
-    def _passable(self, coarse):
-        """Whether coarse cells (index arrays) may be passed: a free cell in them, no occupied one."""
-        return (self.free[coarse] > 0) & (self.occupied[coarse] == 0)
-
-    def _blocks(self, cells):
-        s = np.array(cells.shape) // self.factor
-        f = self.factor
-        return cells.reshape(s[0], f, s[1], f, s[2], f)
+    def _passable(self, rows):
+        """Whether coarse cells (rows, -1: not kept) may be passed: a free cell, no occupied one."""
+        rows = np.asarray(rows)
+        ok = rows >= 0
+        out = np.zeros(rows.shape, dtype=bool)
+        out[ok] = (self.free[rows[ok]] > 0) & (self.occupied[rows[ok]] == 0)
+        return out
 
     def _coarse(self, points):
         return (grid.keys_of(points, self.resolution) - self.lo) // self.factor
 
+    @staticmethod
+    def _length_at(nodes, lengths, codes):
+        i = np.minimum(np.searchsorted(nodes, codes), max(len(nodes) - 1, 0))
+        found = (nodes[i] == codes) if len(nodes) else np.zeros(len(codes), dtype=bool)
+        return np.where(found, lengths[i] if len(nodes) else np.inf, np.inf)
+
     def _field(self, start):
-        """Path lengths from the coarse cell start to every coarse cell (inf: not reached), the
-        impassable ones by their best passable neighbour; None if start has none."""
-        s = np.array(self.free.shape)
-        passable = self._passable(np.s_[:])
-        graph, index, _ = neighbor_graph(passable, self.step)
-        index, n = index.reshape(passable.shape), graph.shape[0]
-        start = np.asarray(start)
-        if np.all((start >= 0) & (start < s)) and passable[tuple(start)]:
-            seeds, offsets = [index[tuple(start)]], [0.0]
+        """(codes of the passable coarse cells, ascending; their path lengths from the coarse cell
+        start, inf where not reached), or (codes, None) if start has no passable cell near."""
+        nodes = self.codes[self._passable(self.rows)]
+        n = len(nodes)
+        start_code = grid.codes_of(np.asarray(start)[None])[0]
+        at = np.searchsorted(nodes, start_code)
+        if at < n and nodes[at] == start_code:
+            seeds, offsets = [at], [0.0]
         else:
-            near = start + frontier.OFFSETS
-            ok = np.all((near >= 0) & (near < s), axis=1)
-            near, lengths = near[ok], self.step * np.linalg.norm(frontier.OFFSETS[ok], axis=1)
-            free = passable[near[:, 0], near[:, 1], near[:, 2]]
-            if not free.any():
-                return None
-            seeds, offsets = index[near[free, 0], near[free, 1], near[free, 2]], lengths[free]
-        lengths = np.full(n, np.inf)
-        if n:
-            per_seed = dijkstra(graph, directed=False, indices=np.asarray(seeds))
-            lengths = np.min(np.atleast_2d(per_seed) + np.asarray(offsets)[:, None], axis=0)
-        field = np.full(tuple(s), np.inf)
-        field[passable] = lengths
-        # Cells next to walls are not passable; a point in one is reached from a neighbour.
-        padded = np.pad(field, 1, constant_values=np.inf)
-        around = np.full(tuple(s), np.inf)
-        for off in frontier.OFFSETS:
-            view = padded[
-                1 + off[0] : 1 + off[0] + s[0], 1 + off[1] : 1 + off[1] + s[1], 1 + off[2] : 1 + off[2] + s[2]
-            ]
-            np.minimum(around, view + self.step * np.linalg.norm(off), out=around)
-        return np.where(passable, field, around)
+            near = grid.codes_of(np.asarray(start)[None] + frontier.OFFSETS)
+            i = np.minimum(np.searchsorted(nodes, near), max(n - 1, 0))
+            ok = (nodes[i] == near) if n else np.zeros(26, dtype=bool)
+            if not ok.any():
+                return nodes, None
+            seeds, offsets = i[ok], self.step * np.linalg.norm(frontier.OFFSETS[ok], axis=1)
+        per_seed = dijkstra(code_graph(nodes, self.step), directed=False, indices=np.asarray(seeds))
+        return nodes, np.min(np.atleast_2d(per_seed) + np.asarray(offsets)[:, None], axis=0)
+
+
+def _local(keys, f):
+    """Index of each cell within its coarse cell (C order)."""
+    r = keys % f
+    return (r[:, 0] * f + r[:, 1]) * f + r[:, 2]
+
+
+def _cells_of(keys, sizes, states, lo, limit, part=4000000):
+    """The cells of leaves (keys, sizes in cells) from lo below limit, as (keys from lo, states),
+    in parts of about `part` cells; a large leaf is clipped to the limit first."""
+    keys = np.asarray(keys, dtype=np.int64).reshape(-1, 3) - lo
+    sizes, states = np.asarray(sizes, dtype=np.int64), np.asarray(states, dtype=np.uint8)
+    a, b = np.maximum(keys, 0), np.minimum(keys + sizes[:, None], limit)
+    keep = np.all(b > a, axis=1)
+    a, b, states = a[keep], b[keep], states[keep]
+    one = np.all(b - a == 1, axis=1)
+    if one.any():
+        yield a[one], states[one]
+    for i in np.flatnonzero(~one):
+        axes = [np.arange(a[i, d], b[i, d]) for d in range(3)]
+        cells = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+        for k in range(0, len(cells), part):
+            yield cells[k : k + part], np.full(len(cells[k : k + part]), states[i], np.uint8)

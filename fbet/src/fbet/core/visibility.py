@@ -44,9 +44,9 @@ class Sphere:
 
 def visible_counts(cells, inside, keys, sphere):
     """(unknown cells seen from each centre, cells of its sphere inside the box): cells a dense
-    grid of states, inside the shape of its part within the exploration bounds (its cells from
-    index 0), keys (k, 3) the centres' indices in it. Cells outside the box are neither counted
-    nor seen through."""
+    grid of states or a function from cell indices (n x 3) to their states, inside the shape of
+    its part within the exploration bounds (its cells from index 0), keys (k, 3) the centres'
+    indices in it. Cells outside the box are neither counted nor seen through."""
     keys = np.asarray(keys, dtype=np.int64).reshape(-1, 3)
     if len(keys) > sphere.batch:  # a rebuilt map may have hundreds of candidates
         parts = [
@@ -57,7 +57,7 @@ def visible_counts(cells, inside, keys, sphere):
     at = keys[:, None, :] + sphere.offsets[None, :, :]
     ok = np.all((at >= 0) & (at < np.asarray(inside)), axis=2)
     states = np.full(ok.shape, frontier.OCCUPIED, dtype=np.uint8)
-    states[ok] = cells[tuple(at[ok].T)]
+    states[ok] = cells(at[ok]) if callable(cells) else cells[tuple(at[ok].T)]
     clear = states != frontier.OCCUPIED
     seen = np.zeros(ok.shape, dtype=bool)
     seen[:, 0] = True

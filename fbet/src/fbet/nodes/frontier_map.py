@@ -92,9 +92,7 @@ class FrontierMap:
             new = self.tracker.rebuild(codes, states, sizes)
             if p.path_distance or p.visible_gain:
                 if self.free_space is None or self.free_space.resolution != resolution:
-                    self.free_space = paths.FreeSpace(
-                        resolution, p.bounds_array(), p.path_resolution_m, p.max_map_cells
-                    )
+                    self.free_space = paths.FreeSpace(resolution, p.bounds_array(), p.path_resolution_m)
                 self.free_space.paint(keys, sizes, states, full=True)
         except ValueError as e:
             self.tracker = None  # the next update asks for the whole map again
@@ -150,7 +148,7 @@ class FrontierMap:
                 return None
             keys = frontier.keys_from_codes(np.asarray(cands, dtype=np.int64)) - self.free_space.lo
             return visibility.visible_counts(
-                self.free_space.cells, self.free_space.inside, keys, self.sphere[1]
+                self.free_space.states_at, self.free_space.inside, keys, self.sphere[1]
             )
         try:
             return self.server.sphere_counts(self.center(cands), p.sphere_radius_m, self.sphere_bounds)
