@@ -1,9 +1,13 @@
 """realtime_benchmark: fbet under a camera that does not wait, on this machine.
 
-640 x 480 clouds of the simulated camera flying the office path are published at 30 Hz on the
-wall clock (from this process, on the same machine as the nodes) into fbet_server, with
-fbet_frontier running (or not: --server-only), for --seconds. The frames are rendered before the
-run (--frames of them, replayed forwards and backwards), so that rendering costs the run nothing.
+640 x 480 clouds of the simulated camera flying a world's path (--world, --path: the office by
+default) are published at 30 Hz on the wall clock (from this process, on the same machine as the
+nodes) into fbet_server, with fbet_frontier running (or not: --server-only), for --seconds. The
+frames are rendered before the run (--frames of them, kept as float16 depth), so that rendering
+costs the run nothing; fewer frames than the run needs are replayed forwards and backwards, which
+re-sees known space. --new-space renders one frame for every cloud of the run, along the path
+from its start, with the camera's range at 60 m: in a closed world every pixel returns a depth,
+rays longer than fbet_server's max_range included, and the map keeps growing to the end.
 With --vehicles N, N vehicles (frames mavk/base and mavk/optical, each at a different point of
 the path) publish at --rate each, taking turns, into one fbet_server, each with its own
 fbet_frontier (namespace mavk, sharing goals on /team_goals).
@@ -30,21 +34,20 @@ from fbet.bench import common
 from fbet.bench.common import fmt, stats
 
 
-def render_frames(world, count, width, height):
-    cam = camera.DepthCamera(width=width, height=height)
-    poses = trajectory.sample_path(
-        trajectory.load_waypoints(world_mod.world_path("office_path")), 0.5, 0.75, 1 / 30.0
-    )[:count]
-    clouds = [
-        conversions.xyz_to_cloud(
-            cam.render(world, p[:3], p[3]), Header(frame_id="bench_optical"), width, height
-        )
-        for p in poses
-    ]
-    return poses, clouds
+def render_frames(world, path, count, width, height, camera_max_range_m):
+    """(poses, depths): count frames along the path at 0.5 m/s (and 0.75 rad/s), each frame's
+    depth along the rays as float16 (NaN: no return)."""
+    cam = camera.DepthCamera(width=width, height=height, max_range=camera_max_range_m)
+    poses = trajectory.sample_path(trajectory.load_waypoints(world_mod.world_path(path)), 0.5, 0.75, 1 / 30.0)
+    if len(poses) < count:
+        raise ValueError("the path %s gives %d frames at 30 Hz, fewer than %d" % (path, len(poses), count))
+    poses = poses[:count]
+    depths = [cam.render(world, p[:3], p[3])[:, 2].astype(np.float16) for p in poses]
+    return poses, (cam.rays.astype(np.float32), depths)
 
 
-def run(world, poses, clouds, resolution, seconds, rate_hz, frontier, vehicles=1):
+def run(world, poses, frames_, resolution, seconds, rate_hz, frontier, vehicles=1):
+    rays, depths = frames_
     bounds = "[%s]" % ", ".join("%g" % v for v in world.bounds)
     frames = (
         [("bench_base", "bench_optical")]
@@ -91,7 +94,7 @@ def run(world, poses, clouds, resolution, seconds, rate_hz, frontier, vehicles=1
         rospy.Subscriber(node + "/stats", FrontierStats, on_stats, node, queue_size=100) for node in nodes
     ]
     # Forwards and backwards along the rendered frames; vehicle k starts k / vehicles of the way along.
-    order = np.concatenate([np.arange(len(clouds)), np.arange(len(clouds) - 2, 0, -1)])
+    order = np.concatenate([np.arange(len(depths)), np.arange(len(depths) - 2, 0, -1)])
     offsets = [k * len(order) // vehicles for k in range(vehicles)]
     try:
         while pub.get_num_connections() == 0 or (
@@ -125,9 +128,8 @@ def run(world, poses, clouds, resolution, seconds, rate_hz, frontier, vehicles=1
                     conversions.transform(base, optical, stamp, (0, 0, 0), camera.Q_BODY_OPTICAL),
                 ]
             )
-            cloud = clouds[i]
-            cloud.header.stamp, cloud.header.frame_id = stamp, optical
-            pub.publish(cloud)
+            points = rays * depths[i].astype(np.float32)[:, None]
+            pub.publish(conversions.xyz_to_cloud(points, Header(stamp=stamp, frame_id=optical), 640, 480))
             sent += 1
             time.sleep(max(0.0, start + sent / (vehicles * rate_hz) - time.perf_counter()))
         time.sleep(2.0)  # the last clouds' updates
@@ -165,12 +167,18 @@ def main():
     parser.add_argument("--frames", type=int, default=300, help="distinct frames rendered (10 s at 30 Hz)")
     parser.add_argument("--runs", type=int, default=3)
     parser.add_argument("--server-only", action="store_true", help="without fbet_frontier")
+    parser.add_argument("--world", default="office", help="a built-in world or a world file")
+    parser.add_argument("--path", default="office_path", help="its waypoints file (built-in name or path)")
+    parser.add_argument(
+        "--new-space", action="store_true", help="a new frame for every cloud, every pixel valid"
+    )
     args = parser.parse_args(rospy.myargv()[1:])
     if args.vehicles < 1:
         parser.error("--vehicles must be >= 1")
-    world = world_mod.load_world("office")
-    print("Rendering %d frames of 640 x 480..." % args.frames, flush=True)
-    poses, clouds = render_frames(world, args.frames, 640, 480)
+    world = world_mod.load_world(args.world)
+    frames = int(np.ceil(args.seconds * args.rate * args.vehicles)) + 90 if args.new_space else args.frames
+    print("Rendering %d frames of 640 x 480 along %s..." % (frames, args.path), flush=True)
+    poses, rendered = render_frames(world, args.path, frames, 640, 480, 60.0 if args.new_space else 4.0)
     results = []
     with common.master("realtime_benchmark"):
         for resolution in args.resolution:
@@ -178,7 +186,7 @@ def main():
                 r = run(
                     world,
                     poses,
-                    clouds,
+                    rendered,
                     resolution,
                     args.seconds,
                     args.rate,
