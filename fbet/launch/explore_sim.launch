@@ -6,7 +6,7 @@
 <launch>
   <arg name="world" default="office" doc="office, meeting_room, floor or small_room"/>
   <arg name="world_file" default="$(find fbet)/worlds/$(arg world).yaml" doc="or any world file"/>
-  <arg name="strategy" default="fbet" doc="fbet (Eq. 1, depth-first), paper (as published), nearest or gain"/>
+  <arg name="strategy" default="fbet" doc="fbet (Eq. 1, depth-first), paper (as published), nearest, gain or tour (a global tour of the clusters)"/>
   <arg name="interface" default="action" doc="action: fbet_frontier sends its goals as the move_base action that sim_mav serves; topic: sim_mav follows ~goal and calls ~blacklist"/>
   <arg name="autostart" default="" doc="false: fbet_frontier starts paused, until ~resume (empty: the node's default, true)"/>
   <arg name="return_home" default="" doc="fly back to the start once exploration is complete (empty: the node's default, false)"/>

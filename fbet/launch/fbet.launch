@@ -9,7 +9,7 @@
   <arg name="robot_frame" default="base_link" doc="frame whose origin is P_O in Eq. (1)"/>
   <arg name="max_range_m" default="5.0" doc="fbet_server's sensor_model/max_range, m"/>
   <arg name="map_file" default="" doc=".bt map loaded at start"/>
-  <arg name="strategy" default="fbet" doc="fbet (Eq. 1, depth-first), paper (as published), nearest or gain"/>
+  <arg name="strategy" default="fbet" doc="fbet (Eq. 1, depth-first), paper (as published), nearest, gain or tour (a global tour of the clusters)"/>
   <arg name="bounds" default="" doc="exploration box [xmin, ymin, zmin, xmax, ymax, zmax], m; empty: none"/>
   <arg name="bounds_file" default="" doc="a YAML file whose 'bounds' key is the exploration box; empty: none"/>
   <arg name="move_base_action" default="" doc="send goals as this move_base action; empty: publish ~goal only"/>

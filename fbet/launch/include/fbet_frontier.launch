@@ -6,7 +6,7 @@
   <arg name="frame_id" default="map" doc="fixed frame of the map"/>
   <arg name="robot_frame" default="base_link" doc="frame whose origin is P_O in Eq. (1)"/>
   <arg name="server" default="fbet_server" doc="fbet_server's name"/>
-  <arg name="strategy" default="fbet" doc="fbet (Eq. 1, depth-first), paper (as published), nearest or gain"/>
+  <arg name="strategy" default="fbet" doc="fbet (Eq. 1, depth-first), paper (as published), nearest, gain or tour (a global tour of the clusters)"/>
   <arg name="bounds" default="" doc="exploration box [xmin, ymin, zmin, xmax, ymax, zmax], m; empty: none"/>
   <arg name="bounds_file" default="" doc="a YAML file whose 'bounds' key is the exploration box (a world file); empty: none"/>
   <arg name="move_base_action" default="" doc="send goals as this move_base action; empty: publish ~goal only"/>

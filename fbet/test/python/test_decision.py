@@ -388,7 +388,7 @@ def test_a_strategy_added_from_outside_plugs_into_the_shared_infrastructure():
     assert s.goal is None
     d = s.decide(frontiers(near, far), [], RES, robot, 1.0, gain_of({}))
     assert d.goal in near
-    assert set(strategies.NAMES) == {"fbet", "paper", "nearest", "gain"}
+    assert set(strategies.NAMES) == {"fbet", "paper", "nearest", "gain", "tour"}
     with pytest.raises(ValueError, match="strategy must be one of"):
         strategies.make("farthest")
 

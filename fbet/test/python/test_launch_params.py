@@ -45,7 +45,7 @@ def effective(p, server_range_m):
     return frontier_params.load(lambda name, default: given.get(name, default))
 
 
-@pytest.mark.parametrize("strategy", ["fbet", "paper", "nearest", "gain"])
+@pytest.mark.parametrize("strategy", ["fbet", "paper", "nearest", "gain", "tour"])
 def test_the_robot_and_the_simulation_give_fbet_frontier_the_same_parameters(strategy):
     sim = params("explore_sim.launch", "world:=office", "strategy:=" + strategy)
     robot = params(

@@ -23,6 +23,14 @@ STRATEGY_DEFAULTS = {
         "cannot_see_cluster_radius_m": 1.5,
     },
 }
+# A tour has fbet's infrastructure (path lengths, the cannot-see cluster rule), none of its rules.
+STRATEGY_DEFAULTS["tour"] = {
+    "min_goal_hold_s": 0.0,
+    "goal_shift_radius_m": 0.0,
+    "min_gain_fraction": 0.0,
+    "path_distance": True,
+    "cannot_see_cluster_radius_m": 1.5,
+}
 OFF = {
     "min_goal_hold_s": 0.0,
     "goal_shift_radius_m": 0.0,
@@ -45,6 +53,8 @@ POSITIVE = (
     "home_tolerance_m",
     "claim_timeout_s",
     "path_resolution_m",
+    "max_speed_mps",
+    "yaw_rate_radps",
 )
 NON_NEGATIVE = (
     "min_goal_distance_m",
@@ -98,6 +108,8 @@ class FrontierParams:
     path_resolution_m: float = 0.4
     visible_gain: bool = False
     cannot_see_cluster_radius_m: float = None
+    max_speed_mps: float = 0.5
+    yaw_rate_radps: float = 0.75
 
     def __post_init__(self):
         def put(name, value):

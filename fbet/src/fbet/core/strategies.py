@@ -13,7 +13,7 @@ A strategy is asked, in this order, at each update (`sel` is the GoalSelector, `
 Adding a strategy is a class here and a line in REGISTRY."""
 import numpy as np
 
-from fbet.core import clustering, evaluation
+from fbet.core import clustering, evaluation, frontier
 
 NO_CODES = np.zeros(0, dtype=np.int64)
 
@@ -205,7 +205,92 @@ class Gain(ClusterCentres):
         return np.asarray(unknown, dtype=float) / np.maximum(np.asarray(total, dtype=float), 1.0)
 
 
-REGISTRY = {"fbet": Fbet, "paper": DepthFirst, "nearest": Nearest, "gain": Gain}
+class Tour(ClusterCentres):
+    """A global tour in the spirit of FUEL (Zhou et al., RA-L 2021): every cluster centre is a
+    stop, each looked at facing its unknown neighbours; the goal is the first stop of the open
+    tour from the robot through all of them that takes the least time (path length over
+    max_speed_mps, the turns between the stops' yaws over yaw_rate_radps), found by nearest
+    neighbour and improved by 2-opt. The first leg is the path length through the known free
+    space (with path_distance), the others the straight line (a lower bound of it). The goal stays
+    until it is no frontier (as the baselines'), then the tour is planned again."""
+
+    MAX_STOPS = 40  # the nearest stops toured; the others come after them, nearest first
+
+    def compete(self, sel, u, candidates):
+        if len(candidates) < 2:
+            return candidates
+        centers = sel.centers(candidates, u)
+        first = np.asarray(u.distances(centers), dtype=float)
+        order = np.argsort(first, kind="stable")
+        near, rest = order[: self.MAX_STOPS], order[self.MAX_STOPS :]
+        yaws = np.array(
+            [evaluation.facing_yaw(u.frontiers.get(int(c), 0), frontier.OFFSETS) for c in candidates]
+        )
+        tour = open_tour(
+            first[near] / sel.p.max_speed_mps,
+            travel_times(centers[near], yaws[near], sel.p.max_speed_mps, sel.p.yaw_rate_radps),
+        )
+        return candidates[np.concatenate([near[tour], rest])]
+
+    def scores(self, unknown, total, distances, w1, w2):
+        # compete gave the candidates in tour order: the first stop is the best.
+        return -np.arange(len(distances), dtype=float)
+
+
+def travel_times(points, yaws, speed_mps, yaw_rate_radps):
+    """n x n times (s) between stops: the straight line at speed_mps or the turn between their
+    yaws at yaw_rate_radps, whichever takes longer (a MAV turns while it flies)."""
+    line = np.linalg.norm(points[:, None, :] - points[None, :, :], axis=2) / speed_mps
+    turn = np.abs(np.angle(np.exp(1j * (yaws[:, None] - yaws[None, :])))) / yaw_rate_radps
+    return np.maximum(line, turn)
+
+
+def open_tour(start, between, passes=20):
+    """The order of the stops of an open tour from the robot (start: time to each stop; between:
+    n x n times, symmetric) that takes little time: nearest neighbour, then 2-opt (a part of the
+    tour reversed) and Or-opt (a stop moved elsewhere) moves while one shortens it."""
+    n = len(start)
+    # Costs with the robot as node n and a free end as node n + 1: the tour runs from n to n + 1.
+    c = np.full((n + 2, n + 2), np.inf)
+    c[:n, :n] = between
+    c[n, :n] = start
+    c[:n, n + 1] = 0.0
+    tour, left = [n], set(range(n))
+    while left:
+        rest = np.fromiter(left, dtype=np.int64)
+        tour.append(int(rest[np.argmin(c[tour[-1], rest])]))
+        left.discard(tour[-1])
+    tour.append(n + 1)
+    for _ in range(passes):
+        improved = False
+        for a in range(1, n):  # 2-opt: tour[a..b] reversed
+            for b in range(a + 1, n + 1):
+                delta = (
+                    c[tour[a - 1], tour[b]]
+                    + c[tour[a], tour[b + 1]]
+                    - c[tour[a - 1], tour[a]]
+                    - c[tour[b], tour[b + 1]]
+                )
+                if delta < -1e-9:
+                    tour[a : b + 1] = tour[a : b + 1][::-1]
+                    improved = True
+        for k in range(1, n + 1):  # Or-opt: tour[k] moved between two other stops
+            node = tour[k]
+            removed = c[tour[k - 1], node] + c[node, tour[k + 1]] - c[tour[k - 1], tour[k + 1]]
+            rest = tour[:k] + tour[k + 1 :]
+            added = [
+                c[rest[m - 1], node] + c[node, rest[m]] - c[rest[m - 1], rest[m]] for m in range(1, len(rest))
+            ]
+            m = int(np.argmin(added)) + 1
+            if added[m - 1] < removed - 1e-9:
+                tour = rest[:m] + [node] + rest[m:]
+                improved = True
+        if not improved:
+            break
+    return np.array(tour[1:-1])
+
+
+REGISTRY = {"fbet": Fbet, "paper": DepthFirst, "nearest": Nearest, "gain": Gain, "tour": Tour}
 NAMES = tuple(REGISTRY)
 
 
