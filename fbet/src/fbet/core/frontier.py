@@ -140,18 +140,21 @@ def _filled_blocks(keys, sizes, states, clip_lo, clip_hi):
     return np.concatenate(codes), np.concatenate(values)
 
 
-def _paint_blocks(cells, block_codes, keys, sizes, states, filled):
-    """Paints the leaves smaller than a block into cells[i] (block block_codes[i]), and fills the
-    blocks a larger leaf fills (filled: codes, states)."""
-    index = _find(block_codes, _block_codes(keys // BLOCK))
+def _paint_blocks(cells, block_codes, keys, leaf_blocks, sizes, states, filled):
+    """Paints the leaves smaller than a block (their blocks' codes leaf_blocks) into cells[i]
+    (block block_codes[i]), and fills the blocks a larger leaf fills (filled: codes, states)."""
+    index = _find(block_codes, leaf_blocks)
+    flat = cells.reshape(-1)
+    # Each cell's place in cells, as one number: its block's, then within the block.
+    local = keys % BLOCK
+    place = index * BLOCK**3 + (local[:, 0] * BLOCK + local[:, 1]) * BLOCK + local[:, 2]
     for size in np.unique(sizes):
         group = np.flatnonzero((sizes == size) & (index >= 0))
         span = np.arange(size)
         offsets = np.stack(np.meshgrid(span, span, span, indexing="ij"), axis=-1).reshape(-1, 3)
-        for chunk in np.array_split(group, max(1, len(group) * size**3 // 250000)):
-            local = ((keys[chunk] % BLOCK)[:, None, :] + offsets[None, :, :]).reshape(-1, 3)
-            at = np.repeat(index[chunk], size**3)
-            cells[at, local[:, 0], local[:, 1], local[:, 2]] = np.repeat(states[chunk], size**3)
+        shift = offsets @ np.array([BLOCK * BLOCK, BLOCK, 1])
+        for chunk in np.array_split(group, max(1, len(group) * size**3 // 1000000)):
+            flat[(place[chunk][:, None] + shift[None, :]).reshape(-1)] = np.repeat(states[chunk], size**3)
     at = _find(block_codes, filled[0])
     cells[at[at >= 0]] = filled[1][at >= 0, None, None, None]
 
@@ -195,7 +198,8 @@ def _border_cells(codes, states, resolution, bounds, sizes):
     # Per block: the cells the known leaves cover, and whether one of them is free.
     small_blocks = keys[small] // BLOCK
     inside = np.all((small_blocks >= clip_lo) & (small_blocks <= clip_hi), axis=1)
-    all_codes = np.concatenate([_block_codes(small_blocks[inside]), filled[0]])
+    small_codes = _block_codes(small_blocks)
+    all_codes = np.concatenate([small_codes[inside], filled[0]])
     block_codes, inverse = np.unique(all_codes, return_inverse=True)
     known = np.bincount(
         inverse,
@@ -231,7 +235,7 @@ def _border_cells(codes, states, resolution, bounds, sizes):
             "exploration bounds" % (len(painted), BLOCK, MAX_PAINTED_CELLS)
         )
     cells = np.zeros((len(painted), BLOCK, BLOCK, BLOCK), dtype=np.uint8)
-    _paint_blocks(cells, painted, keys[small], sizes[small], states[small], filled)
+    _paint_blocks(cells, painted, keys[small], small_codes, sizes[small], states[small], filled)
     out = [[], [], []]
     for chunk in np.array_split(core, max(1, len(core) // _CHUNK_BLOCKS)):
         origin = block_keys[chunk] * BLOCK
@@ -303,6 +307,8 @@ class FrontierTracker:
             if self.require_free_neighbor
             else self.borders
         )
+        if not before:  # a first rebuild (a restarted node): every frontier is new
+            return border[has_free] if self.require_free_neighbor else border
         return np.array([c for c in self.frontiers if c not in before], dtype=np.int64)
 
     def cells_to_check(self, codes, states):
