@@ -184,23 +184,49 @@ def _border_cells(codes, states, resolution, bounds, sizes):
     states = np.asarray(states, dtype=np.uint8)
     sizes = np.ones(len(codes), dtype=np.int64) if sizes is None else np.asarray(sizes, dtype=np.int64)
     none = np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0, dtype=bool)
-    if not np.any(states == FREE):
+    box = None if bounds is None else box_keys(bounds, resolution)
+    if not np.any(states == FREE) or (box is not None and np.any(box[1] < box[0])):
         return none
     keys = keys_from_codes(codes)
-    clip_lo, clip_hi = np.zeros(3, np.int64), np.full(3, _BLOCK_KEYS - 1)
-    if bounds is not None:
-        b_lo, b_hi = box_keys(bounds, resolution)
-        if np.any(b_hi < b_lo):
-            return none
-        clip_lo, clip_hi = np.maximum(b_lo // BLOCK - 1, 0), np.minimum(b_hi // BLOCK + 1, _BLOCK_KEYS - 1)
     small = sizes < BLOCK
+    small_codes = _block_codes(keys[small] // BLOCK)
+    blocks = _surface_blocks(keys, sizes, states, small, small_codes, box)
+    if blocks is None:
+        return none
+    block_codes, block_keys, core, filled = blocks
+    # The blocks painted: the core blocks and their neighbours.
+    near = np.unique(_block_codes((block_keys[core][:, None, :] + OFFSETS[None, :, :]).reshape(-1, 3)))
+    painted = np.union1d(block_codes[core], near[_find(block_codes, near) >= 0])
+    if len(painted) * BLOCK**3 > MAX_PAINTED_CELLS:
+        raise ValueError(
+            "the known space's surface spans %d blocks of %d^3 cells, more than %d cells: set the "
+            "exploration bounds" % (len(painted), BLOCK, MAX_PAINTED_CELLS)
+        )
+    cells = np.zeros((len(painted), BLOCK, BLOCK, BLOCK), dtype=np.uint8)
+    _paint_blocks(cells, painted, keys[small], small_codes, sizes[small], states[small], filled)
+    out = [
+        _borders_in(cells, painted, block_keys[chunk], box)
+        for chunk in np.array_split(core, max(1, len(core) // _CHUNK_BLOCKS))
+    ]
+    border_codes, masks, has_free_nb = (np.concatenate(v) for v in zip(*out))
+    order = np.argsort(border_codes)
+    return border_codes[order], masks[order], has_free_nb[order]
+
+
+def _surface_blocks(keys, sizes, states, small, small_codes, box):
+    """The blocks the known leaves touch (codes ascending, keys), the indices of the core ones
+    (with a free cell, and not full or beside a block not full: the only ones that can hold a
+    frontier) and the blocks larger leaves fill; None without a core block."""
+    clip_lo, clip_hi = np.zeros(3, np.int64), np.full(3, _BLOCK_KEYS - 1)
+    if box is not None:
+        clip_lo, clip_hi = np.maximum(box[0] // BLOCK - 1, 0), np.minimum(
+            box[1] // BLOCK + 1, _BLOCK_KEYS - 1
+        )
     filled = _filled_blocks(keys[~small], sizes[~small], states[~small], clip_lo, clip_hi)
     # Per block: the cells the known leaves cover, and whether one of them is free.
     small_blocks = keys[small] // BLOCK
     inside = np.all((small_blocks >= clip_lo) & (small_blocks <= clip_hi), axis=1)
-    small_codes = _block_codes(small_blocks)
-    all_codes = np.concatenate([small_codes[inside], filled[0]])
-    block_codes, inverse = np.unique(all_codes, return_inverse=True)
+    block_codes, inverse = np.unique(np.concatenate([small_codes[inside], filled[0]]), return_inverse=True)
     known = np.bincount(
         inverse,
         np.concatenate([sizes[small][inside] ** 3, np.full(len(filled[0]), BLOCK**3)]),
@@ -209,7 +235,6 @@ def _border_cells(codes, states, resolution, bounds, sizes):
     free = np.concatenate([states[small][inside], filled[1]]) == FREE
     has_free = np.bincount(inverse, free, len(block_codes)) > 0
     full = known >= BLOCK**3
-    # A frontier lies in a block with a free cell that is not full, or has a neighbour not full.
     block_keys = np.stack([block_codes >> 24, (block_codes >> 12) & 0xFFF, block_codes & 0xFFF], axis=1)
     core = has_free & ~full
     candidates = np.flatnonzero(has_free & full)
@@ -221,45 +246,30 @@ def _border_cells(codes, states, resolution, bounds, sizes):
         open_side[~open_side] = ~full[at[~open_side]]
         core[candidates[open_side]] = True
         candidates = candidates[~open_side]
-    if bounds is not None:
-        core &= np.all((block_keys >= b_lo // BLOCK) & (block_keys <= b_hi // BLOCK), axis=1)
+    if box is not None:
+        core &= np.all((block_keys >= box[0] // BLOCK) & (block_keys <= box[1] // BLOCK), axis=1)
     core = np.flatnonzero(core)
-    if not core.size:
-        return none
-    # The blocks painted: the core blocks and their neighbours.
-    near = np.unique(_block_codes((block_keys[core][:, None, :] + OFFSETS[None, :, :]).reshape(-1, 3)))
-    painted = np.union1d(block_codes[core], near[_find(block_codes, near) >= 0])
-    if len(painted) * BLOCK**3 > MAX_PAINTED_CELLS:
-        raise ValueError(
-            "the known space's surface spans %d blocks of %d^3 cells, more than %d cells: set the "
-            "exploration bounds" % (len(painted), BLOCK, MAX_PAINTED_CELLS)
-        )
-    cells = np.zeros((len(painted), BLOCK, BLOCK, BLOCK), dtype=np.uint8)
-    _paint_blocks(cells, painted, keys[small], small_codes, sizes[small], states[small], filled)
-    out = [[], [], []]
-    for chunk in np.array_split(core, max(1, len(core) // _CHUNK_BLOCKS)):
-        origin = block_keys[chunk] * BLOCK
-        hood = _neighbourhoods(cells, painted, block_keys[chunk])
-        candidate = np.ones((len(chunk), BLOCK, BLOCK, BLOCK), dtype=bool)
-        if bounds is not None:
-            # Unknown cells beyond the bounds are not to be explored; cells beyond them are no frontiers.
-            k = origin[:, :, None] - 1 + np.arange(BLOCK + 2)[None, None, :]
-            ok = (k >= b_lo[None, :, None]) & (k <= b_hi[None, :, None])
-            within = ok[:, 0, :, None, None] & ok[:, 1, None, :, None] & ok[:, 2, None, None, :]
-            hood[(hood == UNKNOWN) & ~within] = OUTSIDE
-            candidate = within[:, 1:-1, 1:-1, 1:-1]
-        inner = (slice(None), slice(1, -1), slice(1, -1), slice(1, -1))
-        near_unknown = ndimage.maximum_filter(hood == UNKNOWN, size=(1, 3, 3, 3), mode="constant")
-        border = (hood[inner] == FREE) & near_unknown[inner] & candidate
-        idx = np.argwhere(border)
-        nb = idx[:, None, 1:] + 1 + OFFSETS[None, :, :]
-        masks, has_free_nb = neighbor_masks(hood[idx[:, :1], nb[..., 0], nb[..., 1], nb[..., 2]])
-        out[0].append(grid.codes_of(origin[idx[:, 0]] + idx[:, 1:]))
-        out[1].append(masks)
-        out[2].append(has_free_nb)
-    border_codes, masks, has_free_nb = (np.concatenate(v) for v in out)
-    order = np.argsort(border_codes)
-    return border_codes[order], masks[order], has_free_nb[order]
+    return (block_codes, block_keys, core, filled) if core.size else None
+
+
+def _borders_in(cells, painted, core_keys, box):
+    """(codes, unknown-neighbour masks, has a free neighbour) of the border cells of core blocks."""
+    origin = core_keys * BLOCK
+    hood = _neighbourhoods(cells, painted, core_keys)
+    candidate = np.ones((len(core_keys), BLOCK, BLOCK, BLOCK), dtype=bool)
+    if box is not None:
+        # Unknown cells beyond the bounds are not to be explored; cells beyond them are no frontiers.
+        k = origin[:, :, None] - 1 + np.arange(BLOCK + 2)[None, None, :]
+        ok = (k >= box[0][None, :, None]) & (k <= box[1][None, :, None])
+        within = ok[:, 0, :, None, None] & ok[:, 1, None, :, None] & ok[:, 2, None, None, :]
+        hood[(hood == UNKNOWN) & ~within] = OUTSIDE
+        candidate = within[:, 1:-1, 1:-1, 1:-1]
+    inner = (slice(None), slice(1, -1), slice(1, -1), slice(1, -1))
+    near_unknown = ndimage.maximum_filter(hood == UNKNOWN, size=(1, 3, 3, 3), mode="constant")
+    idx = np.argwhere((hood[inner] == FREE) & near_unknown[inner] & candidate)
+    nb = idx[:, None, 1:] + 1 + OFFSETS[None, :, :]
+    masks, has_free_nb = neighbor_masks(hood[idx[:, :1], nb[..., 0], nb[..., 1], nb[..., 2]])
+    return grid.codes_of(origin[idx[:, 0]] + idx[:, 1:]), masks, has_free_nb
 
 
 def full_frontiers(codes, states, resolution, bounds=None, require_free_neighbor=False, sizes=None):
