@@ -113,8 +113,6 @@ def main():
     parser.add_argument("--port", type=int, default=11500, help="first ROS master port")
     parser.add_argument("extra", nargs="*", help="more explore_sim.launch arguments (name:=value)")
     args = parser.parse_args()
-    if not set(BASELINES) & set(args.strategies):
-        parser.error("the ratios are to a baseline: --strategies must include %s" % " or ".join(BASELINES))
     family = worlds(args)
     jobs = [
         (
