@@ -205,3 +205,38 @@ def test_the_nearest_history_frontier_is_the_nearest_by_path():
         cells, [], RES, position, 0.0, no_gain, distances=lambda points: space.distances(position, points)
     )
     assert by_path.goal in same_room.tolist()
+
+
+def _octree_leaves(rng, origin, size, out):
+    """Leaves of a random octree cube (keys, size, state), mostly free, unknown ones left out."""
+    if size > 1 and rng.random() < (0.7 if size > 4 else 0.4):
+        half = size // 2
+        for d in np.ndindex(2, 2, 2):
+            _octree_leaves(rng, origin + half * np.array(d), half, out)
+        return
+    state = rng.choice([frontier.FREE] * 6 + [frontier.OCCUPIED, frontier.UNKNOWN])
+    if state != frontier.UNKNOWN:
+        out.append((origin, size, state))
+
+
+@pytest.mark.parametrize("bounds", [None, [-3.05, -2.95, -1.0, 2.55, 3.05, 1.55]])
+def test_pruned_leaves_give_what_their_cells_give(bounds):
+    """Large free leaves fill whole coarse cells at once: the same states and path lengths as the
+    same map cell by cell."""
+    rng = np.random.default_rng(4)
+    leaves = []
+    for d in np.ndindex(2, 2, 2):  # the 64-cell cube's eight children
+        _octree_leaves(rng, grid.KEY_OFFSET - 32 + 32 * np.array(d), 32, leaves)
+    keys = np.array([k for k, _, _ in leaves])
+    sizes = np.array([s for _, s, _ in leaves])
+    states = np.array([st for _, _, st in leaves], dtype=np.uint8)
+    assert sizes.max() >= 8
+    by_leaves, by_cells = paths.FreeSpace(RES, bounds, 0.4), paths.FreeSpace(RES, bounds, 0.4)
+    by_leaves.paint(keys, sizes, states, full=True)
+    cell_keys, cell_states = grid.expand_leaves(keys, sizes, states)
+    by_cells.paint(cell_keys, np.ones(len(cell_keys), dtype=np.int64), cell_states, full=True)
+    probe = rng.integers(-40, 40, size=(2000, 3)) + grid.KEY_OFFSET - by_leaves.lo
+    np.testing.assert_array_equal(by_leaves.states_at(probe), by_cells.states_at(probe))
+    origin = [0.05, 0.05, 0.05]
+    points = rng.uniform(-3, 3, size=(300, 3))
+    np.testing.assert_array_equal(by_leaves.distances(origin, points), by_cells.distances(origin, points))

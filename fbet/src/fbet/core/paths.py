@@ -13,6 +13,11 @@ from fbet.core import frontier, grid
 from fbet.core.neighbor_graph import code_graph
 
 
+# The map cells kept, one byte each (1 GiB): a memory guard no real map reaches at the default
+# path_resolution_m (a 100 x 100 x 10 m building fully known at 0.05 m is 0.8e9).
+MAX_CELLS = 1 << 30
+
+
 class FreeSpace:
     """The map's states in coarse cells of step_m (inside bounds, or everywhere with bounds None),
     and path lengths from a position to points. Only coarse cells that hold a known cell are
@@ -45,11 +50,7 @@ class FreeSpace:
         the cells whose state changed."""
         f = self.factor
         if full:
-            self.codes, self.rows = np.zeros(0, np.int64), np.zeros(0, np.int64)
-            self.cells = np.zeros((0, f**3), np.uint8)
-            self.free, self.occupied = np.zeros(0, np.int32), np.zeros(0, np.int32)
-            for cells, values in _cells_of(keys, sizes, states, self.lo, self._limit()):
-                self._write(cells, values)
+            self._paint_all(keys, sizes, states)
             self.revision += 1
             return
         keys = np.asarray(keys, dtype=np.int64).reshape(-1, 3) - self.lo
@@ -64,6 +65,35 @@ class FreeSpace:
         self._write(keys, states)
         if not np.array_equal(was, self._passable(self._find(coarse))):
             self.revision += 1
+
+    def _paint_all(self, keys, sizes, states):
+        """A whole known map: a leaf that covers whole coarse cells fills them at once (most of
+        a large map's volume), the others are written cell by cell. ValueError beyond
+        MAX_CELLS (a hostile map)."""
+        f = self.factor
+        keys = np.asarray(keys, dtype=np.int64).reshape(-1, 3) - self.lo
+        sizes, states = np.asarray(sizes, dtype=np.int64), np.asarray(states, dtype=np.uint8)
+        a, b = np.maximum(keys, 0), np.minimum(keys + sizes[:, None], self._limit())
+        keep = np.all(b > a, axis=1)
+        a, b, states = a[keep], b[keep], states[keep]
+        whole = np.all((a % f == 0) & (b % f == 0), axis=1)
+        filled = _coarse_cells_of(a[whole] // f, b[whole] // f, states[whole])
+        parts = list(_cells_of(a[~whole], b[~whole], states[~whole]))
+        cell_keys = np.concatenate([k for k, _ in parts]) if parts else np.zeros((0, 3), np.int64)
+        cell_states = np.concatenate([v for _, v in parts]) if parts else np.zeros(0, np.uint8)
+        cell_coarse = grid.codes_of(cell_keys // f)
+        self.codes = np.unique(np.concatenate([filled[0], cell_coarse]))
+        if len(self.codes) * f**3 > MAX_CELLS:
+            raise ValueError(
+                "path lengths: the known space spans %d coarse cells of %d^3 map cells, more than %d "
+                "cells: set the exploration bounds" % (len(self.codes), f, MAX_CELLS)
+            )
+        self.rows = np.arange(len(self.codes))
+        self.cells = np.zeros((len(self.codes), f**3), np.uint8)
+        self.cells[np.searchsorted(self.codes, filled[0])] = filled[1][:, None]
+        self.cells[np.searchsorted(self.codes, cell_coarse), _local(cell_keys, f)] = cell_states
+        self.free = np.count_nonzero(self.cells == frontier.FREE, axis=1).astype(np.int32)
+        self.occupied = np.count_nonzero(self.cells == frontier.OCCUPIED, axis=1).astype(np.int32)
 
     def states_at(self, keys):
         """The states of cells (keys from lo), unknown where nothing is kept."""
@@ -179,19 +209,29 @@ def _local(keys, f):
     return (r[:, 0] * f + r[:, 1]) * f + r[:, 2]
 
 
-def _cells_of(keys, sizes, states, lo, limit, part=4000000):
-    """The cells of leaves (keys, sizes in cells) from lo below limit, as (keys from lo, states),
-    in parts of about `part` cells; a large leaf is clipped to the limit first."""
-    keys = np.asarray(keys, dtype=np.int64).reshape(-1, 3) - lo
-    sizes, states = np.asarray(sizes, dtype=np.int64), np.asarray(states, dtype=np.uint8)
-    a, b = np.maximum(keys, 0), np.minimum(keys + sizes[:, None], limit)
-    keep = np.all(b > a, axis=1)
-    a, b, states = a[keep], b[keep], states[keep]
+def _coarse_cells_of(lo, hi, states):
+    """The coarse cells [lo, hi) of leaves that cover whole ones, as (codes, states)."""
+    codes, values = [np.zeros(0, np.int64)], [np.zeros(0, np.uint8)]
+    one = np.all(hi - lo == 1, axis=1)
+    codes.append(grid.codes_of(lo[one]))
+    values.append(states[one])
+    for i in np.flatnonzero(~one):
+        axes = [np.arange(lo[i, d], hi[i, d]) for d in range(3)]
+        cells = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+        codes.append(grid.codes_of(cells))
+        values.append(np.full(len(cells), states[i], np.uint8))
+    return np.concatenate(codes), np.concatenate(values)
+
+
+def _cells_of(a, b, states):
+    """The cells of boxes [a, b) (leaves clipped), as (keys, states), the single cells at once."""
     one = np.all(b - a == 1, axis=1)
     if one.any():
         yield a[one], states[one]
-    for i in np.flatnonzero(~one):
-        axes = [np.arange(a[i, d], b[i, d]) for d in range(3)]
-        cells = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
-        for k in range(0, len(cells), part):
-            yield cells[k : k + part], np.full(len(cells[k : k + part]), states[i], np.uint8)
+    for size in np.unique((b - a)[~one], axis=0):  # leaves of one shape at once
+        group = np.flatnonzero(~one & np.all(b - a == size, axis=1))
+        axes = [np.arange(n) for n in size]
+        offsets = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+        yield (a[group][:, None, :] + offsets[None, :, :]).reshape(-1, 3), np.repeat(
+            states[group], len(offsets)
+        )
