@@ -36,7 +36,7 @@ class FreeSpace:
             self.inside = hi - self.lo + 1  # the cells within bounds, from lo (for visibility)
         self.codes = np.zeros(0, np.int64)  # the coarse cells kept, ascending (C order)
         self.rows = np.zeros(0, np.int64)  # each one's row in cells
-        self.cells = np.zeros((0, f**3), np.uint8)  # per row, its cells' states (C order)
+        self.cells = np.zeros((0, f**3), np.uint8)  # per row, its cells' states (C order); spare rows
         self.free = np.zeros(0, np.int32)  # per row, its free and occupied cells
         self.occupied = np.zeros(0, np.int32)
         # Counts the changes of passability: path lengths depend on nothing else, and most of a
@@ -120,14 +120,15 @@ class FreeSpace:
         at = self._find(coarse)
         new = np.unique(coarse[at < 0])
         if len(new):
-            first = len(self.cells)
-            self.cells = np.concatenate([self.cells, np.zeros((len(new), f**3), np.uint8)])
-            self.free = np.concatenate([self.free, np.zeros(len(new), np.int32)])
-            self.occupied = np.concatenate([self.occupied, np.zeros(len(new), np.int32)])
-            codes = np.concatenate([self.codes, new])
-            rows = np.concatenate([self.rows, np.arange(first, first + len(new))])
-            order = np.argsort(codes, kind="stable")
-            self.codes, self.rows = codes[order], rows[order]
+            first = len(self.codes)  # rows in use
+            if first + len(new) > len(self.cells):  # room for twice as many: growth costs O(1) a row
+                grow = max(first + len(new), 2 * len(self.cells)) - len(self.cells)
+                self.cells = np.concatenate([self.cells, np.zeros((grow, f**3), np.uint8)])
+                self.free = np.concatenate([self.free, np.zeros(grow, np.int32)])
+                self.occupied = np.concatenate([self.occupied, np.zeros(grow, np.int32)])
+            where = np.searchsorted(self.codes, new)
+            self.codes = np.insert(self.codes, where, new)
+            self.rows = np.insert(self.rows, where, np.arange(first, first + len(new)))
             at = self._find(coarse)
         local = _local(keys, f)
         old = self.cells[at, local]
