@@ -40,3 +40,19 @@ def decision_params(**changes):
     }
     p.update(changes)
     return frontier_params.FrontierParams(**p)
+
+
+def random_octree(rng, origin, size, split, states, leaves):
+    """Appends the leaves (key, edge in cells, state) of a random octree cube at origin to leaves:
+    a node splits with probability split[0] above 8 cells, split[1] at 8 or fewer; a leaf's state
+    is drawn from states, and unknown leaves are left out."""
+    import numpy as np
+
+    if size > 1 and rng.random() < (split[0] if size > 8 else split[1]):
+        half = size // 2
+        for d in np.ndindex(2, 2, 2):
+            random_octree(rng, origin + half * np.array(d), half, split, states, leaves)
+        return
+    state = rng.choice(states)
+    if state != 0:  # unknown
+        leaves.append((origin, size, state))

@@ -1,6 +1,7 @@
 import numpy as np
 import pytest
 
+from conftest import random_octree
 from fbet.core import clustering, evaluation, frontier, grid, strategies
 
 RES = 0.1
@@ -459,18 +460,6 @@ def test_blacklist_retries_lift_a_region_once_per_retry_and_a_refailed_one_keeps
     assert b.retry() == 1
 
 
-def _random_octree(rng, origin, size, leaves):
-    """Leaves of a random octree cube at origin (keys, edge size): unknown ones left out."""
-    if size > 1 and rng.random() < (0.85 if size > 8 else 0.55):
-        half = size // 2
-        for d in np.ndindex(2, 2, 2):
-            _random_octree(rng, origin + half * np.array(d), half, leaves)
-        return
-    state = rng.choice([frontier.UNKNOWN, frontier.FREE, frontier.FREE, frontier.OCCUPIED])
-    if state != frontier.UNKNOWN:
-        leaves.append((origin, size, state))
-
-
 def _brute_force_frontiers(keys, sizes, states, bounds):
     """Every free cell inside bounds with an unknown neighbour inside bounds, by looking at all
     26 neighbours of every expanded cell: {code: mask}."""
@@ -497,7 +486,14 @@ def test_the_sparse_rebuild_equals_looking_at_every_cell(seed, bounded):
         [grid.KEY_OFFSET - 64] * 3,
         [grid.KEY_OFFSET + 2048, grid.KEY_OFFSET, grid.KEY_OFFSET - 64],
     ):
-        _random_octree(rng, np.array(origin), 64, leaves)
+        random_octree(
+            rng,
+            np.array(origin),
+            64,
+            (0.85, 0.55),
+            [frontier.UNKNOWN, frontier.FREE, frontier.FREE, frontier.OCCUPIED],
+            leaves,
+        )
     keys = np.array([k for k, _, _ in leaves])
     sizes = np.array([s for _, s, _ in leaves])
     states = np.array([st for _, _, st in leaves], dtype=np.uint8)

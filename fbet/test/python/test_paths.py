@@ -4,7 +4,7 @@ term of the decision."""
 import numpy as np
 import pytest
 
-from conftest import decision_params
+from conftest import decision_params, random_octree
 from fbet.core import decision, frontier, grid, paths
 
 RES = 0.1
@@ -207,18 +207,6 @@ def test_the_nearest_history_frontier_is_the_nearest_by_path():
     assert by_path.goal in same_room.tolist()
 
 
-def _octree_leaves(rng, origin, size, out):
-    """Leaves of a random octree cube (keys, size, state), mostly free, unknown ones left out."""
-    if size > 1 and rng.random() < (0.7 if size > 4 else 0.4):
-        half = size // 2
-        for d in np.ndindex(2, 2, 2):
-            _octree_leaves(rng, origin + half * np.array(d), half, out)
-        return
-    state = rng.choice([frontier.FREE] * 6 + [frontier.OCCUPIED, frontier.UNKNOWN])
-    if state != frontier.UNKNOWN:
-        out.append((origin, size, state))
-
-
 @pytest.mark.parametrize("bounds", [None, [-3.05, -2.95, -1.0, 2.55, 3.05, 1.55]])
 def test_pruned_leaves_give_what_their_cells_give(bounds):
     """Large free leaves fill whole coarse cells at once: the same states and path lengths as the
@@ -226,7 +214,14 @@ def test_pruned_leaves_give_what_their_cells_give(bounds):
     rng = np.random.default_rng(4)
     leaves = []
     for d in np.ndindex(2, 2, 2):  # the 64-cell cube's eight children
-        _octree_leaves(rng, grid.KEY_OFFSET - 32 + 32 * np.array(d), 32, leaves)
+        random_octree(
+            rng,
+            grid.KEY_OFFSET - 32 + 32 * np.array(d),
+            32,
+            (0.7, 0.4),
+            [frontier.FREE] * 6 + [frontier.OCCUPIED, frontier.UNKNOWN],
+            leaves,
+        )
     keys = np.array([k for k, _, _ in leaves])
     sizes = np.array([s for _, s, _ in leaves])
     states = np.array([st for _, _, st in leaves], dtype=np.uint8)
