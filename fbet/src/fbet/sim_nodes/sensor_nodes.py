@@ -109,6 +109,15 @@ class FramePublisher:
         rospy.loginfo("All frames published")
 
 
+def frame_publisher(map_frame, node):
+    """A FramePublisher; a bad parameter of it ends the node with its reason (no traceback)."""
+    try:
+        return FramePublisher(map_frame)
+    except ValueError as e:
+        rospy.logfatal("%s: %s" % (node, e))
+        raise SystemExit(1)
+
+
 def sim_camera_main():
     rospy.init_node("sim_camera")
     try:
@@ -145,7 +154,7 @@ def sim_camera_main():
     map_frame = get_renamed(rospy.get_param, "frame_id", "map", "sim_camera", rospy.logwarn)
     base_frame = get_renamed(rospy.get_param, "robot_frame", "base_link", "sim_camera", rospy.logwarn)
     optical_frame = rospy.get_param("~optical_frame", "camera_depth_optical_frame")
-    out = FramePublisher(map_frame)
+    out = frame_publisher(map_frame, rospy.get_name().lstrip("/"))
     stamp0 = rospy.Time(1.0) if out.sim_time else rospy.Time.now()
     out.static_tf_pub.sendTransform(
         conversions.transform(base_frame, optical_frame, stamp0, (0.0, 0.0, 0.0), camera.Q_BODY_OPTICAL)
@@ -194,7 +203,7 @@ def tum_player_main():
         raise SystemExit(1)
     map_frame = get_renamed(rospy.get_param, "frame_id", "map", "tum_player", rospy.logwarn)
     optical_frame = rospy.get_param("~optical_frame", "camera_depth_optical_frame")
-    out = FramePublisher(map_frame)
+    out = frame_publisher(map_frame, rospy.get_name().lstrip("/"))
     out.wait_for_server()
     rate = None if out.lockstep else rospy.Rate(rate_hz)
     stamp0 = rospy.Time(1.0) if out.sim_time else rospy.Time.now()
