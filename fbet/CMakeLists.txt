@@ -16,8 +16,8 @@ find_package(Eigen3 REQUIRED)
 
 catkin_python_setup()
 
-add_message_files(FILES MapUpdate.msg FrontierStats.msg ExplorationState.msg TeamGoal.msg TeamBlacklist.msg)
-add_service_files(FILES GetChanges.srv GetNeighbors.srv GetSphereStats.srv SaveMap.srv BlacklistRegion.srv)
+add_message_files(FILES MapUpdate.msg FrontierStats.msg ExplorationState.msg TeamGoal.msg TeamBlacklist.msg SharedScan.msg)
+add_service_files(FILES GetChanges.srv GetNeighbors.srv GetSphereStats.srv SaveMap.srv BlacklistRegion.srv GetScans.srv)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs)
 generate_dynamic_reconfigure_options(cfg/Frontier.cfg)
 
@@ -30,11 +30,11 @@ catkin_package(
 include_directories(include ${catkin_INCLUDE_DIRS} ${OCTOMAP_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIR})
 
 # ROS-free map library.
-add_library(fbet_map src/exploration_map.cpp)
+add_library(fbet_map src/exploration_map.cpp src/scan_codec.cpp src/scan_peers.cpp)
 target_link_libraries(fbet_map ${OCTOMAP_LIBRARIES})
 
 # The node and the nodelet: thin adapters over the library, sharing the ROS side.
-add_library(fbet_server_ros src/map_server.cpp src/cloud_reader.cpp)
+add_library(fbet_server_ros src/map_server.cpp src/map_server_sharing.cpp src/cloud_reader.cpp)
 target_link_libraries(fbet_server_ros fbet_map ${catkin_LIBRARIES})
 add_dependencies(fbet_server_ros ${PROJECT_NAME}_generate_messages_cpp ${catkin_EXPORTED_TARGETS})
 add_executable(fbet_server src/fbet_server_node.cpp)
@@ -53,7 +53,7 @@ target_link_libraries(fbet_boxes_to_bt ${OCTOMAP_LIBRARIES})
 catkin_install_python(PROGRAMS
   scripts/sim_camera scripts/tum_player scripts/mapping_demo scripts/map_benchmark scripts/fbet_frontier
   scripts/frontier_benchmark scripts/realtime_benchmark scripts/rebuild_benchmark scripts/sim_mav scripts/generate_world
-  scripts/family_benchmark scripts/team_benchmark scripts/planner_benchmark
+  scripts/family_benchmark scripts/team_benchmark scripts/planner_benchmark scripts/fbet_link_sim
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 install(TARGETS fbet_map fbet_server_ros fbet_server fbet_server_nodelet fbet_map_benchmark fbet_grid_to_bt
@@ -69,6 +69,8 @@ if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)
   catkin_add_gtest(test_exploration_map test/test_exploration_map.cpp)
   target_link_libraries(test_exploration_map fbet_map)
+  catkin_add_gtest(test_scan_peers test/test_scan_peers.cpp)
+  target_link_libraries(test_scan_peers fbet_map)
   catkin_add_gtest(test_cloud_reader test/test_cloud_reader.cpp src/cloud_reader.cpp)
   target_link_libraries(test_cloud_reader ${OCTOMAP_LIBRARIES})
   add_dependencies(test_cloud_reader ${catkin_EXPORTED_TARGETS})
@@ -78,6 +80,8 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(test/tum_mapping.test)
   add_rostest(test/team_frontier.test)
   add_rostest(test/team_sim.test)
+  add_rostest(test/scan_sharing.test)
+  add_rostest(test/team_sharing.test)
   add_rostest(test/sim_frontier.test)
   add_rostest(test/sim_frontier_free_neighbor.test)
   add_rostest(test/explore_sim.test)

@@ -2,7 +2,9 @@
      fbet_frontier's goals until exploration is complete or the time limit passes, then writes the
      report to output_dir. Deterministic in simulated time (lockstep) unless realtime:=true.
      robots:=N (2 to 4): N MAVs from the world's starts, each with its fbet_frontier in its
-     namespace (mav0, mav1, ...) and its frames (mav0/base_link, ...), on one fbet_server. -->
+     namespace (mav0, mav1, ...) and its frames (mav0/base_link, ...), on one fbet_server
+     (map_sharing:=central), or each with its own fbet_server sharing scans (map_sharing:=scans),
+     over a link that can lose, delay and cut them (link:=true, wall-clock time only). -->
 <launch>
   <arg name="world" default="office" doc="office, meeting_room, floor or small_room"/>
   <arg name="world_file" default="$(find fbet)/worlds/$(arg world).yaml" doc="or any world file"/>
@@ -51,13 +53,20 @@
   <arg name="robots" default="1" doc="how many MAVs explore together (1 to 4)"/>
   <arg name="claim_radius_m" default="" doc="with several MAVs: no goal within this distance of another's, m (empty: the node's default, 1.5)"/>
   <arg name="rviz" default="false"/>
+  <arg name="map_sharing" default="central" doc="robots >= 2: central (one fbet_server for all) or scans (one per vehicle, on board, sharing what each inserted)"/>
+  <arg name="link" default="false" doc="map_sharing scans: the scans cross fbet_link_sim (with realtime:=true), not one perfect topic"/>
+  <arg name="link_loss" default="0.0" doc="link: probability that a scan is lost"/>
+  <arg name="link_latency_s" default="0.0" doc="link: delay of every message, s"/>
+  <arg name="link_jitter_s" default="0.0" doc="link: up to this much more delay, at random (reorders), s"/>
+  <arg name="link_bandwidth_kBps" default="0.0" doc="link: bytes a second per sender, kB/s (0: no cap)"/>
+  <arg name="link_outages" default="" doc="link: outages, 'vehicle:start_s:duration_s' separated by spaces (mav1:60:30)"/>
   <arg name="camera_output" default="cloud" doc="cloud: sim_mav publishes its clouds; depth: depth images and camera_info through depth_image_proc's point_cloud_xyz (the standard pipeline), fbet_server a nodelet beside it"/>
 
   <param name="/use_sim_time" value="$(eval not realtime)"/>
   <param name="fbet_server/occupancy_max_z" value="$(arg marker_max_z)"/>
   <!-- The robot's launch file: one vehicle runs its fbet_frontier, with the world's bounds and
        sim_mav as its move_base action server; the tuning arguments go through unchanged. -->
-  <include file="$(find fbet)/launch/fbet.launch" pass_all_args="true">
+  <include if="$(eval map_sharing == 'central')" file="$(find fbet)/launch/fbet.launch" pass_all_args="true">
     <arg name="cloud_in" value="camera/depth/points"/>
     <arg name="frontier" value="$(eval robots == 1)"/>
     <arg name="bounds_file" value="$(arg world_file)"/>
@@ -87,6 +96,15 @@
     <arg name="ns" value="mav3"/>
     <arg name="robot_frame" value="mav3/base_link"/>
   </include>
+  <node if="$(arg link)" pkg="fbet" type="fbet_link_sim" name="fbet_link_sim" output="screen">
+    <param name="vehicles" value="$(eval ' '.join('mav%d' % k for k in range(robots)))"/>
+    <param name="loss" value="$(arg link_loss)"/>
+    <param name="latency_s" value="$(arg link_latency_s)"/>
+    <param name="jitter_s" value="$(arg link_jitter_s)"/>
+    <param name="bandwidth_kBps" value="$(arg link_bandwidth_kBps)"/>
+    <param name="outages" value="$(arg link_outages)"/>
+    <param name="seed" value="$(arg seed)"/>
+  </node>
   <node pkg="fbet" type="sim_mav" name="sim_mav" output="screen" required="$(arg end_launch)">
     <param name="world" value="$(arg world_file)"/>
     <param name="strategy" value="$(arg strategy)"/>
@@ -116,6 +134,8 @@
     <param name="lockstep" value="$(eval not realtime)"/>
     <param name="output_dir" value="$(arg output_dir)"/>
     <param name="robots" value="$(arg robots)"/>
+    <param name="map_sharing" value="$(arg map_sharing)"/>
+    <param name="link_faults" value="$(arg link)"/>
     <param name="claim_radius_m" value="$(arg claim_radius_m)" unless="$(eval claim_radius_m == '')"/>
     <remap from="map_updates" to="fbet_server/map_updates"/>
   </node>

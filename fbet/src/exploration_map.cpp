@@ -253,7 +253,8 @@ CellState ExplorationMap::stateOfNode(const OcTreeNode* node) const {
 
 CellState ExplorationMap::state(const OcTreeKey& key) const { return stateOfNode(tree_->search(key)); }
 
-InsertStats ExplorationMap::insertCloud(const octomap::Pointcloud& points, const octomap::point3d& origin) {
+InsertStats ExplorationMap::insertCloud(const octomap::Pointcloud& points, const octomap::point3d& origin,
+                                        Scan* scan) {
   InsertStats stats;
   stats.points_in = points.size();
   OcTreeKey origin_key;
@@ -266,18 +267,9 @@ InsertStats ExplorationMap::insertCloud(const octomap::Pointcloud& points, const
   // As OctoMap's discretized insertion (computeDiscreteUpdate, then computeUpdate): each point
   // stands for the centre of its cell, one ray per distinct cell. A centre within max_range is a
   // hit; a farther one casts its ray only to max_range along the way to it, and that ray's last
-  // cell is left as it is. Hits: their cells; misses: the truncated ends. The box holds them all.
-  std::vector<OcTreeKey>& hits = hits_;
-  std::vector<uint64_t>& misses = misses_;
-  hits.clear();
-  misses.clear();
-  OcTreeKey lo = origin_key, hi = origin_key;
-  auto grow = [&](const OcTreeKey& key) {
-    for (int a = 0; a < 3; ++a) {
-      lo[a] = std::min(lo[a], key[a]);
-      hi[a] = std::max(hi[a], key[a]);
-    }
-  };
+  // cell is left as it is.
+  hits_.clear();
+  misses_.clear();
   OcTreeKey previous;
   bool has_previous = false;
   for (const octomap::point3d& p : points) {
@@ -301,17 +293,71 @@ InsertStats ExplorationMap::insertCloud(const octomap::Pointcloud& points, const
     previous = key;
     has_previous = true;
     if ((tree_->keyToCoord(key) - origin).norm() <= config_.max_range) {
-      hits.push_back(key);
-      grow(key);
+      hits_.push_back(key);
     } else {
-      misses.push_back(keyCode(key));
+      misses_.push_back(keyCode(key));
     }
   }
-  std::sort(misses.begin(), misses.end());
-  misses.erase(std::unique(misses.begin(), misses.end()), misses.end());
+  std::sort(misses_.begin(), misses_.end());
+  misses_.erase(std::unique(misses_.begin(), misses_.end()), misses_.end());
+  if (scan != nullptr) {
+    scan->origin = origin;
+    scan->hits.resize(hits_.size());
+    std::transform(hits_.begin(), hits_.end(), scan->hits.begin(), keyCode);
+    std::sort(scan->hits.begin(), scan->hits.end());
+    scan->hits.erase(std::unique(scan->hits.begin(), scan->hits.end()), scan->hits.end());
+    scan->misses = misses_;
+  }
+  applyScan(origin, origin_key, &stats);
+  return stats;
+}
+
+bool ExplorationMap::insertScan(const Scan& scan, InsertStats* stats, std::string* error) {
+  *stats = InsertStats();
+  const octomap::point3d& origin = scan.origin;
+  OcTreeKey origin_key;
+  if (!std::isfinite(origin.x()) || !std::isfinite(origin.y()) || !std::isfinite(origin.z()) ||
+      !tree_->coordToKeyChecked(origin, origin_key)) {
+    *error = "the origin is not finite or outside the map";
+    return false;
+  }
+  // The same tests as insertCloud's, in the same float arithmetic: a scan another map made
+  // passes them, and the ray casting box stays within max_range of the origin.
+  for (uint64_t code : scan.hits) {
+    if (code >> 48 != 0 || (tree_->keyToCoord(keyFromCode(code)) - origin).norm() > config_.max_range) {
+      *error = "a hit cell lies farther than sensor_model/max_range from the origin";
+      return false;
+    }
+  }
+  for (uint64_t code : scan.misses) {
+    if (code >> 48 != 0 || (tree_->keyToCoord(keyFromCode(code)) - origin).norm() <= config_.max_range) {
+      *error = "a miss cell lies within sensor_model/max_range of the origin";
+      return false;
+    }
+  }
+  hits_.resize(scan.hits.size());
+  std::transform(scan.hits.begin(), scan.hits.end(), hits_.begin(), keyFromCode);
+  misses_ = scan.misses;
+  stats->points_in = stats->inserted = scan.hits.size() + scan.misses.size();
+  applyScan(origin, origin_key, stats);
+  return true;
+}
+
+void ExplorationMap::applyScan(const octomap::point3d& origin, const OcTreeKey& origin_key,
+                               InsertStats* out) {
+  InsertStats& stats = *out;
+  const std::vector<OcTreeKey>& hits = hits_;
+  OcTreeKey lo = origin_key, hi = origin_key;
+  auto grow = [&](const OcTreeKey& key) {
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::min(lo[a], key[a]);
+      hi[a] = std::max(hi[a], key[a]);
+    }
+  };
+  for (const OcTreeKey& k : hits) grow(k);
   std::vector<octomap::point3d>& miss_ends = miss_ends_;
   miss_ends.clear();
-  for (uint64_t code : misses) {
+  for (uint64_t code : misses_) {
     // OctoMap's own arithmetic, so that the truncated end is the same float point.
     const octomap::point3d direction = (tree_->keyToCoord(keyFromCode(code)) - origin).normalized();
     const octomap::point3d end = origin + direction * static_cast<float>(config_.max_range);
@@ -320,7 +366,7 @@ InsertStats ExplorationMap::insertCloud(const octomap::Pointcloud& points, const
     miss_ends.push_back(end);
     grow(end_key);
   }
-  if (hits.empty() && miss_ends.empty()) return stats;
+  if (hits.empty() && miss_ends.empty()) return;
 
   // Marks per cell of the box: 1 free, 2 occupied (wins over free), 4 "ray to this hit cast".
   const size_t nx = hi[0] - lo[0] + 1, ny = hi[1] - lo[1] + 1, nz = hi[2] - lo[2] + 1;
@@ -375,7 +421,6 @@ InsertStats ExplorationMap::insertCloud(const octomap::Pointcloud& points, const
   invalidateCountsAlong(changes_);
   appendToJournal();
   ++revision_;
-  return stats;
 }
 
 void ExplorationMap::appendToJournal() {

@@ -4,6 +4,7 @@
 #include <fcntl.h>
 #include <malloc.h>
 #include <nav_msgs/OccupancyGrid.h>
+#include <ros/names.h>
 #include <sensor_msgs/point_cloud2_iterator.h>
 #include <sys/stat.h>
 #include <tf2_eigen/tf2_eigen.h>
@@ -93,6 +94,15 @@ void ServerConfig::validate() const {
   require(cloud_queue_size > 0, "cloud_queue_size", "must be > 0");
   require(max_cloud_frames > 0, "max_cloud_frames", "must be > 0");
   require(max_sphere_centers > 0, "max_sphere_centers", "must be > 0");
+  std::string why;
+  require(vehicle_id.empty() || (vehicle_id.size() <= 256 && ros::names::validate(vehicle_id, why) &&
+                                 vehicle_id.find('/') == std::string::npos),
+          "vehicle_id", "must be empty or a name of letters, digits and _ (no /), at most 256 characters");
+  require(std::isfinite(scan_history_mb) && scan_history_mb > 0.0, "scan_history_mb", "must be > 0");
+  require(max_scan_cells > 0, "max_scan_cells", "must be > 0");
+  require(max_vehicles > 0, "max_vehicles", "must be > 0");
+  require(std::isfinite(scan_repair_delay_s) && scan_repair_delay_s >= 0.0, "scan_repair_delay_s",
+          "must be >= 0");
 }
 
 void loadConfig(const ros::NodeHandle& pnh, MapConfig* m, ChangeLogConfig* l, ServerConfig* s) {
@@ -142,6 +152,11 @@ void loadConfig(const ros::NodeHandle& pnh, MapConfig* m, ChangeLogConfig* l, Se
   pnh.param("max_cloud_frames", s->max_cloud_frames, s->max_cloud_frames);
   pnh.param("max_query_cells", s->max_query_cells, s->max_query_cells);
   pnh.param("max_sphere_centers", s->max_sphere_centers, s->max_sphere_centers);
+  pnh.param("vehicle_id", s->vehicle_id, s->vehicle_id);
+  pnh.param("scan_history_mb", s->scan_history_mb, s->scan_history_mb);
+  pnh.param("max_scan_cells", s->max_scan_cells, s->max_scan_cells);
+  pnh.param("max_vehicles", s->max_vehicles, s->max_vehicles);
+  pnh.param("scan_repair_delay_s", s->scan_repair_delay_s, s->scan_repair_delay_s);
   m->validate();
   l->validate();
   s->validate();
@@ -154,6 +169,7 @@ MapServer::MapServer(ros::NodeHandle nh, ros::NodeHandle pnh, const MapConfig& m
       config_(server_config),
       map_(map_config, log_config),
       tf_listener_(tf_buffer_),
+      peers_(PeerConfig{static_cast<size_t>(server_config.max_vehicles)}),
       epoch_base_(std::random_device()()),
       diagnostics_(nh, pnh),
       diagnosed_at_(ros::WallTime::now()),
@@ -184,6 +200,19 @@ MapServer::MapServer(ros::NodeHandle nh, ros::NodeHandle pnh, const MapConfig& m
   diagnostics_timer_ = nh_.createWallTimer(
       ros::WallDuration(1.0), [this](const ros::WallTimerEvent&) { diagnostics_.force_update(); });
 
+  if (!config_.vehicle_id.empty()) {
+    scan_pub_ = pnh_.advertise<SharedScan>("scans", 100);
+    scans_srv_ = pnh_.advertiseService("get_scans", &MapServer::getScans, this);
+    ros::NodeHandle scan_nh(nh_);
+    scan_nh.setCallbackQueue(&scan_queue_);
+    // Scans are not to be dropped in transport: a deep queue, emptied by a thread of its own.
+    scan_sub_ = scan_nh.subscribe("shared_scans", 1000, &MapServer::receiveScan, this);
+    scan_spinner_.reset(new ros::AsyncSpinner(1, &scan_queue_));
+    scan_spinner_->start();
+    repairer_ = std::thread(&MapServer::repairLoop, this);
+    ROS_INFO("fbet_server: sharing scans as vehicle '%s' on %s, taking the others' from %s",
+             config_.vehicle_id.c_str(), scan_pub_.getTopic().c_str(), scan_sub_.getTopic().c_str());
+  }
   inserter_ = std::thread(&MapServer::insertLoop, this);
   ros::NodeHandle cloud_nh(nh_);
   cloud_nh.setCallbackQueue(&cloud_queue_);
@@ -198,6 +227,9 @@ MapServer::MapServer(ros::NodeHandle nh, ros::NodeHandle pnh, const MapConfig& m
 
 MapServer::~MapServer() {
   cloud_spinner_->stop();
+  if (scan_spinner_) scan_spinner_->stop();
+  stopping_repair_ = true;
+  if (repairer_.joinable()) repairer_.join();
   {
     std::lock_guard<std::mutex> lock(slot_mutex_);
     stopping_ = true;
@@ -307,7 +339,10 @@ void MapServer::insertCloud(const sensor_msgs::PointCloud2& cloud, CloudCounts* 
     ++inserts_waiting_;
     std::lock_guard<std::mutex> lock(map_mutex_);
     --inserts_waiting_;
-    const InsertStats stats = map_.insertCloud(points_, octomap::point3d(o.x(), o.y(), o.z()));
+    const bool sharing = !config_.vehicle_id.empty();
+    const InsertStats stats =
+        map_.insertCloud(points_, octomap::point3d(o.x(), o.y(), o.z()), sharing ? &own_scan_ : nullptr);
+    if (sharing) shareScan(cloud.header.stamp);
     map_.expireClients(steadyNow());
     releaseFreedMemory();
     map_stamp_ = cloud.header.stamp;
@@ -330,8 +365,17 @@ void MapServer::insertCloud(const sensor_msgs::PointCloud2& cloud, CloudCounts* 
 }
 
 void MapServer::publishUpdate(const std::string& frame, const CloudCounts* counts, const ros::Time& stamp,
-                              const InsertStats& stats, double insert_ms) {
+                              const InsertStats& stats, double insert_ms, const std::string& scan_vehicle) {
   MapUpdate update;
+  update.scan_vehicle = scan_vehicle;
+  {
+    std::lock_guard<std::mutex> lock(share_mutex_);
+    update.scans_received = scan_counts_.received;
+    update.scans_inserted = scan_counts_.inserted;
+    update.scans_refused = scan_counts_.refused;
+    update.scans_lost = peers_.lost();
+    update.scans_missing = peers_.missing();
+  }
   update.cloud_frame_id = frame;
   update.header.stamp = stamp;
   update.header.frame_id = config_.frame_id;
@@ -426,6 +470,22 @@ void MapServer::diagnose(diagnostic_updater::DiagnosticStatusWrapper& status) {
   status.addf("octree memory (MiB)", "%.1f", bytes / 1048576.0);
   status.add("change log (changes)", log);
   status.add("get_changes clients", clients);
+  if (!config_.vehicle_id.empty()) {
+    std::lock_guard<std::mutex> lock(share_mutex_);
+    status.add("vehicle id", config_.vehicle_id);
+    status.add("scans shared", next_seq_ - 1);
+    status.addf("scan history", "%zu scans, %.1f MiB", history_.size(), history_bytes_ / 1048576.0);
+    status.add("scans received", scan_counts_.received);
+    status.add("scans inserted", scan_counts_.inserted);
+    status.add("scans refused", scan_counts_.refused);
+    for (const auto& r : refusals_) status.add("refused: " + r.first.substr(0, 80), r.second);
+    status.add("scans missing (asked for)", peers_.missing());
+    status.add("scans lost for good", peers_.lost());
+    status.add("vehicles heard", peers_.vehicles());
+    if (peers_.lost() > 0 && status.level == diagnostic_msgs::DiagnosticStatus::OK)
+      status.summaryf(diagnostic_msgs::DiagnosticStatus::WARN, "%llu shared scans lost for good",
+                      static_cast<unsigned long long>(peers_.lost()));
+  }
   diagnosed_ = now;
   diagnosed_at_ = t;
 }

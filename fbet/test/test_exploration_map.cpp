@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "fbet/exploration_map.h"
+#include "fbet/scan_codec.h"
 
 using fbet::CellState;
 using fbet::ExplorationMap;
@@ -213,6 +214,152 @@ TEST(Insertion, MatchesOctomapDiscretizedInsertion) {
         EXPECT_GT(expectSameTree(copy, reference), 1000u);
       }
     }
+  }
+}
+
+// A scan through the wire form and back, as a receiving server gets it.
+fbet::Scan overTheWire(const fbet::Scan& scan, const ExplorationMap& map) {
+  OcTreeKey o;
+  EXPECT_TRUE(map.keyOf(scan.origin, &o));
+  fbet::Scan out;
+  out.origin = scan.origin;
+  std::string error;
+  EXPECT_TRUE(fbet::decodeCells(fbet::encodeCells(scan.hits, o), o, 1u << 20, &out.hits, &error)) << error;
+  EXPECT_TRUE(fbet::decodeCells(fbet::encodeCells(scan.misses, o), o, 1u << 20, &out.misses, &error))
+      << error;
+  std::sort(out.hits.begin(), out.hits.end());
+  std::sort(out.misses.begin(), out.misses.end());
+  EXPECT_EQ(out.hits, scan.hits);
+  EXPECT_EQ(out.misses, scan.misses);
+  return out;
+}
+
+// Two vehicles, each with its map, inserting its own clouds and the other's scans (through the
+// wire form) in the order the clouds were taken: both maps equal, leaf by leaf, a map that
+// inserted every cloud itself, with rays within max_range and beyond it, pruned or not.
+TEST(ScanSharing, ScansInTheSameOrderGiveTheSameTree) {
+  for (bool prune : {true, false}) {
+    SCOPED_TRACE(prune ? "pruned" : "unpruned");
+    MapConfig config = testConfig(0.1);
+    config.compress_map = prune;
+    ExplorationMap reference(config), mav0(config), mav1(config);
+    ExplorationMap* vehicle[2] = {&mav0, &mav1};
+    std::mt19937 rng(11);
+    for (int frame = 0; frame < 40; ++frame) {
+      const int k = frame % 2;
+      const point3d origin(0.4f * (frame % 5) - 0.8f + 0.013f * k, 0.3f * (frame % 3) - 0.007f, 1.0f);
+      const octomap::Pointcloud cloud = roomScan(&rng, origin, 3000, 6.0f, 3.5f, 1.5f);
+      reference.insertCloud(cloud, origin);
+      fbet::Scan scan;
+      const fbet::InsertStats own = vehicle[k]->insertCloud(cloud, origin, &scan);
+      fbet::InsertStats shared;
+      std::string error;
+      ASSERT_TRUE(vehicle[1 - k]->insertScan(overTheWire(scan, *vehicle[k]), &shared, &error)) << error;
+      EXPECT_EQ(shared.changed_cells, own.changed_cells);
+      if (frame == 0) EXPECT_GT(scan.misses.size(), 100u);  // the case is about truncated rays too
+    }
+    EXPECT_GT(expectSameTree(mav0.tree(), reference.tree()), 1000u);
+    expectSameTree(mav1.tree(), reference.tree());
+  }
+}
+
+// Scans applied in another order (each pair of frames swapped): log-odds clamping makes order
+// matter, but only for a few cells' state. The share is printed for docs/team.md.
+TEST(ScanSharing, AnotherOrderChangesFewCellStates) {
+  MapConfig config = testConfig(0.1);
+  ExplorationMap in_order(config), swapped(config), source(config);
+  std::mt19937 rng(5);
+  std::vector<fbet::Scan> scans;
+  for (int frame = 0; frame < 40; ++frame) {
+    const point3d origin(0.4f * (frame % 5) - 0.8f, 0.3f * (frame % 3), 1.0f);
+    fbet::Scan scan;
+    source.insertCloud(roomScan(&rng, origin, 3000, 6.0f, 3.5f, 1.5f), origin, &scan);
+    scans.push_back(scan);
+  }
+  fbet::InsertStats stats;
+  std::string error;
+  for (size_t i = 0; i < scans.size(); ++i) {
+    ASSERT_TRUE(in_order.insertScan(scans[i], &stats, &error));
+    ASSERT_TRUE(swapped.insertScan(scans[i ^ 1], &stats, &error));
+  }
+  const auto a = snapshot(in_order), b = snapshot(swapped);
+  size_t differ = 0;
+  for (const auto& cell : a) {
+    const auto other = b.find(cell.first);
+    differ += other == b.end() || other->second != cell.second;
+  }
+  std::printf("[ scans ] another order: %zu of %zu known cells differ in state (%.3f %%)\n", differ, a.size(),
+              100.0 * differ / a.size());
+  EXPECT_EQ(a.size(), b.size());  // what is known does not depend on the order
+  EXPECT_LT(differ, a.size() / 100);
+}
+
+// A scan is input like a cloud: one that could not have come from a map of this configuration is
+// refused with its reason, and the map stays as it was.
+TEST(ScanSharing, BadScansAreRefused) {
+  ExplorationMap map(testConfig(0.1));
+  OcTreeKey o;
+  ASSERT_TRUE(map.keyOf(point3d(0, 0, 1), &o));
+  struct Case {
+    fbet::Scan scan;
+    const char* reason;
+  };
+  const float inf = std::numeric_limits<float>::infinity();
+  const uint64_t near = fbet::keyCode(o), far = fbet::keyCode(OcTreeKey(o[0] + 100, o[1], o[2]));
+  const Case cases[] = {
+      {{point3d(inf, 0, 1), {near}, {}}, "origin"},
+      {{point3d(1e7f, 0, 1), {near}, {}}, "origin"},
+      {{point3d(0, 0, 1), {far}, {}}, "hit cell"},
+      {{point3d(0, 0, 1), {}, {near}}, "miss cell"},
+      {{point3d(0, 0, 1), {uint64_t(1) << 50}, {}}, "hit cell"},
+  };
+  for (const Case& c : cases) {
+    fbet::InsertStats stats;
+    std::string error;
+    EXPECT_FALSE(map.insertScan(c.scan, &stats, &error));
+    EXPECT_NE(error.find(c.reason), std::string::npos) << error;
+  }
+  EXPECT_EQ(map.revision(), 0u);
+  EXPECT_TRUE(snapshot(map).empty());
+}
+
+// Any key of the map survives the wire form, even across the key range's ends; data that
+// encodeCells cannot have written is refused with a reason.
+TEST(ScanCodec, RoundTripsAndRefusesMalformedData) {
+  std::mt19937 rng(2);
+  std::uniform_int_distribution<int> key(0, 65535);
+  for (const OcTreeKey& o :
+       {OcTreeKey(0, 0, 0), OcTreeKey(65535, 65535, 65535), OcTreeKey(32768, 100, 65000)}) {
+    std::vector<uint64_t> codes;
+    for (int i = 0; i < 2000; ++i) codes.push_back(fbet::keyCode(OcTreeKey(key(rng), key(rng), key(rng))));
+    codes.push_back(codes.front());  // a repeat goes
+    std::vector<uint64_t> back;
+    std::string error;
+    ASSERT_TRUE(fbet::decodeCells(fbet::encodeCells(codes, o), o, 5000, &back, &error)) << error;
+    std::sort(codes.begin(), codes.end());
+    codes.erase(std::unique(codes.begin(), codes.end()), codes.end());
+    std::sort(back.begin(), back.end());
+    EXPECT_EQ(back, codes);
+    EXPECT_FALSE(fbet::decodeCells(fbet::encodeCells(codes, o), o, 1000, &back, &error));
+    EXPECT_NE(error.find("more than 1000 cells"), std::string::npos);
+  }
+  // A wall's cells: a 40 x 30 patch at x fixed takes about a byte each.
+  std::vector<uint64_t> wall;
+  for (int y = 0; y < 40; ++y)
+    for (int z = 0; z < 30; ++z) wall.push_back(fbet::keyCode(OcTreeKey(32800, 32768 + y, 32768 + z)));
+  EXPECT_LT(fbet::encodeCells(wall, OcTreeKey(32768, 32768, 32768)).size(), 1.2 * wall.size());
+  const struct {
+    std::vector<uint8_t> data;
+    const char* reason;
+  } bad[] = {{{0x85}, "inside a number"},
+             {{0x01, 0x00}, "repeated"},
+             {{0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0x01}, "48 bits"},
+             {{0x80, 0x80, 0x80, 0x80, 0x80, 0x80, 0x80, 0x01}, "outside the map"}};
+  for (const auto& b : bad) {
+    std::vector<uint64_t> out;
+    std::string error;
+    EXPECT_FALSE(fbet::decodeCells(b.data, OcTreeKey(0, 0, 0), 10, &out, &error));
+    EXPECT_NE(error.find(b.reason), std::string::npos) << error;
   }
 }
 

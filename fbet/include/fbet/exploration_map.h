@@ -72,6 +72,16 @@ struct InsertStats {
   size_t updated_cells = 0;       ///< distinct cells updated (free and occupied)
 };
 
+/// What one cloud adds to a map, without the cloud: the sensor origin and the distinct cells of
+/// its points, split at max_range. Inserting it (ExplorationMap::insertScan) updates a map exactly
+/// as inserting the cloud does, so that vehicles can share their observations instead of clouds.
+struct Scan {
+  octomap::point3d origin;     ///< m, map frame
+  std::vector<uint64_t> hits;  ///< keyCode()s of the end cells within max_range: occupied, rays to them free
+  std::vector<uint64_t>
+      misses;  ///< keyCode()s of end cells beyond it: their rays clear free space to max_range
+};
+
 /// Cell counts of one sphere.
 struct SphereCounts {
   uint32_t unknown = 0;
@@ -111,8 +121,15 @@ class ExplorationMap {
   /// Increases with every insertion, reset and load.
   uint32_t revision() const { return revision_; }
 
-  /// Inserts a cloud given in the map frame, seen from `origin` (map frame, m).
-  InsertStats insertCloud(const octomap::Pointcloud& points, const octomap::point3d& origin);
+  /// Inserts a cloud given in the map frame, seen from `origin` (map frame, m). With `scan`, also
+  /// returns what the cloud added as a Scan (hits and misses sorted, distinct).
+  InsertStats insertCloud(const octomap::Pointcloud& points, const octomap::point3d& origin,
+                          Scan* scan = nullptr);
+
+  /// Inserts a scan (another map's, say) through the same update as insertCloud. Refuses one whose
+  /// origin is not finite or outside the map, with a hit farther than max_range from the origin or
+  /// a miss within it: false with `error` set, the map untouched.
+  bool insertScan(const Scan& scan, InsertStats* stats, std::string* error);
 
   /// State changes since `client`'s previous call, `now_s` being a steady clock in seconds. The
   /// first call of a client (or of one forgotten, see ChangeLogConfig), a call with `all_known`,
@@ -168,6 +185,8 @@ class ExplorationMap {
   };
 
   CellState stateOfNode(const octomap::OcTreeNode* node) const;
+  /// Ray casting and the update, from hits_ (keys, repeats allowed) and misses_ (codes).
+  void applyScan(const octomap::point3d& origin, const octomap::OcTreeKey& origin_key, InsertStats* stats);
   void countInSphere(const octomap::OcTreeNode* node, int depth, const int64_t* base, const int64_t* center,
                      int64_t r2, const KeyBox& clip, SubtreeCounts* counts) const;
   SubtreeCounts subtreeCounts(const octomap::OcTreeNode* node, int depth, const int64_t* base) const;

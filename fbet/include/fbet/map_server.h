@@ -13,8 +13,10 @@
 #include <diagnostic_updater/diagnostic_updater.h>
 #include <fbet/GetChanges.h>
 #include <fbet/GetNeighbors.h>
+#include <fbet/GetScans.h>
 #include <fbet/GetSphereStats.h>
 #include <fbet/SaveMap.h>
+#include <fbet/SharedScan.h>
 #include <ros/callback_queue.h>
 #include <ros/ros.h>
 #include <sensor_msgs/PointCloud2.h>
@@ -34,6 +36,7 @@
 #include <thread>
 
 #include "fbet/exploration_map.h"
+#include "fbet/scan_peers.h"
 
 namespace fbet {
 
@@ -54,6 +57,11 @@ struct ServerConfig {
   int max_cloud_frames = 16;       ///< frames (vehicles) counted and queued apart; later frames share a count
   int max_query_cells = 1000000;   ///< cells per get_neighbors request
   int max_sphere_centers = 10000;  ///< centres per get_sphere_stats request
+  std::string vehicle_id;          ///< this vehicle's name in shared scans; empty: no map sharing
+  double scan_history_mb = 64.0;   ///< own scans kept for the others to ask for again, MiB
+  int max_scan_cells = 1000000;    ///< cells (hits and misses) in one received scan
+  int max_vehicles = 16;           ///< other vehicles whose scans are taken; further ones are refused
+  double scan_repair_delay_s = 0.5;  ///< a missing scan is asked for once missing this long (wall), s
 
   /// Throws std::invalid_argument naming the first bad parameter.
   void validate() const;
@@ -113,12 +121,23 @@ class MapServer {
   void publishProjectedMap();
   void publishOccupiedCenters();
   /// Call with map_mutex_ held. `counts`: those of the cloud's frame; nullptr after a reset.
+  /// `scan_vehicle`: the sender of a shared scan, empty for an own cloud.
   void publishUpdate(const std::string& frame, const CloudCounts* counts, const ros::Time& stamp,
-                     const InsertStats& stats, double insert_ms);
+                     const InsertStats& stats, double insert_ms, const std::string& scan_vehicle = "");
   /// Keys of the xyz triples in `points`; false with `error` set if any is invalid.
   bool toKeys(const std::vector<float>& points, std::vector<octomap::OcTreeKey>* keys,
               std::string* error) const;
   bool isSpeckle(const octomap::point3d& center) const;
+  /// Map sharing (map_server_sharing.cpp): another vehicle's scan from shared_scans.
+  void receiveScan(const SharedScanConstPtr& msg);
+  /// Checks, decodes and inserts another vehicle's scan, counting it inserted or refused.
+  void takeScan(const SharedScan& msg);
+  void refuseScan(const std::string& vehicle, const std::string& reason, const std::string& detail = "");
+  /// After an own cloud's insertion, with map_mutex_ held: own_scan_ kept and published.
+  void shareScan(const ros::Time& stamp);
+  bool getScans(GetScans::Request& req, GetScans::Response& res);
+  /// Asks the senders for the scans missing longer than scan_repair_delay_s.
+  void repairLoop();
   /// Call with map_mutex_ held, after the change log may have shrunk.
   void releaseFreedMemory();
   /// /diagnostics: cloud rate, insertion time, skipped clouds by reason, map size and memory.
@@ -163,6 +182,25 @@ class MapServer {
   diagnostic_updater::Updater diagnostics_;
   ros::WallTimer diagnostics_timer_;
   CloudCounts diagnosed_;  ///< the counts at the last diagnosis
+  // Map sharing. share_mutex_ guards peers_, history_ and the scan counts.
+  struct ScanCounts {
+    uint64_t received = 0, inserted = 0, refused = 0;
+  };
+  Scan own_scan_;  ///< the insertion thread's scratch: what the cloud added
+  std::mutex share_mutex_;
+  ScanPeers peers_;
+  std::deque<SharedScanConstPtr> history_;  ///< own scans, oldest first, within scan_history_mb
+  size_t history_bytes_ = 0;
+  uint64_t next_seq_ = 1;
+  ScanCounts scan_counts_;
+  std::map<std::string, uint64_t> refusals_;  ///< refused scans by reason (bounded: reasons are ours)
+  ros::CallbackQueue scan_queue_;             ///< shared scans arrive here, on their own thread
+  std::unique_ptr<ros::AsyncSpinner> scan_spinner_;
+  ros::Subscriber scan_sub_;
+  ros::Publisher scan_pub_;
+  ros::ServiceServer scans_srv_;
+  std::thread repairer_;
+  std::atomic<bool> stopping_repair_{false};
   ros::WallTime diagnosed_at_,
       last_cloud_at_;  ///< the change log's largest size since memory was last handed back
 };

@@ -1,7 +1,9 @@
 <!-- One simulated vehicle's fbet_frontier, for explore_sim.launch robots:=N (N >= 2): in the
      namespace ns, flying the frame robot_frame, with the world's bounds as its exploration box. It
      shares its goal on /team_goals and its blacklisted regions on /team_blacklist. A single vehicle
-     runs fbet.launch's fbet_frontier instead. -->
+     runs fbet.launch's fbet_frontier instead. With map_sharing scans the vehicle maps on board: its
+     own fbet_server, on its own clouds, shares its scans on /team_scans (or, through the link
+     simulator, on ns/fbet_server/scans, taking the others' from ns/shared_scans). -->
 <launch>
   <arg name="ns"/>
   <arg name="robot_frame"/>
@@ -22,10 +24,24 @@
   <arg name="path_distance"/>
   <arg name="visible_gain"/>
   <arg name="cannot_see_cluster_radius_m"/>
+  <arg name="map_sharing"/>
+  <arg name="link"/>
+  <arg name="resolution"/>
+  <arg name="max_range_m"/>
+  <arg name="marker_max_z"/>
 
   <group ns="$(arg ns)">
+    <param name="fbet_server/occupancy_max_z" value="$(arg marker_max_z)"/>
+    <include if="$(eval map_sharing == 'scans')" file="$(find fbet)/launch/fbet_server.launch">
+      <arg name="cloud_in" value="camera/depth/points"/>
+      <arg name="resolution" value="$(arg resolution)"/>
+      <arg name="max_range_m" value="$(arg max_range_m)"/>
+      <arg name="vehicle_id" value="$(arg ns)"/>
+      <arg name="scans_out" value="$(eval 'fbet_server/scans' if link else '/team_scans')"/>
+      <arg name="shared_scans" value="$(eval 'shared_scans' if link else '/team_scans')"/>
+    </include>
     <include file="$(find fbet)/launch/include/fbet_frontier.launch">
-      <arg name="server" value="/fbet_server"/>
+      <arg name="server" value="$(eval '/' + ns + '/fbet_server' if map_sharing == 'scans' else '/fbet_server')"/>
       <arg name="robot_frame" value="$(arg robot_frame)"/>
       <arg name="strategy" value="$(arg strategy)"/>
       <arg name="bounds_file" value="$(arg world_file)"/>

@@ -104,7 +104,11 @@ def test_a_team_report_has_each_vehicle_and_its_trajectory_columns(tmp_path):
     assert header[:3] == ["sim_time_s", "coverage", "mav0_x_m"] and header[-1] == "mav1_yaw_rad"
     rows = np.loadtxt(tmp_path / "coverage.csv", delimiter=",", skiprows=1)
     np.testing.assert_allclose(rows[:, 2:], np.arange(80).reshape(10, 8))
-    assert "mav1               path 1.0 m, 2 goals" in text and "sends 121 kB/s" in text and "2.0 %" in text
+    assert (
+        "mav1               path 1.0 m, 2 goals" in text
+        and "sends 121.0 kB/s (clouds; its clouds: 121 kB/s)" in text
+        and "2.0 %" in text
+    )
     # Only the vehicle whose pose drifted says by how much.
     assert "mav1               the pose estimate off the truth by up to 0.10 / 0.02 / 0.30 m" in text
     assert "mav0               the pose estimate" not in text

@@ -10,6 +10,13 @@ tenth is slowest), then per team size
 the distribution of the ratio over the generated worlds (median, 80th percentile, worst; a
 run short of 95 % counts as the time limit: ">" or "<"). The coverage over time, median and
 20-80 % band across the generated worlds per team size, goes to team_coverage.png.
+
+--sharing adds, for teams of 2 or more, on-board maps that share scans (map_sharing:=scans,
+lockstep) and the same over a faulty link (fbet_link_sim, realtime: --loss, --latency-s, one
+outage of mav1 of --outage-s from --outage-start-s); their table gives each against central (one
+fbet_server), the bytes each vehicle sends against its raw clouds, the scans lost for good, and
+how long after the outage the vehicles' maps agree again (cells known differently back to the
+level of the 20 s before it).
 """
 import argparse
 import concurrent.futures
@@ -33,31 +40,133 @@ def main():
     parser.add_argument("--time-limit-s", type=float, default=1200.0)
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--port", type=int, default=11600, help="first ROS master port")
+    parser.add_argument(
+        "--sharing",
+        nargs="+",
+        default=["central"],
+        choices=["central", "scans", "faults"],
+        help="map sharing",
+    )
+    parser.add_argument("--loss", type=float, default=0.2, help="faults: probability a scan is lost")
+    parser.add_argument("--latency-s", type=float, default=0.2, help="faults: latency of the link, s")
+    parser.add_argument("--outage-start-s", type=float, default=60.0, help="faults: mav1's outage begins, s")
+    parser.add_argument("--outage-s", type=float, default=30.0, help="faults: mav1's outage lasts, s")
     parser.add_argument("extra", nargs="*", help="more explore_sim.launch arguments (name:=value)")
     args = parser.parse_args()
     if 1 not in args.robots:
         parser.error("the ratios are to one vehicle: --robots must include 1")
     family = [(name, path) for name, path in worlds(args)]
     starts = {name: len(world_mod.load_world(path).starts) for name, path in family}
-    cases = [(name, path, n) for name, path in family for n in args.robots if n <= starts[name]]
+    cases = [
+        (name, path, n, mode)
+        for name, path in family
+        for n in args.robots
+        if n <= starts[name]
+        for mode in args.sharing
+        if mode == "central" or n > 1
+    ]
     jobs = [
         (
             path,
             "fbet",
-            os.path.join(args.out, "%s_%d" % (name, n)),
+            os.path.join(args.out, "%s_%d" % (name, n) + ("" if mode == "central" else "_" + mode)),
             args.time_limit_s,
             args.port + i,
-            ["robots:=%d" % n] + args.extra,
+            ["robots:=%d" % n] + sharing_args(mode, args) + args.extra,
         )
-        for i, (name, path, n) in enumerate(cases)
+        for i, (name, path, n, mode) in enumerate(cases)
     ]
     with concurrent.futures.ThreadPoolExecutor(args.jobs) as pool:
         results = list(pool.map(run_one, jobs))
-    runs = {(name, n): r for (name, _, n), r in zip(cases, results)}
+    all_runs = {(name, n, mode): r for (name, _, n, mode), r in zip(cases, results)}
+    runs = {(name, n): r for (name, n, mode), r in all_runs.items() if mode == "central"}
     text = table(family, args, runs)
+    if len(args.sharing) > 1:
+        text += "\n\n" + sharing_table(family, args, all_runs)
     with open(os.path.join(args.out, "team.md"), "w") as f:
         f.write(text + "\n")
     print(text)
+
+
+def sharing_args(mode, args):
+    if mode == "central":
+        return []
+    if mode == "scans":
+        return ["map_sharing:=scans"]
+    outage = "mav1:%g:%g" % (args.outage_start_s, args.outage_s)
+    return [
+        "map_sharing:=scans",
+        "link:=true",
+        "realtime:=true",
+        "link_loss:=%g" % args.loss,
+        "link_latency_s:=%g" % args.latency_s,
+        "link_outages:=" + outage,
+    ]
+
+
+def agreement_after(r, args):
+    """Seconds after the outage until the cells known differently are back to the level of the
+    20 s before it (their 90th percentile); None if never, or without the series."""
+    series = np.asarray(r.get("map_disagreement") or [], dtype=float).reshape(-1, 2)
+    start, end = args.outage_start_s, args.outage_start_s + args.outage_s
+    before = series[(series[:, 0] >= start - 20.0) & (series[:, 0] < start), 1]
+    if not len(before):
+        return None
+    level = np.percentile(before, 90)
+    after = series[(series[:, 0] >= end) & (series[:, 1] <= level)]
+    return float(after[0, 0] - end) if len(after) else None
+
+
+def sharing_table(family, args, runs):
+    """On-board maps against one fbet_server, per world and team size."""
+    lines = [
+        "| world | vehicles | sharing | coverage | to 95 % | / central | collisions | sent per vehicle "
+        "| of its clouds | scans lost / refused | maps agree after the outage |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    ratios = {}
+    for name, _ in family:
+        for n in args.robots:
+            central = runs.get((name, n, "central"))
+            for mode in args.sharing:
+                r = runs.get((name, n, mode))
+                if mode == "central" or r is None:
+                    continue
+                t, reached = t95(r, args.time_limit_s)
+                shown = "?"
+                if central is not None:
+                    tc, reached_c = t95(central, args.time_limit_s)
+                    shown = ("" if reached and reached_c else "~ ") + "%.2f" % (t / tc)
+                    ratios.setdefault((n, mode), []).append(t / tc)
+                v = r["vehicles"]
+                sent = np.mean([x["sent_bytes_per_s"] for x in v])
+                clouds = np.mean([x.get("cloud_bytes_per_s", x["sent_bytes_per_s"]) for x in v])
+                scans = [x.get("scans", {}) for x in v]
+                recovery = agreement_after(r, args) if mode == "faults" else None
+                lines.append(
+                    "| %s | %d | %s | %.1f %% | %s%.0f s | %s | %d | %.1f kB/s | %.2f %% | %d / %d | %s |"
+                    % (
+                        name,
+                        n,
+                        mode,
+                        100 * r["final_coverage"],
+                        "" if reached else "> ",
+                        t,
+                        shown,
+                        r["collisions"],
+                        sent / 1e3,
+                        100 * sent / clouds if clouds else float("nan"),
+                        sum(x.get("lost", 0) for x in scans),
+                        sum(x.get("refused", 0) for x in scans),
+                        "-" if mode != "faults" else ("never" if recovery is None else "%.0f s" % recovery),
+                    )
+                )
+    lines += ["", "Time to 95 % against central (median / 80th percentile / worst, all worlds):", ""]
+    lines += ["| vehicles | sharing | worlds | ratio |", "| --- | --- | --- | --- |"]
+    for (n, mode), v in sorted(ratios.items()):
+        d = distribution(v)
+        lines.append("| %d | %s | %d | %.2f / %.2f / %.2f |" % (n, mode, len(v), d[0], d[1], d[2]))
+    return "\n".join(lines)
 
 
 def table(family, args, runs):

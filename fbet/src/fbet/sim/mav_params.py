@@ -46,6 +46,7 @@ def load(get, warn=lambda message: None):
             ("forget_detached_obstacles", None),
             ("keep_way_in_view", None),
             ("output_dir", "fbet_output"),
+            ("lockstep", True),
             ("robots", 1),
             ("claim_radius_m", 1.5),
             ("strategy", "fbet"),
@@ -56,6 +57,8 @@ def load(get, warn=lambda message: None):
             ("optical_frame", "camera_depth_optical_frame"),
             ("server", "fbet_server"),
             ("frontier", "fbet_frontier"),
+            ("map_sharing", "central"),
+            ("link_faults", False),
         )
     }
     noise = (
@@ -85,6 +88,13 @@ def load(get, warn=lambda message: None):
     # seen again; with an exact pose the map is, and turning on the way saves time.
     if p["keep_way_in_view"] is None:
         p["keep_way_in_view"] = any(p[name] > 0.0 for name in noise[1:])
+    if p["map_sharing"] not in ("central", "scans"):
+        raise ValueError("~map_sharing must be central or scans, not %r" % p["map_sharing"])
+    if p["map_sharing"] == "scans" and p["robots"] < 2:
+        raise ValueError("~map_sharing scans needs ~robots >= 2: one vehicle has nobody to share with")
+    # A link that loses and delays scans would stall a lockstep run on every frame it lost.
+    if p["link_faults"] and p["lockstep"]:
+        raise ValueError("~link_faults needs wall-clock time (~lockstep false, realtime:=true)")
     if p["interface"] not in ("action", "topic"):
         raise ValueError("~interface must be action or topic, not %r" % p["interface"])
     if not (type(p["robots"]) is int and 1 <= p["robots"] <= MAX_ROBOTS):

@@ -46,9 +46,12 @@ def write(output_dir, run):
     collisions, stages {node: {stage: [ms]}}, peak_memory_mib {node: MiB}, map_file, wall_s; the team's
     (totals above): robots, vehicles (per vehicle: name, path_length_m, goals, goal_switches,
     collisions, vehicle_collisions, idle_s, waited_s, late_pose_frames (frames that fbet_frontier decided
-    from a pose older than the frame), sent_bytes_per_s, pose_drift_max_m: the largest offset of the
-    pose estimate from the truth over the run, x, y, z) and goals_within_claim_radius
-    (the fraction of the steps with two goals or more in which two were that close)."""
+    from a pose older than the frame), sent_bytes_per_s (what crosses the link: clouds, or with
+    map_sharing scans the scans), cloud_bytes_per_s (its clouds), pose_drift_max_m: the largest offset
+    of the pose estimate from the truth over the run, x, y, z) and goals_within_claim_radius
+    (the fraction of the steps with two goals or more in which two were that close); optional:
+    map_sharing (central or scans) and map_disagreement [(t, cells)]: cells known differently by
+    the vehicles' maps, each second."""
     os.makedirs(output_dir, exist_ok=True)
     times, coverage = np.asarray(run["times"]), np.asarray(run["coverage"])
     robots = run["robots"]
@@ -92,6 +95,8 @@ def write(output_dir, run):
         )
     }
     summary.update(
+        map_sharing=run.get("map_sharing", "central"),
+        map_disagreement=run.get("map_disagreement", []),
         sim_time_s=float(times[-1]) if len(times) else 0.0,
         final_coverage=float(coverage[-1]) if len(coverage) else 0.0,
         time_to=milestones,
@@ -121,7 +126,7 @@ def write(output_dir, run):
     for v in run["vehicles"] if robots > 1 else ():
         lines.append(
             "  %-18s path %.1f m, %d goals (%d moves of more than 1 m), %d collisions (%d with vehicles), "
-            "idle %.1f s (%.1f s waiting for others), sends %.0f kB/s"
+            "idle %.1f s (%.1f s waiting for others), sends %.1f kB/s (%s; its clouds: %.0f kB/s)"
             % (
                 v["name"],
                 v["path_length_m"],
@@ -132,6 +137,8 @@ def write(output_dir, run):
                 v["idle_s"],
                 v["waited_s"],
                 v["sent_bytes_per_s"] / 1e3,
+                "scans" if run.get("map_sharing") == "scans" else "clouds",
+                v.get("cloud_bytes_per_s", v["sent_bytes_per_s"]) / 1e3,
             )
         )
     for v in run["vehicles"]:
@@ -140,6 +147,11 @@ def write(output_dir, run):
                 "  %-18s the pose estimate off the truth by up to %.2f / %.2f / %.2f m (x / y / z)"
                 % (("pose drift" if robots == 1 else v["name"],) + tuple(v["pose_drift_max_m"]))
             )
+    if run.get("map_disagreement"):
+        lines.append(
+            "  maps on board      cells known differently by the vehicles' maps: %d at the end, %d at most"
+            % (run["map_disagreement"][-1][1], max(d for _, d in run["map_disagreement"]))
+        )
     if robots > 1:
         lines.append(
             "  claims             two goals within the claim radius in %.1f %% of the steps with two or more"

@@ -23,7 +23,10 @@ class FramePublisher:
     waits for fbet_server to report each frame inserted before the next, so a run is repeatable
     and as fast as the pipeline allows."""
 
-    def __init__(self, map_frame):
+    def __init__(self, map_frame, prefixes=("",)):
+        """prefixes: one per vehicle that maps on board (its namespace, "mav0/", ...): its frames
+        go to its own camera topics, and lockstep waits for its own fbet_server; ("",): one
+        fbet_server, on camera/depth/points and map_updates (remapped to the server's)."""
         self.map_frame = map_frame
         self.lockstep = rospy.get_param("~lockstep", True)
         self.lockstep_timeout_s = rospy.get_param("~lockstep_timeout_s", 10.0)
@@ -35,23 +38,39 @@ class FramePublisher:
         if self.output not in ("cloud", "depth") or self.depth_encoding not in ("32FC1", "16UC1"):
             raise ValueError("~output must be cloud or depth, ~depth_encoding 32FC1 or 16UC1")
         if self.output == "cloud":
-            self.cloud_pub = rospy.Publisher("camera/depth/points", conversions.PointCloud2, queue_size=2)
+            self.cloud_pubs = [
+                rospy.Publisher(q + "camera/depth/points", conversions.PointCloud2, queue_size=2)
+                for q in prefixes
+            ]
         else:  # for depth_image_proc/point_cloud_xyz in camera/depth
-            self.cloud_pub = rospy.Publisher("camera/depth/image_rect", conversions.Image, queue_size=2)
-            self.info_pub = rospy.Publisher("camera/depth/camera_info", conversions.CameraInfo, queue_size=2)
+            self.cloud_pubs = [
+                rospy.Publisher(q + "camera/depth/image_rect", conversions.Image, queue_size=2)
+                for q in prefixes
+            ]
+            self.info_pubs = [
+                rospy.Publisher(q + "camera/depth/camera_info", conversions.CameraInfo, queue_size=2)
+                for q in prefixes
+            ]
         self.clock_pub = rospy.Publisher("/clock", Clock, queue_size=1) if self.sim_time else None
         self.done_pub = rospy.Publisher("~done", Bool, queue_size=1, latch=True)
         self.tf_pub = tf2_ros.TransformBroadcaster()
         self.static_tf_pub = tf2_ros.StaticTransformBroadcaster()
         self._inserted = threading.Condition()
-        self._last_stamp = None
+        self._last_stamp = [None] * len(prefixes)
+        self.update_subs = []
         if self.lockstep:
-            rospy.Subscriber("map_updates", MapUpdate, self._on_update, queue_size=10)
+            for k, q in enumerate(prefixes):
+                topic = q + "fbet_server/map_updates" if q else "map_updates"
+                self.update_subs.append(
+                    rospy.Subscriber(topic, MapUpdate, self._on_update, callback_args=k, queue_size=10)
+                )
         self.done_pub.publish(Bool(False))
 
-    def _on_update(self, msg):
+    def _on_update(self, msg, k):
+        if msg.scan_vehicle:  # another vehicle's scan: this frame is in once its own server has it
+            return
         with self._inserted:
-            self._last_stamp = msg.header.stamp
+            self._last_stamp[k] = msg.header.stamp
             self._inserted.notify_all()
 
     def wait_for_server(self):
@@ -64,10 +83,17 @@ class FramePublisher:
             tf_nodes = next(
                 (len(nodes) for topic, nodes in subscribers if topic == self.tf_pub.pub_tf.resolved_name), 0
             )
-            if self.cloud_pub.get_num_connections() and self.tf_pub.pub_tf.get_num_connections() >= tf_nodes:
+            # In lockstep, the answers too: an update missed would stall the run for the timeout.
+            if (
+                all(pub.get_num_connections() for pub in self.cloud_pubs)
+                and all(sub.get_num_connections() for sub in self.update_subs)
+                and self.tf_pub.pub_tf.get_num_connections() >= tf_nodes
+            ):
                 return
             rospy.loginfo_throttle(
-                5.0, "Waiting for a subscriber on %s and for the tf listeners" % self.cloud_pub.resolved_name
+                5.0,
+                "Waiting for a subscriber on %s and for the tf listeners"
+                % ", ".join(pub.resolved_name for pub in self.cloud_pubs),
             )
             time.sleep(0.05)  # wall time: in simulation the clock is ours and stands still
 
@@ -75,10 +101,11 @@ class FramePublisher:
         """Frame times: fixed steps of simulated time, or the wall clock."""
         return start + rospy.Duration.from_sec(index / rate_hz) if self.sim_time else rospy.Time.now()
 
-    def publish(self, stamp, transforms, points, frame_id, width, height, intrinsics=None):
-        """Publishes the clock, the transforms and the cloud (and in lockstep waits for it to be
-        inserted); returns the cloud's size on the wire, bytes. points: organised (width x height),
-        in the optical frame; intrinsics (fx, fy, cx, cy, pixels) give the depth image's camera_info."""
+    def publish(self, stamp, transforms, points, frame_id, width, height, intrinsics=None, k=0):
+        """Publishes the clock, the transforms and vehicle k's cloud (and in lockstep waits for it to
+        be inserted); returns the cloud's size on the wire, bytes. points: organised (width x
+        height), in the optical frame; intrinsics (fx, fy, cx, cy, pixels) give the depth image's
+        camera_info."""
         if self.clock_pub is not None:
             self.clock_pub.publish(Clock(clock=stamp))
         self.tf_pub.sendTransform(transforms)
@@ -89,12 +116,13 @@ class FramePublisher:
         else:
             depth = np.asarray(points, dtype=np.float64)[:, 2].reshape(height, width)
             cloud = conversions.depth_image(depth, header, self.depth_encoding)
-            self.info_pub.publish(conversions.camera_info(header, width, height, *intrinsics))
-        self.cloud_pub.publish(cloud)
+            self.info_pubs[k].publish(conversions.camera_info(header, width, height, *intrinsics))
+        self.cloud_pubs[k].publish(cloud)
         if self.lockstep:
             with self._inserted:
                 ok = self._inserted.wait_for(
-                    lambda: self._last_stamp == stamp or rospy.is_shutdown(), timeout=self.lockstep_timeout_s
+                    lambda: self._last_stamp[k] == stamp or rospy.is_shutdown(),
+                    timeout=self.lockstep_timeout_s,
                 )
             if not ok:
                 rospy.logwarn(

@@ -12,7 +12,7 @@ import numpy as np
 import rosgraph
 import rosnode
 import rospy
-from fbet.msg import ExplorationState, MapUpdate
+from fbet.msg import ExplorationState, MapUpdate, SharedScan
 from fbet.srv import GetChanges, SaveMap
 
 from fbet.nodes import conversions
@@ -26,6 +26,26 @@ from fbet.sim_nodes.sensor_nodes import FramePublisher
 def load_params(get=rospy.get_param, warn=rospy.logwarn):
     """sim_mav's parameters (mav_params has the rules)."""
     return mav_params.load(get, warn)
+
+
+class MapView:
+    """sim_mav's copy of one fbet_server's map (made at its first answer), for the vehicles that
+    plan on it and for the coverage."""
+
+    def __init__(self, server):
+        self.server = server
+        self.get_changes = Persistent(server + "get_changes", GetChanges)
+        self.save_map = rospy.ServiceProxy(server + "save_map", SaveMap)
+        self.local = None
+
+    def fetch(self):
+        """This frame's map changes, or None while fbet_server is away (killed, restarting): its
+        next answer is then the whole new map, which replaces this copy."""
+        try:
+            return self.get_changes(all_known=False)
+        except (rospy.ServiceException, rospy.ROSException) as e:
+            rospy.logwarn_throttle(5.0, "sim_mav: get_changes failed (fbet_server restarting?): %s" % e)
+            return None
 
 
 class SimMav:
@@ -42,19 +62,25 @@ class SimMav:
                     "" if len(self.world.starts) == 1 else "s",
                 )
             )
-        self.out = FramePublisher(p["frame_id"])
-        srv = p["server"].rstrip("/") + "/"
-        self.server_ms = []
-        rospy.Subscriber(
-            srv + "map_updates", MapUpdate, lambda m: self.server_ms.append(m.insert_ms), queue_size=50
-        )
-        for name in ("get_changes", "save_map"):
-            rospy.wait_for_service(srv + name, 60.0)
-        self.get_changes = Persistent(srv + "get_changes", GetChanges)
-        self.save_map = rospy.ServiceProxy(srv + "save_map", SaveMap)
         names = [""] if p["robots"] == 1 else ["mav%d" % k for k in range(p["robots"])]
+        # map_sharing scans: each vehicle maps on board, on a server in its namespace.
+        self.on_board = p["map_sharing"] == "scans"
+        self.out = FramePublisher(p["frame_id"], [n + "/" for n in names] if self.on_board else ("",))
+        servers = [n + "/fbet_server/" for n in names] if self.on_board else [p["server"].rstrip("/") + "/"]
+        self.server_ms = [[] for _ in servers]
+        self.scan_bytes, self.scans_sent = [0] * len(names), [0] * len(names)
+        self.last_update = [None] * len(names)
+        for k, srv in enumerate(servers):
+            rospy.Subscriber(srv + "map_updates", MapUpdate, self.on_update, callback_args=k, queue_size=50)
+            if self.on_board:  # the scans as they leave the vehicle (before a link simulator)
+                topic = srv + "scans" if p["link_faults"] else "/team_scans"
+                rospy.Subscriber(topic, SharedScan, self.on_scan, callback_args=k, queue_size=200)
+            for name in ("get_changes", "save_map"):
+                rospy.wait_for_service(srv + name, 60.0)
+        self.servers = servers
+        self.views = [MapView(srv) for srv in servers]
         self.team = [Member(p, name, k, self.world, self.out.lockstep) for k, name in enumerate(names)]
-        self.local = None
+        self.disagreement = []  # (t, cells known differently in the vehicles' maps), each second
         for m in self.team:
             if self.bubble_m(m.vehicle.pose[:3]) < p["radius_m"]:
                 raise ValueError("%s's start is within ~radius_m of a box" % m.label)
@@ -66,19 +92,22 @@ class SimMav:
         unrepeatable."""
         if not self.out.lockstep:
             return
-        topic = rospy.resolve_name(self.p["server"].rstrip("/") + "/map_updates")
         master = rosgraph.Master(rospy.get_name())
         deadline = time.monotonic() + timeout_s
-        waiting = list(self.team)
+
+        def topic(k):
+            return rospy.resolve_name(self.servers[k if self.on_board else 0] + "map_updates")
+
+        waiting = list(range(len(self.team)))
         while waiting and not rospy.is_shutdown() and time.monotonic() < deadline:
-            waiting = [m for m in waiting if not m.listening(master, topic)]
+            waiting = [k for k in waiting if not self.team[k].listening(master, topic(k))]
             time.sleep(0.05)  # wall time: the simulated clock stands still
-        for m in waiting:
+        for m in (self.team[k] for k in waiting):
             rospy.logwarn(
                 "sim_mav: %s does not listen to %s%s: going on without waiting"
                 % (
                     rospy.resolve_name(m.frontier),
-                    topic,
+                    topic(self.team.index(m)),
                     "" if m.nav is None else " or to the %s action" % m.action,
                 )
             )
@@ -106,13 +135,18 @@ class SimMav:
                 break
             t = i * dt
             stamp = self.publish_frames(i, stamp0)
-            answer = self.fetch_changes()  # None while fbet_server is away: fly on with the map as it was
-            if answer is None and self.local is None:
+            # None while an fbet_server is away: fly on with the map as it was.
+            answers = [view.fetch() for view in self.views]
+            if any(a is None and v.local is None for a, v in zip(answers, self.views)):
                 time.sleep(0.1)
                 continue
-            self.update_map(i, answer)
+            for view, answer in zip(self.views, answers):
+                self.update_map(i, view, answer)
             times.append(t)
-            coverage.append(self.local.coverage())
+            # On board, the team has covered what every vehicle's map holds.
+            coverage.append(min(view.local.coverage() for view in self.views))
+            if self.on_board and i % int(max(1, p["rate_hz"])) == 0:
+                self.disagreement.append((t, self.map_disagreement()))
             trajectory.append([m.vehicle.true_pose() for m in self.team])
             if i % int(max(1, 5 * p["rate_hz"])) == 0:
                 self.log_progress(t, coverage[-1])
@@ -163,35 +197,44 @@ class SimMav:
                     )
                 )
             m.bytes_sent += self.out.publish(
-                stamp, tfs, points, m.optical_frame, m.camera.width, m.camera.height, m.camera.intrinsics()
+                stamp,
+                tfs,
+                points,
+                m.optical_frame,
+                m.camera.width,
+                m.camera.height,
+                m.camera.intrinsics(),
+                k if self.on_board else 0,
             ) + conversions.serialized_size(tfs[k])
             if self.out.lockstep:
                 for member in self.team:
                     member.wait_for_frontier(stamp, self.out.lockstep_timeout_s)
         return stamp
 
-    def update_map(self, i, answer):
-        """This node's copy of the map (made at the first answer, with each vehicle's planner),
-        the answer applied (None: fbet_server away), and the space the bodies sweep."""
+    def update_map(self, i, view, answer):
+        """A server's copy of the map (made at the first answer, with the planners of the vehicles
+        that plan on it), the answer applied (None: fbet_server away), and the space the bodies
+        sweep."""
         p = self.p
-        if self.local is None:
-            self.local = planner.LocalMap(
+        members = [m for k, m in enumerate(self.team) if not self.on_board or self.views[k] is view]
+        if view.local is None:
+            view.local = planner.LocalMap(
                 self.world.bounds, answer.resolution, p["obstacle_sightings"], p["forget_detached_obstacles"]
             )
-            idx, inside = self.local.index(self.world.free_cell_centers(answer.resolution))
-            self.local.track(idx[inside])
-            for m in self.team:
+            idx, inside = view.local.index(self.world.free_cell_centers(answer.resolution))
+            view.local.track(idx[inside])
+            for m in members:
                 # Plan with a margin: thin things seen edge-on may be missing from the map.
                 margin = p["radius_m"] + p["clearance_margin_m"]
                 m.vehicle.planner = planner.Planner(
-                    self.local,
+                    view.local,
                     margin,
                     max(1, int(round(p["plan_resolution_m"] / answer.resolution))),
                     keep_out_m=2.0 * margin,
                     vertical_margin_m=p["vertical_margin_m"],
                 )
         if answer is not None:
-            self.local.apply(
+            view.local.apply(
                 answer.points.reshape(-1, 3),
                 np.frombuffer(answer.states, np.uint8),
                 answer.full,
@@ -203,9 +246,24 @@ class SimMav:
         # free space that the camera saw from further back. A new map (a restarted fbet_server)
         # starts like the first: the MAV is in free space, in a bubble it cannot see.
         new_map = i == 0 or (answer is not None and answer.full)
-        for m in self.team:
+        for m in members:
             position = m.vehicle.pose[:3]
-            self.local.sweep(position, self.bubble_m(position) if new_map else p["radius_m"])
+            view.local.sweep(position, self.bubble_m(position) if new_map else p["radius_m"])
+
+    def map_disagreement(self):
+        """Cells of the world's box whose state differs between the vehicles' maps (on board)."""
+        first = self.views[0].local.states
+        return int(sum(np.count_nonzero(v.local.states != first) for v in self.views[1:]))
+
+    def on_update(self, msg, k):
+        self.last_update[k] = msg
+        if not msg.scan_vehicle:
+            self.server_ms[k].append(msg.insert_ms)
+
+    def on_scan(self, msg, k):
+        if msg.vehicle == self.team[k].name:  # /team_scans carries every vehicle's
+            self.scan_bytes[k] += conversions.serialized_size(msg)
+            self.scans_sent[k] += 1
 
     def log_progress(self, t, coverage):
         for m in self.team:
@@ -247,26 +305,31 @@ class SimMav:
             p["min_range_m"] + p["radius_m"] + p["clearance_margin_m"], self.world.distance(position) - 1e-3
         )
 
-    def fetch_changes(self):
-        """This frame's map changes, or None while fbet_server is away (killed, restarting): its
-        next answer is then the whole new map, which replaces this node's copy."""
-        try:
-            return self.get_changes(all_known=False)
-        except (rospy.ServiceException, rospy.ROSException) as e:
-            rospy.logwarn_throttle(5.0, "sim_mav: get_changes failed (fbet_server restarting?): %s" % e)
-            return None
-
     def finish(self, times, coverage, trajectory, stop_reason, wall_s, claim_overlap):
         p, dt = self.p, 1.0 / self.p["rate_hz"]
         output_dir = os.path.abspath(os.path.expanduser(p["output_dir"]))
         os.makedirs(output_dir, exist_ok=True)
         map_file = os.path.join(output_dir, "map.bt")
-        try:
-            saved = self.save_map(path=map_file, overwrite=True).success  # its own output folder
-        except (rospy.ServiceException, rospy.ROSException):
-            saved = False
+        saved = False
+        for k, view in enumerate(self.views):  # on board: map.bt is mav0's, map_mav1.bt mav1's, ...
+            path = map_file if k == 0 else os.path.join(output_dir, "map_%s.bt" % self.team[k].name)
+            try:
+                ok = view.save_map(path=path, overwrite=True).success  # its own output folder
+            except (rospy.ServiceException, rospy.ROSException):
+                ok = False
+            saved = saved or (k == 0 and ok)
         sim_time_s = times[-1] if times else 0.0
         vehicles = [m.summary(dt, sim_time_s) for m in self.team]
+        for k, v in enumerate(vehicles):
+            v["cloud_bytes_per_s"] = v["sent_bytes_per_s"]
+            if self.on_board:  # the clouds stay on board; the scans cross the link
+                v["sent_bytes_per_s"] = self.scan_bytes[k] / sim_time_s if sim_time_s > 0 else 0.0
+                u = self.last_update[k]
+                v["scans"] = {
+                    name: getattr(u, "scans_" + name) if u is not None else 0
+                    for name in ("received", "inserted", "refused", "lost", "missing")
+                }
+                v["scans"]["sent"] = self.scans_sent[k]
         frontiers = {rospy.resolve_name(m.frontier).lstrip("/"): m.stages_frontier for m in self.team}
         self.stage_ms["plan"] = [ms for m in self.team for ms in m.vehicle.plan_ms]
         run = {
@@ -286,11 +349,18 @@ class SimMav:
             "collisions": sum(v["collisions"] for v in vehicles),
             "wall_s": wall_s,
             "map_file": map_file if saved else None,
-            "resolution": self.local.resolution if self.local else None,
+            "resolution": self.views[0].local.resolution if self.views[0].local else None,
+            "map_sharing": self.p["map_sharing"],
+            "map_disagreement": self.disagreement,
             "camera": "%d x %d at %.0f Hz" % (p["width"], p["height"], p["rate_hz"]),
-            "stages": dict({"fbet_server": {"insert": self.server_ms}}, **frontiers, sim_mav=self.stage_ms),
+            "stages": dict(
+                {srv.strip("/"): {"insert": ms} for srv, ms in zip(self.servers, self.server_ms)},
+                **frontiers,
+                sim_mav=self.stage_ms,
+            ),
             "peak_memory_mib": {
-                n: peak_memory_mib("/" + n) for n in ["fbet_server"] + list(frontiers) + ["sim_mav"]
+                n: peak_memory_mib("/" + n)
+                for n in [srv.strip("/") for srv in self.servers] + list(frontiers) + ["sim_mav"]
             },
         }
         summary = report.write(output_dir, run)
