@@ -16,6 +16,9 @@
   <arg name="frontier" default="true" doc="start fbet_frontier"/>
   <arg name="manager" default="" doc="a nodelet manager to load fbet_server into; empty: a node of its own"/>
   <arg name="rviz" default="false"/>
+  <arg name="vehicle_id" default="" doc="map sharing: this vehicle's name in the scans fbet_server shares (empty: no sharing)"/>
+  <arg name="scans_out" default="fbet_server/scans" doc="map sharing: where its scans go (/team_scans: one topic for the team)"/>
+  <arg name="shared_scans" default="shared_scans" doc="map sharing: where the other vehicles' scans come from (/team_scans)"/>
   <arg name="autostart" default="" doc="false: start paused, until ~resume (empty: the node's default)"/>
   <arg name="return_home" default="" doc="fly back to the start once exploration is complete (empty: the node's default)"/>
   <arg name="sphere_radius_m" default="" doc="R of Eq. (1), m (fbet, nearest, gain: 1.5; paper: the server's sensor_model/max_range) (empty: the node's default)"/>
@@ -38,6 +41,9 @@
     <arg name="map_file" value="$(arg map_file)"/>
     <arg name="manager" value="$(arg manager)"/>
     <arg name="rviz" value="$(arg rviz)"/>
+    <arg name="vehicle_id" value="$(arg vehicle_id)"/>
+    <arg name="scans_out" value="$(arg scans_out)"/>
+    <arg name="shared_scans" value="$(arg shared_scans)"/>
   </include>
   <include if="$(arg frontier)" file="$(find fbet)/launch/include/fbet_frontier.launch">
     <arg name="robot_frame" value="$(arg robot_frame)"/>

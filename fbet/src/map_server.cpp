@@ -12,6 +12,7 @@
 #include <visualization_msgs/MarkerArray.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <chrono>
 #include <cmath>
@@ -94,10 +95,10 @@ void ServerConfig::validate() const {
   require(cloud_queue_size > 0, "cloud_queue_size", "must be > 0");
   require(max_cloud_frames > 0, "max_cloud_frames", "must be > 0");
   require(max_sphere_centers > 0, "max_sphere_centers", "must be > 0");
-  std::string why;
-  require(vehicle_id.empty() || (vehicle_id.size() <= 256 && ros::names::validate(vehicle_id, why) &&
-                                 vehicle_id.find('/') == std::string::npos),
-          "vehicle_id", "must be empty or a name of letters, digits and _ (no /), at most 256 characters");
+  require(vehicle_id.size() <= 256 &&
+              std::none_of(vehicle_id.begin(), vehicle_id.end(),
+                           [](char c) { return std::iscntrl(static_cast<unsigned char>(c)); }),
+          "vehicle_id", "must be at most 256 characters, none a control character");
   require(std::isfinite(scan_history_mb) && scan_history_mb > 0.0, "scan_history_mb", "must be > 0");
   require(max_scan_cells > 0, "max_scan_cells", "must be > 0");
   require(max_vehicles > 0, "max_vehicles", "must be > 0");

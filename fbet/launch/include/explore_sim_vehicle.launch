@@ -36,7 +36,7 @@
       <arg name="cloud_in" value="camera/depth/points"/>
       <arg name="resolution" value="$(arg resolution)"/>
       <arg name="max_range_m" value="$(arg max_range_m)"/>
-      <arg name="vehicle_id" value="$(arg ns)"/>
+      <arg name="vehicle_id" value="$(arg robot_frame)"/>
       <arg name="scans_out" value="$(eval 'fbet_server/scans' if link else '/team_scans')"/>
       <arg name="shared_scans" value="$(eval 'shared_scans' if link else '/team_scans')"/>
     </include>

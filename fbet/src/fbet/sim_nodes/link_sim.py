@@ -1,7 +1,7 @@
 """fbet_link_sim: the radio link between on-board fbet_servers in simulation. Takes each vehicle's
-scans from <vehicle>/fbet_server/scans and hands them to the others' <vehicle>/shared_scans as the
-link delivers them (fbet.sim.link: loss, latency, jitter, bandwidth, outages), and relays the
-servers' get_scans requests, which fail while the sender's link is down."""
+scans from <ns>/fbet_server/scans and hands them to the others' <ns>/shared_scans (~vehicles: the
+namespaces) as the link delivers them (fbet.sim.link: loss, latency, jitter, bandwidth, outages),
+and relays the servers' get_scans requests, which hang while the sender's link is down."""
 import threading
 import time
 
@@ -53,11 +53,6 @@ class LinkNode:
         return t - self.t0
 
     def on_scan(self, msg, sender):
-        if msg.vehicle != sender:
-            rospy.logwarn_throttle(
-                5.0, "fbet_link_sim: a scan of '%s' on %s's topic: dropped" % (msg.vehicle, sender)
-            )
-            return
         # Repairs go over the link too: the receivers ask this node, which asks the sender.
         msg.repair_service = self.repair[sender].resolved_name
         with self.lock:

@@ -245,8 +245,10 @@ class SimMav:
         # a bubble smaller than min_range + its planning radius); afterwards the body sweeps
         # free space that the camera saw from further back. A new map (a restarted fbet_server)
         # starts like the first: the MAV is in free space, in a bubble it cannot see.
+        # Every vehicle's body, in every vehicle's map: each knows where the others flew (their
+        # poses are on tf), as one shared map would, so that on-board maps change only the maps.
         new_map = i == 0 or (answer is not None and answer.full)
-        for m in members:
+        for m in self.team:
             position = m.vehicle.pose[:3]
             view.local.sweep(position, self.bubble_m(position) if new_map else p["radius_m"])
 
@@ -261,7 +263,7 @@ class SimMav:
             self.server_ms[k].append(msg.insert_ms)
 
     def on_scan(self, msg, k):
-        if msg.vehicle == self.team[k].name:  # /team_scans carries every vehicle's
+        if self.p["link_faults"] or msg.vehicle == self.team[k].base_frame:  # /team_scans has every vehicle's
             self.scan_bytes[k] += conversions.serialized_size(msg)
             self.scans_sent[k] += 1
 
