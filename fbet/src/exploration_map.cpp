@@ -2,12 +2,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace fbet {
 
 using octomap::OcTreeKey;
 using octomap::OcTreeNode;
+using octomap::point3d;
 
 namespace {
 
@@ -172,6 +174,51 @@ class PathWriter {
   OcTreeKey last_;
   int depth_ = 0;  // path_[0..depth_] is the current path (-1: none, the root is a pruned leaf)
   bool started_ = false;
+};
+
+// OctoMap's computeRayKeys (Amanatides & Woo's 3D DDA, in the same float and double arithmetic, so
+// that every ray visits the same cells), marking each cell free in the scratch grid as it goes
+// instead of collecting the keys first: ray casting is most of an insertion's time.
+struct RayMarker {
+  const octomap::OcTree& tree;
+  uint8_t* grid;
+  OcTreeKey lo;
+  int64_t stride[3];
+
+  void cast(const point3d& origin, const OcTreeKey& key_origin, const point3d& end) const {
+    OcTreeKey key_end;
+    if (!tree.coordToKeyChecked(end, key_end) || key_origin == key_end) return;
+    int64_t index = 0;
+    for (int i = 0; i < 3; ++i) index += (key_origin[i] - lo[i]) * stride[i];
+    grid[index] |= 1;
+    point3d direction = end - origin;
+    const float length = static_cast<float>(direction.norm());
+    direction /= length;
+    int step[3];
+    double t_max[3], t_delta[3];
+    const double resolution = tree.getResolution();
+    for (int i = 0; i < 3; ++i) {
+      step[i] = direction(i) > 0.0 ? 1 : (direction(i) < 0.0 ? -1 : 0);
+      if (step[i] != 0) {
+        double border = tree.keyToCoord(key_origin[i]);
+        border += static_cast<float>(step[i] * resolution * 0.5);
+        t_max[i] = (border - origin(i)) / direction(i);
+        t_delta[i] = resolution / std::fabs(direction(i));
+      } else {
+        t_max[i] = t_delta[i] = std::numeric_limits<double>::max();
+      }
+    }
+    OcTreeKey key = key_origin;
+    while (true) {
+      const int dim = t_max[0] < t_max[1] ? (t_max[0] < t_max[2] ? 0 : 2) : (t_max[1] < t_max[2] ? 1 : 2);
+      key[dim] += step[dim];
+      t_max[dim] += t_delta[dim];
+      index += step[dim] * stride[dim];
+      if (key == key_end) return;
+      if (std::min(std::min(t_max[0], t_max[1]), t_max[2]) > length) return;
+      grid[index] |= 1;
+    }
+  }
 };
 
 }  // namespace
@@ -375,18 +422,15 @@ void ExplorationMap::applyScan(const octomap::point3d& origin, const OcTreeKey& 
     return grid_[((k[0] - lo[0]) * ny + (k[1] - lo[1])) * nz + (k[2] - lo[2])];
   };
   for (const OcTreeKey& k : hits) cell(k) |= 2;
-  octomap::KeyRay ray;
+  const RayMarker marker{
+      *tree_, grid_.data(), lo, {static_cast<int64_t>(ny * nz), static_cast<int64_t>(nz), 1}};
   for (const OcTreeKey& k : hits) {
     uint8_t& mark = cell(k);
     if (mark & 4) continue;
     mark |= 4;
-    if (!tree_->computeRayKeys(origin, tree_->keyToCoord(k), ray)) continue;
-    for (const OcTreeKey& r : ray) cell(r) |= 1;
+    marker.cast(origin, origin_key, tree_->keyToCoord(k));
   }
-  for (const octomap::point3d& end : miss_ends) {
-    if (!tree_->computeRayKeys(origin, end, ray)) continue;
-    for (const OcTreeKey& r : ray) cell(r) |= 1;
-  }
+  for (const octomap::point3d& end : miss_ends) marker.cast(origin, origin_key, end);
 
   // Update in scan order, so that the path writer finishes each subtree once.
   changes_.clear();
