@@ -61,10 +61,6 @@ std_msgs::ColorRGBA color(float r, float g, float b, float a) {
   return c;
 }
 
-double steadyNow() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
-
 std::string defaultMapDir() {
   const char* ros_home = std::getenv("ROS_HOME");
   if (ros_home != nullptr && *ros_home != '\0') return ros_home;
@@ -78,6 +74,10 @@ constexpr size_t kNeighborChunk = 1000;
 constexpr size_t kSphereChunk = 4;
 
 }  // namespace
+
+double steadyNow() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
 
 std::string stripSlash(const std::string& frame) {
   const size_t first = frame.find_first_not_of('/');

@@ -5,7 +5,6 @@
 #include <ros/names.h>
 #include <ros/service.h>
 
-#include <chrono>
 #include <cmath>
 #include <limits>
 
@@ -19,10 +18,6 @@ namespace {
 constexpr size_t kMaxScansPerAnswer = 100;  // get_scans answers stay some MB at most
 constexpr double kRepairPeriodS = 0.25;
 constexpr size_t kMaxNameLength = 256;  // a vehicle id or service name longer than this is refused
-
-double steadySeconds() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
 
 }  // namespace
 
@@ -128,7 +123,7 @@ void MapServer::takeScan(const SharedScan& msg) {
     Verdict verdict;
     {
       std::lock_guard<std::mutex> lock(share_mutex_);
-      verdict = peers_.receive(msg.vehicle, msg.epoch, msg.seq, steadySeconds(), contact);
+      verdict = peers_.receive(msg.vehicle, msg.epoch, msg.seq, steadyNow(), contact);
     }
     if (verdict != Verdict::kInsert) {
       map_lock.unlock();
@@ -143,7 +138,7 @@ void MapServer::takeScan(const SharedScan& msg) {
       std::lock_guard<std::mutex> lock(share_mutex_);
       ++scan_counts_.inserted;
     }
-    map_.expireClients(steadySeconds());
+    map_.expireClients(steadyNow());
     releaseFreedMemory();
     if (msg.header.stamp > map_stamp_) map_stamp_ = msg.header.stamp;
     publishUpdate("", nullptr, msg.header.stamp, stats, (ros::WallTime::now() - start).toSec() * 1e3,
@@ -157,7 +152,7 @@ void MapServer::repairLoop() {
     std::vector<Gap> gaps;
     {
       std::lock_guard<std::mutex> lock(share_mutex_);
-      gaps = peers_.gaps(steadySeconds() - config_.scan_repair_delay_s, kMaxScansPerAnswer);
+      gaps = peers_.gaps(steadyNow() - config_.scan_repair_delay_s, kMaxScansPerAnswer);
     }
     for (const Gap& gap : gaps) {
       if (stopping_repair_) return;

@@ -72,6 +72,10 @@ struct ServerConfig {
 void loadConfig(const ros::NodeHandle& pnh, MapConfig* map_config, ChangeLogConfig* log_config,
                 ServerConfig* server_config);
 
+/// A steady clock in seconds: the change log's and the scan repairs' time, which no simulated
+/// clock moves.
+double steadyNow();
+
 /// A frame id as tf2 wants it: without a leading slash.
 std::string stripSlash(const std::string& frame);
 
