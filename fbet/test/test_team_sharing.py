@@ -3,8 +3,8 @@
 map_sharing:=scans), through the real launch file and nodes. In lockstep, with every scan
 applied in the same order on both, their maps are the same file byte for byte, and the scans are a
 small share of the clouds. Over fbet_link_sim in real time (20 % loss, 200 ms latency, a 10 s
-outage of mav1), every scan is inserted or counted lost or missing, and the maps agree again
-within 10 s of the outage."""
+outage of mav1), every scan is inserted or counted lost or missing, and within 10 s of the outage
+the cells one map knows and the other does not are back to their level before it."""
 import filecmp
 import os
 import re
@@ -62,7 +62,7 @@ class TeamSharing(unittest.TestCase):
             filecmp.cmp(report["map_file"], os.path.join(self.dirs[0], "map_mav1.bt"), shallow=False)
         )
         self.assertTrue(report["map_disagreement"])
-        self.assertEqual(max(d for _, d in report["map_disagreement"]), 0)
+        self.assertEqual(max(max(one, both) for _, one, both in report["map_disagreement"]), 0)
         for v in report["vehicles"]:
             self.assertLess(v["sent_bytes_per_s"], 0.05 * v["cloud_bytes_per_s"], v["name"])
             self.assertGreater(v["sent_bytes_per_s"], 0.0, v["name"])

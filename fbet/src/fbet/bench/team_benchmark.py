@@ -105,9 +105,11 @@ def sharing_args(mode, args):
 
 
 def agreement_after(r, args):
-    """Seconds after the outage until the cells known differently are back to the level of the
-    20 s before it (their 90th percentile); None if never, or without the series."""
-    series = np.asarray(r.get("map_disagreement") or [], dtype=float).reshape(-1, 2)
+    """Seconds after the outage until the cells known by one map only are back to the level of
+    the 20 s before it (their 90th percentile): the scans that did not cross are in. Cells both
+    know in different states (the order of the scans) are not counted: they last until seen again.
+    None if never, or without the series."""
+    series = np.asarray(r.get("map_disagreement") or [], dtype=float).reshape(-1, 3)[:, :2]
     start, end = args.outage_start_s, args.outage_start_s + args.outage_s
     before = series[(series[:, 0] >= start - 20.0) & (series[:, 0] < start), 1]
     if not len(before):
@@ -121,8 +123,8 @@ def sharing_table(family, args, runs):
     """On-board maps against one fbet_server, per world and team size."""
     lines = [
         "| world | vehicles | sharing | coverage | to 95 % | / central | collisions | sent per vehicle "
-        "| of its clouds | scans lost / refused | maps agree after the outage |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| of its clouds | scans lost / refused | maps agree after the outage | states differ at the end |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     ratios = {}
     for name, _ in family:
@@ -143,8 +145,10 @@ def sharing_table(family, args, runs):
                 clouds = np.mean([x.get("cloud_bytes_per_s", x["sent_bytes_per_s"]) for x in v])
                 scans = [x.get("scans", {}) for x in v]
                 recovery = agreement_after(r, args) if mode == "faults" else None
+                series = r.get("map_disagreement") or [[0, 0, 0]]
                 lines.append(
-                    "| %s | %d | %s | %.1f %% | %s%.0f s | %s | %d | %.1f kB/s | %.2f %% | %d / %d | %s |"
+                    "| %s | %d | %s | %.1f %% | %s%.0f s | %s | %d | %.1f kB/s | %.2f %% | %d / %d"
+                    " | %s | %d |"
                     % (
                         name,
                         n,
@@ -159,6 +163,7 @@ def sharing_table(family, args, runs):
                         sum(x.get("lost", 0) for x in scans),
                         sum(x.get("refused", 0) for x in scans),
                         "-" if mode != "faults" else ("never" if recovery is None else "%.0f s" % recovery),
+                        series[-1][2],
                     )
                 )
     lines += ["", "Time to 95 % against central (median / 80th percentile / worst, all worlds):", ""]

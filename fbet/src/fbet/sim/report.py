@@ -50,8 +50,8 @@ def write(output_dir, run):
     map_sharing scans the scans), cloud_bytes_per_s (its clouds), pose_drift_max_m: the largest offset
     of the pose estimate from the truth over the run, x, y, z) and goals_within_claim_radius
     (the fraction of the steps with two goals or more in which two were that close); optional:
-    map_sharing (central or scans) and map_disagreement [(t, cells)]: cells known differently by
-    the vehicles' maps, each second."""
+    map_sharing (central or scans) and map_disagreement [(t, one, both)], each second: cells that
+    one vehicle's map knows and another's does not, and cells both know in different states."""
     os.makedirs(output_dir, exist_ok=True)
     times, coverage = np.asarray(run["times"]), np.asarray(run["coverage"])
     robots = run["robots"]
@@ -148,9 +148,11 @@ def write(output_dir, run):
                 % (("pose drift" if robots == 1 else v["name"],) + tuple(v["pose_drift_max_m"]))
             )
     if run.get("map_disagreement"):
+        series = np.asarray(run["map_disagreement"], dtype=int).reshape(-1, 3)
         lines.append(
-            "  maps on board      cells known differently by the vehicles' maps: %d at the end, %d at most"
-            % (run["map_disagreement"][-1][1], max(d for _, d in run["map_disagreement"]))
+            "  maps on board      cells known by one map only: %d at the end, %d at most; known by both in"
+            " different states: %d at the end, %d at most"
+            % (series[-1, 1], series[:, 1].max(), series[-1, 2], series[:, 2].max())
         )
     if robots > 1:
         lines.append(

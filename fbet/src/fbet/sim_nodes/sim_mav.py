@@ -15,6 +15,7 @@ import rospy
 from fbet.msg import ExplorationState, MapUpdate, SharedScan
 from fbet.srv import GetChanges, SaveMap
 
+from fbet.core import frontier
 from fbet.nodes import conversions
 from fbet.nodes.map_client import Persistent
 from fbet.sim import camera, planner, report, world as world_mod
@@ -80,7 +81,7 @@ class SimMav:
         self.servers = servers
         self.views = [MapView(srv) for srv in servers]
         self.team = [Member(p, name, k, self.world, self.out.lockstep) for k, name in enumerate(names)]
-        self.disagreement = []  # (t, cells known differently in the vehicles' maps), each second
+        self.disagreement = []  # (t, cells known by one map only, known by both as free and occupied)
         for m in self.team:
             if self.bubble_m(m.vehicle.pose[:3]) < p["radius_m"]:
                 raise ValueError("%s's start is within ~radius_m of a box" % m.label)
@@ -146,7 +147,7 @@ class SimMav:
             # On board, the team has covered what every vehicle's map holds.
             coverage.append(min(view.local.coverage() for view in self.views))
             if self.on_board and i % int(max(1, p["rate_hz"])) == 0:
-                self.disagreement.append((t, self.map_disagreement()))
+                self.disagreement.append((t,) + self.map_disagreement())
             trajectory.append([m.vehicle.true_pose() for m in self.team])
             if i % int(max(1, 5 * p["rate_hz"])) == 0:
                 self.log_progress(t, coverage[-1])
@@ -253,9 +254,18 @@ class SimMav:
             view.local.sweep(position, self.bubble_m(position) if new_map else p["radius_m"])
 
     def map_disagreement(self):
-        """Cells of the world's box whose state differs between the vehicles' maps (on board)."""
+        """Cells of the world's box that the vehicles' maps (on board) know differently: known by
+        one and unknown to another, which only scans not (yet) inserted cause since a cell is known
+        once any scan touched it, whatever the order; and known by both with different states,
+        which the order of the scans also causes (log-odds clamping), until the cell is seen again."""
         first = self.views[0].local.states
-        return int(sum(np.count_nonzero(v.local.states != first) for v in self.views[1:]))
+        known = first != frontier.UNKNOWN
+        one, both = 0, 0
+        for v in self.views[1:]:
+            other = v.local.states != frontier.UNKNOWN
+            one += int(np.count_nonzero(known != other))
+            both += int(np.count_nonzero(known & other & (v.local.states != first)))
+        return one, both
 
     def on_update(self, msg, k):
         self.last_update[k] = msg
