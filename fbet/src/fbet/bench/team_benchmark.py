@@ -3,7 +3,7 @@ on generated worlds (seeds --first-seed to --first-seed + --worlds - 1) and buil
 explore_sim.launch's defaults (strategy fbet, lockstep), --jobs runs at a time. A run whose
 report.json exists in --out is not run again; a world with fewer starts than a team size is
 left out for it. Printed: one row per world and team size (time to 95 %, its ratio to one
-vehicle's on that world, final coverage, collisions, the share of the steps with two goals
+vehicle's on that world if --robots has 1, final coverage, collisions, the share of the steps with two goals
 within the claim radius, idle time per vehicle, what each vehicle sends, the per-update time of
 the vehicles' fbet_frontier in the first and last tenth of the run, of the vehicle whose last
 tenth is slowest), then per team size
@@ -15,8 +15,9 @@ run short of 95 % counts as the time limit: ">" or "<"). The coverage over time,
 lockstep) and the same over a faulty link (fbet_link_sim, realtime: --loss, --latency-s, one
 outage of mav1 of --outage-s from --outage-start-s); their table gives each against central (one
 fbet_server), the bytes each vehicle sends against its raw clouds, the scans lost for good, and
-how long after the outage the vehicles' maps agree again (cells known differently back to the
-level of the 20 s before it).
+how long after the outage the vehicles' maps agree again (the cells one map knows and another
+does not back to the level of the 20 s before it), and the cells both know in different states at
+the end (the order in which the scans came).
 """
 import argparse
 import concurrent.futures
@@ -53,8 +54,6 @@ def main():
     parser.add_argument("--outage-s", type=float, default=30.0, help="faults: mav1's outage lasts, s")
     parser.add_argument("extra", nargs="*", help="more explore_sim.launch arguments (name:=value)")
     args = parser.parse_args()
-    if 1 not in args.robots:
-        parser.error("the ratios are to one vehicle: --robots must include 1")
     family = [(name, path) for name, path in worlds(args)]
     starts = {name: len(world_mod.load_world(path).starts) for name, path in family}
     cases = [
