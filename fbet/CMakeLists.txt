@@ -17,7 +17,7 @@ find_package(Eigen3 REQUIRED)
 catkin_python_setup()
 
 add_message_files(FILES MapUpdate.msg FrontierStats.msg ExplorationState.msg TeamGoal.msg TeamBlacklist.msg SharedScan.msg)
-add_service_files(FILES GetChanges.srv GetNeighbors.srv GetSphereStats.srv SaveMap.srv BlacklistRegion.srv GetScans.srv)
+add_service_files(FILES GetChanges.srv GetNeighbors.srv GetSphereStats.srv SaveMap.srv BlacklistRegion.srv GetScans.srv GetMap.srv)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs)
 generate_dynamic_reconfigure_options(cfg/Frontier.cfg)
 

@@ -26,10 +26,12 @@ uint64 frame_clouds_inserted
 uint64 frame_clouds_skipped # for any of the reasons above
 # Map sharing (~vehicle_id set): scans of the other vehicles, from their start.
 # scans_received = scans_inserted + scans_refused (+ the one being inserted); a scan missed and
-# no longer in its sender's history is lost for good.
+# no longer in its sender's history is lost for good, and the cells this map does not know are
+# then filled from the sender's map (maps_merged).
 string scan_vehicle         # this update inserted a scan of this vehicle (empty: a cloud of its own)
 uint64 scans_received       # on shared_scans and from the senders' get_scans
 uint64 scans_inserted
 uint64 scans_refused        # malformed, another resolution or max_range, replayed, too large, ...
 uint64 scans_lost           # missed, and gone from the sender's history (or its epoch ended)
 uint64 scans_missing        # missed, being asked for
+uint64 maps_merged          # the senders' maps merged in (~get_map) for scans lost for good

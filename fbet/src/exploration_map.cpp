@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <sstream>
 #include <stdexcept>
 
 namespace fbet {
@@ -767,6 +768,130 @@ bool ExplorationMap::load(const std::string& path, std::string* error) {
   tree_->swapContent(loaded);
   forgetClientViews();
   return true;
+}
+
+bool decodeBinaryMap(const std::vector<uint8_t>& data, double resolution, uint64_t max_cells,
+                     std::vector<KnownLeaf>* leaves, std::string* error) {
+  leaves->clear();
+  // The header, as OcTree::readBinary reads it: a first line, then "key value" lines up to "data".
+  size_t pos = 0;
+  auto next_line = [&](std::string* line) {
+    const auto end = std::find(data.begin() + static_cast<std::ptrdiff_t>(pos), data.end(), uint8_t('\n'));
+    if (end == data.end() || end - data.begin() - static_cast<std::ptrdiff_t>(pos) > 256) return false;
+    line->assign(data.begin() + static_cast<std::ptrdiff_t>(pos), end);
+    pos = static_cast<size_t>(end - data.begin()) + 1;
+    return true;
+  };
+  std::string line, id;
+  double res = 0.0;
+  if (!next_line(&line) || line.compare(0, 28, "# Octomap OcTree binary file") != 0) {
+    *error = "not an OctoMap binary stream (no '# Octomap OcTree binary file' line)";
+    return false;
+  }
+  for (;;) {
+    if (!next_line(&line)) {
+      *error = "the OctoMap header ends without a 'data' line";
+      return false;
+    }
+    std::istringstream fields(line);
+    std::string key;
+    fields >> key;
+    if (key == "data") break;
+    if (key == "id") fields >> id;
+    if (key == "res") fields >> res;
+  }
+  if (id != "OcTree") {
+    *error = "not an OcTree (id '" + id.substr(0, 32) + "')";
+    return false;
+  }
+  if (!(std::abs(res - resolution) <= 1e-9)) {
+    *error = "resolution " + std::to_string(res) + ", not this map's " + std::to_string(resolution);
+    return false;
+  }
+  if (pos == data.size()) return true;  // an empty map
+  // Each inner node: two bytes, two bits per child, low bit first (1 free leaf, 2 occupied leaf, 3 inner
+  // node), then its inner children, depth first. A stack, not recursion: a hostile stream can
+  // nest no deeper than the tree's 16 levels.
+  struct Node {
+    unsigned base[3];
+    int depth;
+  };
+  std::vector<Node> stack{{{0, 0, 0}, 0}};
+  uint64_t cells = 0;
+  while (!stack.empty()) {
+    const Node node = stack.back();
+    stack.pop_back();
+    if (pos + 2 > data.size()) {
+      *error = "the OctoMap data is truncated";
+      return false;
+    }
+    const unsigned bits = data[pos] | (unsigned(data[pos + 1]) << 8);
+    pos += 2;
+    const unsigned half = 1u << (kDepth - node.depth - 1);
+    const size_t first_inner = stack.size();
+    for (unsigned i = 0; i < 8; ++i) {
+      const unsigned flag = (bits >> (2 * i)) & 3;
+      if (flag == 0) continue;
+      const Node child{{node.base[0] + ((i & 1) ? half : 0), node.base[1] + ((i & 2) ? half : 0),
+                        node.base[2] + ((i & 4) ? half : 0)},
+                       node.depth + 1};
+      if (flag == 3) {
+        if (child.depth == kDepth) {
+          *error = "the OctoMap data has a node below the 16th level";
+          return false;
+        }
+        stack.push_back(child);
+        continue;
+      }
+      cells += uint64_t(half) * half * half;
+      if (cells > max_cells) {
+        *error = "its leaves hold more than " + std::to_string(max_cells) + " cells";
+        return false;
+      }
+      KnownLeaf leaf;
+      leaf.base = OcTreeKey(child.base[0], child.base[1], child.base[2]);
+      leaf.edge = half;
+      leaf.occupied = flag == 2;
+      leaves->push_back(leaf);
+    }
+    std::reverse(stack.begin() + static_cast<std::ptrdiff_t>(first_inner), stack.end());  // child 0 first
+  }
+  if (pos != data.size()) {
+    *error = "bytes after the OctoMap data";
+    return false;
+  }
+  return true;
+}
+
+void ExplorationMap::fillUnknown(const std::vector<KnownLeaf>& leaves, size_t begin, size_t end,
+                                 InsertStats* stats) {
+  *stats = InsertStats();
+  changes_.clear();
+  const float hit_log = tree_->getProbHitLog(), miss_log = tree_->getProbMissLog();
+  for (size_t i = begin; i < end && i < leaves.size(); ++i) {
+    const KnownLeaf& leaf = leaves[i];
+    OcTreeKey k;
+    for (uint32_t x = 0; x < leaf.edge; ++x) {
+      for (uint32_t y = 0; y < leaf.edge; ++y) {
+        for (uint32_t z = 0; z < leaf.edge; ++z) {
+          k[0] = leaf.base[0] + x;
+          k[1] = leaf.base[1] + y;
+          k[2] = leaf.base[2] + z;
+          if (tree_->search(k) != nullptr) continue;
+          // Lazy: the inner nodes are brought up to date once, below.
+          tree_->updateNode(k, leaf.occupied ? hit_log : miss_log, true);
+          changes_.emplace_back(keyCode(k), CellState::kUnknown);
+        }
+      }
+    }
+  }
+  if (changes_.empty()) return;
+  tree_->updateInnerOccupancy();
+  if (config_.compress_map) tree_->prune();
+  stats->changed_cells = stats->updated_cells = changes_.size();
+  invalidateCountsAlong(changes_);
+  appendToJournal();
+  ++revision_;
 }
 
 bool ExplorationMap::save(const std::string& path) const { return tree_->writeBinaryConst(path); }

@@ -104,6 +104,7 @@ void ServerConfig::validate() const {
   require(max_vehicles > 0, "max_vehicles", "must be > 0");
   require(std::isfinite(scan_repair_delay_s) && scan_repair_delay_s >= 0.0, "scan_repair_delay_s",
           "must be >= 0");
+  require(max_merge_cells > 0, "max_merge_cells", "must be > 0");
 }
 
 void loadConfig(const ros::NodeHandle& pnh, MapConfig* m, ChangeLogConfig* l, ServerConfig* s) {
@@ -158,6 +159,7 @@ void loadConfig(const ros::NodeHandle& pnh, MapConfig* m, ChangeLogConfig* l, Se
   pnh.param("max_scan_cells", s->max_scan_cells, s->max_scan_cells);
   pnh.param("max_vehicles", s->max_vehicles, s->max_vehicles);
   pnh.param("scan_repair_delay_s", s->scan_repair_delay_s, s->scan_repair_delay_s);
+  pnh.param("max_merge_cells", s->max_merge_cells, s->max_merge_cells);
   m->validate();
   l->validate();
   s->validate();
@@ -204,6 +206,7 @@ MapServer::MapServer(ros::NodeHandle nh, ros::NodeHandle pnh, const MapConfig& m
   if (!config_.vehicle_id.empty()) {
     scan_pub_ = pnh_.advertise<SharedScan>("scans", 100);
     scans_srv_ = pnh_.advertiseService("get_scans", &MapServer::getScans, this);
+    map_srv_ = pnh_.advertiseService("get_map", &MapServer::getMap, this);
     ros::NodeHandle scan_nh(nh_);
     scan_nh.setCallbackQueue(&scan_queue_);
     // Scans are not to be dropped in transport: a deep queue, emptied by a thread of its own.
@@ -376,6 +379,7 @@ void MapServer::publishUpdate(const std::string& frame, const CloudCounts* count
     update.scans_refused = scan_counts_.refused;
     update.scans_lost = peers_.lost();
     update.scans_missing = peers_.missing();
+    update.maps_merged = scan_counts_.maps_merged;
   }
   update.cloud_frame_id = frame;
   update.header.stamp = stamp;
@@ -482,6 +486,7 @@ void MapServer::diagnose(diagnostic_updater::DiagnosticStatusWrapper& status) {
     for (const auto& r : refusals_) status.add("refused: " + r.first.substr(0, 80), r.second);
     status.add("scans missing (asked for)", peers_.missing());
     status.add("scans lost for good", peers_.lost());
+    status.add("maps merged (for scans lost)", scan_counts_.maps_merged);
     status.add("vehicles heard", peers_.vehicles());
     if (peers_.lost() > 0 && status.level == diagnostic_msgs::DiagnosticStatus::OK)
       status.summaryf(diagnostic_msgs::DiagnosticStatus::WARN, "%llu shared scans lost for good",

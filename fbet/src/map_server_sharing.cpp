@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <limits>
+#include <sstream>
 
 #include "fbet/map_server.h"
 #include "fbet/scan_codec.h"
@@ -18,6 +19,7 @@ namespace {
 constexpr size_t kMaxScansPerAnswer = 100;  // get_scans answers stay some MB at most
 constexpr double kRepairPeriodS = 0.25;
 constexpr size_t kMaxNameLength = 256;  // a vehicle id or service name longer than this is refused
+constexpr uint64_t kMergeChunkCells = uint64_t(1) << 18;  // a merge lets insertions in between chunks
 
 }  // namespace
 
@@ -69,6 +71,64 @@ bool MapServer::getScans(GetScans::Request& req, GetScans::Response& res) {
     res.scans.push_back(*scan);
   }
   return true;
+}
+
+bool MapServer::getMap(GetMap::Request&, GetMap::Response& res) {
+  std::ostringstream out;
+  {
+    std::unique_lock<std::mutex> lock = lockForQuery();
+    map_.tree().writeBinaryConst(out);
+  }
+  const std::string bytes = out.str();
+  res.data.assign(bytes.begin(), bytes.end());
+  res.resolution = map_.config().resolution;
+  res.success = true;
+  return true;
+}
+
+void MapServer::mergeMapOf(const std::string& vehicle, const std::string& contact) {
+  const std::string service = ros::names::parentNamespace(contact) + "/get_map";
+  GetMap srv;
+  if (!ros::service::call(service, srv) || !srv.response.success) {
+    ROS_WARN("fbet_server: cannot get the map of '%s' from %s for its lost scans%s%s", vehicle.c_str(),
+             service.c_str(), srv.response.message.empty() ? "" : ": ", srv.response.message.c_str());
+    return;
+  }
+  std::vector<KnownLeaf> leaves;
+  std::string error;
+  if (!decodeBinaryMap(srv.response.data, map_.config().resolution,
+                       static_cast<uint64_t>(config_.max_merge_cells), &leaves, &error)) {
+    ROS_WARN("fbet_server: refused the map of '%s' from %s: %s", vehicle.c_str(), service.c_str(),
+             error.c_str());
+    return;
+  }
+  srv.response.data.clear();
+  srv.response.data.shrink_to_fit();
+  InsertStats total;
+  const ros::WallTime start = ros::WallTime::now();
+  for (size_t begin = 0; begin < leaves.size() && !stopping_repair_;) {
+    size_t end = begin;
+    for (uint64_t cells = 0; end < leaves.size() && cells < kMergeChunkCells; ++end)
+      cells += uint64_t(leaves[end].edge) * leaves[end].edge * leaves[end].edge;
+    std::unique_lock<std::mutex> map_lock = lockForQuery();
+    InsertStats stats;
+    map_.fillUnknown(leaves, begin, end, &stats);
+    total.changed_cells += stats.changed_cells;
+    total.updated_cells += stats.updated_cells;
+    begin = end;
+  }
+  {
+    std::lock_guard<std::mutex> lock(share_mutex_);
+    ++scan_counts_.maps_merged;
+  }
+  {
+    std::unique_lock<std::mutex> map_lock = lockForQuery();
+    map_.expireClients(steadyNow());
+    releaseFreedMemory();
+    publishUpdate("", nullptr, map_stamp_, total, (ros::WallTime::now() - start).toSec() * 1e3, vehicle);
+  }
+  ROS_INFO("fbet_server: merged the map of '%s' for its lost scans: %zu cells this map did not know",
+           vehicle.c_str(), total.changed_cells);
 }
 
 void MapServer::refuseScan(const std::string& vehicle, const std::string& reason, const std::string& detail) {
@@ -182,8 +242,10 @@ void MapServer::repairLoop() {
                                  kept ? srv.response.oldest_seq : std::numeric_limits<uint64_t>::max());
       }
       if (lost > 0) {
-        ROS_WARN("fbet_server: %zu scans of '%s' are lost for good: %s", lost, gap.vehicle.c_str(),
+        ROS_WARN("fbet_server: %zu scans of '%s' are lost for good: %s; merging its map", lost,
+                 gap.vehicle.c_str(),
                  srv.response.success ? "no longer in its history" : srv.response.message.c_str());
+        mergeMapOf(gap.vehicle, gap.contact);
       }
     }
   }

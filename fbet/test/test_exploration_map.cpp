@@ -5,6 +5,7 @@
 #include <limits>
 #include <map>
 #include <random>
+#include <sstream>
 #include <stdexcept>
 
 #include "fbet/exploration_map.h"
@@ -612,4 +613,129 @@ TEST(SphereCounts, RadiusBeyondTheLimitIsRefused) {
 int main(int argc, char** argv) {
   testing::InitGoogleTest(&argc, argv);
   return RUN_ALL_TESTS();
+}
+
+namespace {
+
+std::vector<uint8_t> binaryOf(const ExplorationMap& map) {
+  std::ostringstream out;
+  map.tree().writeBinaryConst(out);
+  const std::string bytes = out.str();
+  return std::vector<uint8_t>(bytes.begin(), bytes.end());
+}
+
+std::vector<uint8_t> withHeader(double resolution, const std::vector<uint8_t>& data) {
+  const std::string header =
+      "# Octomap OcTree binary file\nid OcTree\nsize 1\nres " + std::to_string(resolution) + "\ndata\n";
+  std::vector<uint8_t> out(header.begin(), header.end());
+  out.insert(out.end(), data.begin(), data.end());
+  return out;
+}
+
+}  // namespace
+
+// What another vehicle's server sends (OcTree::writeBinary's stream) reads back as the leaves of
+// its map, cell for cell, pruned or not.
+TEST(MapMerge, BinaryStreamsDecodeToTheMapsLeaves) {
+  for (bool prune : {true, false}) {
+    MapConfig config = testConfig(0.1);
+    config.compress_map = prune;
+    ExplorationMap map(config);
+    std::mt19937 rng(4);
+    for (int i = 0; i < 3; ++i) {
+      const point3d origin(0.5f * i, 0.2f, 1.0f);
+      map.insertCloud(roomScan(&rng, origin, 3000, 6.0f, 3.5f, 1.5f), origin);
+    }
+    std::vector<fbet::KnownLeaf> leaves;
+    std::string error;
+    ASSERT_TRUE(fbet::decodeBinaryMap(binaryOf(map), 0.1, 100000000, &leaves, &error)) << error;
+    std::map<uint64_t, CellState> cells;
+    for (const fbet::KnownLeaf& leaf : leaves)
+      expandLeaf(leaf.base, leaf.edge, leaf.occupied ? CellState::kOccupied : CellState::kFree, &cells);
+    const auto expected = snapshot(map);
+    EXPECT_GT(expected.size(), 10000u);
+    EXPECT_EQ(cells, expected);
+  }
+  std::vector<fbet::KnownLeaf> leaves;
+  std::string error;
+  EXPECT_TRUE(fbet::decodeBinaryMap(binaryOf(ExplorationMap(testConfig(0.1))), 0.1, 10, &leaves, &error));
+  EXPECT_TRUE(leaves.empty());
+}
+
+// The merge for scans lost for good fills what this map does not know, and nothing else: cells
+// it knows keep their state, and its clients hear of every filled cell once.
+TEST(MapMerge, FillsOnlyTheUnknownCellsAndLogsThem) {
+  ExplorationMap mine(testConfig(0.1)), theirs(testConfig(0.1));
+  std::mt19937 rng(8);
+  const point3d here(0, 0, 1), there(2.5f, 1.0f, 1.2f);
+  const octomap::Pointcloud shared = roomScan(&rng, here, 3000, 6.0f, 3.5f, 1.5f);
+  mine.insertCloud(shared, here);
+  theirs.insertCloud(shared, here);
+  theirs.insertCloud(roomScan(&rng, there, 3000, 4.0f, 2.0f, 1.0f), there);
+  // Cells both know but in another state stay as this map has them.
+  mine.insertCloud(roomScan(&rng, here, 3000, 3.0f, 2.0f, 1.0f), here);
+  const auto before = snapshot(mine), other = snapshot(theirs);
+  mine.collectChanges("client", false, 0.0);
+  std::vector<fbet::KnownLeaf> leaves;
+  std::string error;
+  ASSERT_TRUE(fbet::decodeBinaryMap(binaryOf(theirs), 0.1, 100000000, &leaves, &error)) << error;
+  fbet::InsertStats stats;
+  const size_t half = leaves.size() / 2;
+  mine.fillUnknown(leaves, 0, half, &stats);
+  size_t filled = stats.changed_cells;
+  mine.fillUnknown(leaves, half, leaves.size(), &stats);
+  filled += stats.changed_cells;
+  const auto after = snapshot(mine);
+  size_t expected_new = 0;
+  for (const auto& cell : other) {
+    const auto known = before.find(cell.first);
+    if (known == before.end()) {
+      ++expected_new;
+      EXPECT_EQ(after.at(cell.first), cell.second);
+    }
+  }
+  for (const auto& cell : before) EXPECT_EQ(after.at(cell.first), cell.second);
+  EXPECT_GT(expected_new, 1000u);
+  EXPECT_EQ(filled, expected_new);
+  EXPECT_EQ(after.size(), before.size() + expected_new);
+  const fbet::ChangeSet changes = mine.collectChanges("client", false, 1.0);
+  EXPECT_FALSE(changes.full);
+  EXPECT_EQ(changes.keys.size(), expected_new);
+  mine.fillUnknown(leaves, 0, leaves.size(), &stats);  // again: nothing left to fill
+  EXPECT_EQ(stats.changed_cells, 0u);
+}
+
+// A get_map answer is untrusted input: whatever it holds is refused with a reason, not read into
+// a tree (octomap's reader would recurse as deep as a hostile stream nests).
+TEST(MapMerge, HostileStreamsAreRefused) {
+  ExplorationMap map(testConfig(0.1));
+  std::mt19937 rng(3);
+  map.insertCloud(roomScan(&rng, point3d(0, 0, 1), 2000, 4.0f, 3.0f, 1.5f), point3d(0, 0, 1));
+  const std::vector<uint8_t> good = binaryOf(map);
+  std::vector<uint8_t> truncated(good.begin(), good.end() - 3), trailing = good, deep;
+  trailing.push_back(0);
+  for (int level = 0; level < 17; ++level) deep.insert(deep.end(), {0x03, 0x00});  // child 0 inner, always
+  const std::string other_id = "# Octomap OcTree binary file\nid ColorOcTree\nres 0.1\ndata\n";
+  struct Case {
+    std::vector<uint8_t> data;
+    uint64_t max_cells;
+    const char* reason;
+  };
+  const Case cases[] = {
+      {{}, 100000000, "not an OctoMap binary stream"},
+      {std::vector<uint8_t>(1000, 'x'), 100000000, "not an OctoMap binary stream"},
+      {std::vector<uint8_t>(other_id.begin(), other_id.end()), 100000000, "not an OcTree"},
+      {withHeader(0.2, {}), 100000000, "resolution"},
+      {truncated, 100000000, "truncated"},
+      {trailing, 100000000, "bytes after"},
+      {withHeader(0.1, deep), 100000000, "16th level"},
+      {withHeader(0.1, {0x02, 0x00}), 100000000, "more than"},  // one leaf of 2^45 cells
+      {good, 10, "more than"},
+  };
+  for (const Case& c : cases) {
+    std::vector<fbet::KnownLeaf> leaves;
+    std::string error;
+    EXPECT_FALSE(fbet::decodeBinaryMap(c.data, 0.1, c.max_cells, &leaves, &error));
+    EXPECT_NE(error.find(c.reason), std::string::npos) << error;
+  }
 }

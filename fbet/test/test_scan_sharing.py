@@ -1,8 +1,8 @@
 #!/usr/bin/python3
-"""Map sharing between two real fbet_servers: mav0, given mav1's scans in order, holds mav1's map
-leaf for leaf; the scans it missed it asks mav1 for and gets; a replayed, mutated or hostile scan
-is refused, counted by reason in the map updates and /diagnostics, and the server maps on, its
-state bounded."""
+"""Map sharing between real fbet_servers: mav0, given mav1's scans in order, holds mav1's map
+leaf for leaf; the scans it missed it asks mav1 for and gets; those gone from mav2's history it
+counts as lost and fills from mav2's map; a replayed, mutated or hostile scan is refused, counted
+by reason in the map updates and /diagnostics, and the server maps on, its state bounded."""
 import copy
 import math
 import threading
@@ -27,23 +27,32 @@ class ScanSharing(unittest.TestCase):
     def setUpClass(cls):
         rospy.init_node("test_scan_sharing")
         cls.cond = threading.Condition()
-        cls.scans, cls.updates, cls.status = [], {"mav0": [], "mav1": []}, {}
+        senders = ("mav1", "mav2")
+        cls.scans = {v: [] for v in senders}
+        cls.updates, cls.status = {"mav0": [], "mav1": [], "mav2": []}, {}
         cls.tf = tf2_ros.StaticTransformBroadcaster()
-        cls.cloud_pub = rospy.Publisher("/mav1/cloud", conversions.PointCloud2, queue_size=50)
+        cls.cloud_pub = {
+            v: rospy.Publisher("/%s/cloud" % v, conversions.PointCloud2, queue_size=50) for v in senders
+        }
         cls.scan_pub = rospy.Publisher("/mav0/shared_scans", SharedScan, queue_size=500)
-        subs = [rospy.Subscriber("/mav1/fbet_server/scans", SharedScan, cls.on_scan, queue_size=500)]
-        for v in ("mav0", "mav1"):
+        subs = [
+            rospy.Subscriber(
+                "/%s/fbet_server/scans" % v, SharedScan, cls.on_scan, callback_args=v, queue_size=500
+            )
+            for v in senders
+        ]
+        for v in cls.updates:
             subs.append(
                 rospy.Subscriber("/%s/fbet_server/map_updates" % v, MapUpdate, cls.on_update, callback_args=v)
             )
         rospy.Subscriber("/diagnostics", DiagnosticArray, cls.on_diagnostics)
-        for v in ("mav0", "mav1"):
+        for v in cls.updates:
             rospy.wait_for_service("/%s/fbet_server/get_changes" % v, 30.0)
         while (
-            cls.cloud_pub.get_num_connections() < 1
+            not all(pub.get_num_connections() for pub in cls.cloud_pub.values())
             or cls.scan_pub.get_num_connections() < 1
             or not all(sub.get_num_connections() for sub in subs)
-            or cls.tf.pub_tf.get_num_connections() < 2
+            or cls.tf.pub_tf.get_num_connections() < 3
         ):
             time.sleep(0.05)
         cls.world = world_mod.load_world("office")
@@ -51,9 +60,9 @@ class ScanSharing(unittest.TestCase):
         cls.frame, cls.poses = 0, []
 
     @classmethod
-    def on_scan(cls, msg):
+    def on_scan(cls, msg, vehicle):
         with cls.cond:
-            cls.scans.append(msg)
+            cls.scans[vehicle].append(msg)
             cls.cond.notify_all()
 
     @classmethod
@@ -71,10 +80,11 @@ class ScanSharing(unittest.TestCase):
                     cls.status = values
 
     @classmethod
-    def fly(cls, n):
-        """mav1 maps n clouds of the office along a line; returns its n scans."""
+    def fly(cls, n, vehicle="mav1"):
+        """vehicle maps n clouds of the office along a line; returns its n scans."""
+        scans = cls.scans[vehicle]
         with cls.cond:
-            first = len(cls.scans)
+            first = len(scans)
         i = 0
         while i < n:
             k = cls.frame
@@ -93,11 +103,11 @@ class ScanSharing(unittest.TestCase):
             cls.tf.sendTransform(cls.poses)  # a latched static message replaces the one before: all each time
             time.sleep(0.05)
             cloud = conversions.xyz_to_cloud(points, Header(stamp=rospy.Time.now(), frame_id=frame))
-            cls.cloud_pub.publish(cloud)
+            cls.cloud_pub[vehicle].publish(cloud)
             with cls.cond:  # one at a time: the scans come in the clouds' order
-                assert cls.cond.wait_for(lambda: len(cls.scans) > first + i, 10.0), "mav1 shared no scan"
+                assert cls.cond.wait_for(lambda: len(scans) > first + i, 10.0), vehicle + " shared no scan"
             i += 1
-        return cls.scans[first : first + n]
+        return scans[first : first + n]
 
     @classmethod
     def hand(cls, scans):
@@ -117,9 +127,9 @@ class ScanSharing(unittest.TestCase):
             assert cls.cond.wait_for(lambda: mine(), 10.0), "no update"
             return mine()[-1]
 
-    def maps(self):
+    def maps(self, vehicles=("mav0", "mav1")):
         out = []
-        for v in ("mav0", "mav1"):
+        for v in vehicles:
             answer = rospy.ServiceProxy("/%s/fbet_server/get_changes" % v, GetChanges)(all_known=True)
             out.append((np.array(answer.points), np.array(answer.sizes), bytes(answer.states)))
         return out
@@ -160,7 +170,46 @@ class ScanSharing(unittest.TestCase):
         # Another order changes a few cells' states at most, not what is known.
         self.assertEqual(sum(s0.astype(np.int64) ** 3), sum(s1.astype(np.int64) ** 3))
 
-    def test_3_bad_scans_are_refused_counted_and_mapping_goes_on(self):
+    def test_3_scans_lost_for_good_are_filled_from_the_senders_map(self):
+        scans = self.fly(6, "mav2")
+        self.assertEqual([s.seq for s in scans], list(range(1, 7)))
+        before = self.updates["mav0"][-1]
+        # mav0 hears only the last: it asks mav2 for the five before, which mav2 no longer keeps.
+        self.hand(scans[-1:])
+        self.assertTrue(
+            self.wait_for_update(lambda u: u.maps_merged == before.maps_merged + 1),
+            [
+                (u.scan_vehicle, u.maps_merged, u.scans_lost, u.changed_cells)
+                for u in self.updates["mav0"][-4:]
+            ],
+        )
+        u = self.updates["mav0"][-1]
+        self.assertEqual(u.scan_vehicle, "mav2")
+        self.assertEqual((u.scans_lost, u.scans_missing), (before.scans_lost + 5, 0))
+        self.assertGreater(u.changed_cells, 1000)
+        # Every cell mav2 knows, mav0 knows now (in mav0's state where it knew it already).
+        known = []
+        for points, sizes, _ in self.maps(("mav0", "mav2")):
+            cells = set()
+            for p, size in zip(points.reshape(-1, 3), sizes):
+                lo = np.floor(p / 0.1 - size / 2.0 + 0.5).astype(int)
+                span = np.arange(size)
+                cells.update(
+                    map(
+                        tuple, (lo + np.stack(np.meshgrid(span, span, span), axis=-1).reshape(-1, 3)).tolist()
+                    )
+                )
+            known.append(cells)
+        self.assertGreater(len(known[1]), 1000)
+        self.assertEqual(known[1] - known[0], set())
+        deadline = time.time() + 5.0
+        while time.time() < deadline and self.status.get("maps merged (for scans lost)") != str(
+            u.maps_merged
+        ):
+            time.sleep(0.1)
+        self.assertEqual(self.status.get("scans lost for good"), str(u.scans_lost))
+
+    def test_4_bad_scans_are_refused_counted_and_mapping_goes_on(self):
         good = self.fly(2)
         base = self.hand(good[:1])
         refused0 = base.scans_refused
@@ -188,8 +237,8 @@ class ScanSharing(unittest.TestCase):
             mutated(vehicle=""),
         ] + [mutated(vehicle="intruder%d" % i, seq=1) for i in range(5)]
         # Refusals change no map: they show in the next update, the good scan's after them (one
-        # thread takes the scans in order). Two of the intruders fit under max_vehicles 3 (with
-        # mav1) and are inserted: their scans are as good as mav1's.
+        # thread takes the scans in order). Two of the intruders fit under max_vehicles 4 (with
+        # mav1 and mav2) and are inserted: their scans are as good as mav1's.
         u = self.hand(bad + [good[1]])
         self.assertEqual(u.scan_vehicle, "mav1")
         self.assertEqual(u.scans_refused, refused0 + len(bad) - 2)
@@ -205,7 +254,7 @@ class ScanSharing(unittest.TestCase):
             "refused: numbered too far beyond the sender's newest scan",
         ):
             self.assertIn(key, self.status)
-        self.assertEqual(self.status["vehicles heard"], "3")
+        self.assertEqual(self.status["vehicles heard"], "4")
 
 
 if __name__ == "__main__":

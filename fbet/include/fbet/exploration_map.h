@@ -96,6 +96,20 @@ struct KeyBox {
   int64_t hi[3] = {65535, 65535, 65535};  ///< the default box holds every cell of the map
 };
 
+/// A leaf of another map: its lowest key, its edge in cells (a power of 2) and its state.
+struct KnownLeaf {
+  octomap::OcTreeKey base;
+  uint32_t edge = 1;
+  bool occupied = false;
+};
+
+/// Reads the leaves of an OctoMap binary stream (a .bt file's bytes, as OcTree::writeBinary writes
+/// them) without building a tree. False with `error` set for a stream that is not one (no header,
+/// truncated, a node below the 16th level), has a resolution other than `resolution`, or whose
+/// leaves hold more than `max_cells` cells.
+bool decodeBinaryMap(const std::vector<uint8_t>& data, double resolution, uint64_t max_cells,
+                     std::vector<KnownLeaf>* leaves, std::string* error);
+
 /// Answer of collectChanges().
 struct ChangeSet {
   bool full = false;                     ///< the whole known map as leaves, not a difference
@@ -130,6 +144,12 @@ class ExplorationMap {
   /// origin is not finite or outside the map, with a hit farther than max_range from the origin or
   /// a miss within it: false with `error` set, the map untouched.
   bool insertScan(const Scan& scan, InsertStats* stats, std::string* error);
+
+  /// Sets the cells of leaves[begin, end) (another map's, decodeBinaryMap) that this map does not
+  /// know to their state, as one observation would (a ray of this map's own overturns it), and
+  /// leaves known cells as they are: the cells of scans lost for good, from the map of the vehicle
+  /// that made them. Changes are logged as an insertion's.
+  void fillUnknown(const std::vector<KnownLeaf>& leaves, size_t begin, size_t end, InsertStats* stats);
 
   /// State changes since `client`'s previous call, `now_s` being a steady clock in seconds. The
   /// first call of a client (or of one forgotten, see ChangeLogConfig), a call with `all_known`,

@@ -12,6 +12,7 @@
 
 #include <diagnostic_updater/diagnostic_updater.h>
 #include <fbet/GetChanges.h>
+#include <fbet/GetMap.h>
 #include <fbet/GetNeighbors.h>
 #include <fbet/GetScans.h>
 #include <fbet/GetSphereStats.h>
@@ -62,6 +63,7 @@ struct ServerConfig {
   int max_scan_cells = 1000000;    ///< cells (hits and misses) in one received scan
   int max_vehicles = 16;           ///< other vehicles whose scans are taken; further ones are refused
   double scan_repair_delay_s = 0.5;  ///< a missing scan is asked for once missing this long (wall), s
+  int max_merge_cells = 100000000;   ///< cells in a sender's map (get_map) merged for lost scans
 
   /// Throws std::invalid_argument naming the first bad parameter.
   void validate() const;
@@ -142,6 +144,10 @@ class MapServer {
   bool getScans(GetScans::Request& req, GetScans::Response& res);
   /// Asks the senders for the scans missing longer than scan_repair_delay_s.
   void repairLoop();
+  bool getMap(GetMap::Request& req, GetMap::Response& res);
+  /// Scans of `vehicle` are lost for good: fills the cells this map does not know from its map,
+  /// asked for at `contact`'s get_map (the service beside its get_scans).
+  void mergeMapOf(const std::string& vehicle, const std::string& contact);
   /// Call with map_mutex_ held, after the change log may have shrunk.
   void releaseFreedMemory();
   /// /diagnostics: cloud rate, insertion time, skipped clouds by reason, map size and memory.
@@ -188,7 +194,7 @@ class MapServer {
   CloudCounts diagnosed_;  ///< the counts at the last diagnosis
   // Map sharing. share_mutex_ guards peers_, history_ and the scan counts.
   struct ScanCounts {
-    uint64_t received = 0, inserted = 0, refused = 0;
+    uint64_t received = 0, inserted = 0, refused = 0, maps_merged = 0;
   };
   Scan own_scan_;  ///< the insertion thread's scratch: what the cloud added
   std::mutex share_mutex_;
@@ -202,7 +208,7 @@ class MapServer {
   std::unique_ptr<ros::AsyncSpinner> scan_spinner_;
   ros::Subscriber scan_sub_;
   ros::Publisher scan_pub_;
-  ros::ServiceServer scans_srv_;
+  ros::ServiceServer scans_srv_, map_srv_;
   std::thread repairer_;
   std::atomic<bool> stopping_repair_{false};
   ros::WallTime diagnosed_at_,
