@@ -771,8 +771,7 @@ bool ExplorationMap::load(const std::string& path, std::string* error) {
 }
 
 bool decodeBinaryMap(const std::vector<uint8_t>& data, double resolution, uint64_t max_cells,
-                     std::vector<KnownLeaf>* leaves, std::string* error) {
-  leaves->clear();
+                     const std::function<void(const KnownLeaf&)>& f, std::string* error) {
   // The header, as OcTree::readBinary reads it: a first line, then "key value" lines up to "data".
   size_t pos = 0;
   auto next_line = [&](std::string* line) {
@@ -852,7 +851,7 @@ bool decodeBinaryMap(const std::vector<uint8_t>& data, double resolution, uint64
       leaf.base = OcTreeKey(child.base[0], child.base[1], child.base[2]);
       leaf.edge = half;
       leaf.occupied = flag == 2;
-      leaves->push_back(leaf);
+      f(leaf);
     }
     std::reverse(stack.begin() + static_cast<std::ptrdiff_t>(first_inner), stack.end());  // child 0 first
   }

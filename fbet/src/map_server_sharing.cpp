@@ -94,29 +94,39 @@ void MapServer::mergeMapOf(const std::string& vehicle, const std::string& contac
              service.c_str(), srv.response.message.empty() ? "" : ": ", srv.response.message.c_str());
     return;
   }
-  std::vector<KnownLeaf> leaves;
   std::string error;
-  if (!decodeBinaryMap(srv.response.data, map_.config().resolution,
-                       static_cast<uint64_t>(config_.max_merge_cells), &leaves, &error)) {
+  const uint64_t max_cells = static_cast<uint64_t>(config_.max_merge_cells);
+  // Read twice, keeping nothing: first to refuse a bad map before any of it goes in, then to fill
+  // in chunks, so that memory stays that of one chunk, not of the map's leaves.
+  if (!decodeBinaryMap(
+          srv.response.data, map_.config().resolution, max_cells, [](const KnownLeaf&) {}, &error)) {
     ROS_WARN("fbet_server: refused the map of '%s' from %s: %s", vehicle.c_str(), service.c_str(),
              error.c_str());
     return;
   }
-  srv.response.data.clear();
-  srv.response.data.shrink_to_fit();
   InsertStats total;
   const ros::WallTime start = ros::WallTime::now();
-  for (size_t begin = 0; begin < leaves.size() && !stopping_repair_;) {
-    size_t end = begin;
-    for (uint64_t cells = 0; end < leaves.size() && cells < kMergeChunkCells; ++end)
-      cells += uint64_t(leaves[end].edge) * leaves[end].edge * leaves[end].edge;
+  std::vector<KnownLeaf> chunk;
+  uint64_t chunk_cells = 0;
+  auto fill = [&] {
     std::unique_lock<std::mutex> map_lock = lockForQuery();
     InsertStats stats;
-    map_.fillUnknown(leaves, begin, end, &stats);
+    map_.fillUnknown(chunk, 0, chunk.size(), &stats);
     total.changed_cells += stats.changed_cells;
     total.updated_cells += stats.updated_cells;
-    begin = end;
-  }
+    chunk.clear();
+    chunk_cells = 0;
+  };
+  decodeBinaryMap(
+      srv.response.data, map_.config().resolution, max_cells,
+      [&](const KnownLeaf& leaf) {
+        if (stopping_repair_) return;  // shutting down: the rest is not worth the wait
+        chunk.push_back(leaf);
+        chunk_cells += uint64_t(leaf.edge) * leaf.edge * leaf.edge;
+        if (chunk_cells >= kMergeChunkCells) fill();
+      },
+      &error);
+  fill();
   {
     std::lock_guard<std::mutex> lock(share_mutex_);
     ++scan_counts_.maps_merged;

@@ -624,6 +624,13 @@ std::vector<uint8_t> binaryOf(const ExplorationMap& map) {
   return std::vector<uint8_t>(bytes.begin(), bytes.end());
 }
 
+bool decodeAll(const std::vector<uint8_t>& data, uint64_t max_cells, std::vector<fbet::KnownLeaf>* leaves,
+               std::string* error) {
+  leaves->clear();
+  return fbet::decodeBinaryMap(
+      data, 0.1, max_cells, [leaves](const fbet::KnownLeaf& leaf) { leaves->push_back(leaf); }, error);
+}
+
 std::vector<uint8_t> withHeader(double resolution, const std::vector<uint8_t>& data) {
   const std::string header =
       "# Octomap OcTree binary file\nid OcTree\nsize 1\nres " + std::to_string(resolution) + "\ndata\n";
@@ -648,7 +655,7 @@ TEST(MapMerge, BinaryStreamsDecodeToTheMapsLeaves) {
     }
     std::vector<fbet::KnownLeaf> leaves;
     std::string error;
-    ASSERT_TRUE(fbet::decodeBinaryMap(binaryOf(map), 0.1, 100000000, &leaves, &error)) << error;
+    ASSERT_TRUE(decodeAll(binaryOf(map), 100000000, &leaves, &error)) << error;
     std::map<uint64_t, CellState> cells;
     for (const fbet::KnownLeaf& leaf : leaves)
       expandLeaf(leaf.base, leaf.edge, leaf.occupied ? CellState::kOccupied : CellState::kFree, &cells);
@@ -658,7 +665,7 @@ TEST(MapMerge, BinaryStreamsDecodeToTheMapsLeaves) {
   }
   std::vector<fbet::KnownLeaf> leaves;
   std::string error;
-  EXPECT_TRUE(fbet::decodeBinaryMap(binaryOf(ExplorationMap(testConfig(0.1))), 0.1, 10, &leaves, &error));
+  EXPECT_TRUE(decodeAll(binaryOf(ExplorationMap(testConfig(0.1))), 10, &leaves, &error));
   EXPECT_TRUE(leaves.empty());
 }
 
@@ -678,7 +685,7 @@ TEST(MapMerge, FillsOnlyTheUnknownCellsAndLogsThem) {
   mine.collectChanges("client", false, 0.0);
   std::vector<fbet::KnownLeaf> leaves;
   std::string error;
-  ASSERT_TRUE(fbet::decodeBinaryMap(binaryOf(theirs), 0.1, 100000000, &leaves, &error)) << error;
+  ASSERT_TRUE(decodeAll(binaryOf(theirs), 100000000, &leaves, &error)) << error;
   fbet::InsertStats stats;
   const size_t half = leaves.size() / 2;
   mine.fillUnknown(leaves, 0, half, &stats);
@@ -735,7 +742,7 @@ TEST(MapMerge, HostileStreamsAreRefused) {
   for (const Case& c : cases) {
     std::vector<fbet::KnownLeaf> leaves;
     std::string error;
-    EXPECT_FALSE(fbet::decodeBinaryMap(c.data, 0.1, c.max_cells, &leaves, &error));
+    EXPECT_FALSE(decodeAll(c.data, c.max_cells, &leaves, &error));
     EXPECT_NE(error.find(c.reason), std::string::npos) << error;
   }
 }

@@ -104,11 +104,13 @@ struct KnownLeaf {
 };
 
 /// Reads the leaves of an OctoMap binary stream (a .bt file's bytes, as OcTree::writeBinary writes
-/// them) without building a tree. False with `error` set for a stream that is not one (no header,
-/// truncated, a node below the 16th level), has a resolution other than `resolution`, or whose
-/// leaves hold more than `max_cells` cells.
+/// them) without building a tree, calling `leaf` for each as it is read (nothing is kept). False
+/// with `error` set for a stream that is not one (no header, truncated, a node below the 16th
+/// level, bytes after the data), has a resolution other than `resolution`, or whose leaves hold
+/// more than `max_cells` cells; the leaves before the fault have been passed by then, so a caller
+/// that must not take part of a bad stream reads it once with a no-op first.
 bool decodeBinaryMap(const std::vector<uint8_t>& data, double resolution, uint64_t max_cells,
-                     std::vector<KnownLeaf>* leaves, std::string* error);
+                     const std::function<void(const KnownLeaf&)>& leaf, std::string* error);
 
 /// Answer of collectChanges().
 struct ChangeSet {
