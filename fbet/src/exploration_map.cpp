@@ -179,12 +179,20 @@ class PathWriter {
 
 // OctoMap's computeRayKeys (Amanatides & Woo's 3D DDA, in the same float and double arithmetic, so
 // that every ray visits the same cells), marking each cell free in the scratch grid as it goes
-// instead of collecting the keys first: ray casting is most of an insertion's time.
+// instead of collecting the keys first: ray casting is most of an insertion's time. The step's
+// axis is chosen without a branch (a mispredicted one cost more than the rest of the step), and
+// the key is packed into one integer, so that reaching the end is one comparison.
 struct RayMarker {
   const octomap::OcTree& tree;
   uint8_t* grid;
   OcTreeKey lo;
   int64_t stride[3];
+
+  // 21 bits per axis: a ray is shorter than 4096 cells, so an axis never borrows from another
+  // and two packed keys are equal exactly when the keys are.
+  static int64_t pack(const OcTreeKey& k) {
+    return int64_t(k[0]) << 42 | int64_t(k[1]) << 21 | int64_t(k[2]);
+  }
 
   void cast(const point3d& origin, const OcTreeKey& key_origin, const point3d& end) const {
     OcTreeKey key_end;
@@ -195,28 +203,41 @@ struct RayMarker {
     point3d direction = end - origin;
     const float length = static_cast<float>(direction.norm());
     direction /= length;
-    int step[3];
+    int64_t step_code[3], step_index[3];
     double t_max[3], t_delta[3];
     const double resolution = tree.getResolution();
     for (int i = 0; i < 3; ++i) {
-      step[i] = direction(i) > 0.0 ? 1 : (direction(i) < 0.0 ? -1 : 0);
-      if (step[i] != 0) {
+      const int step = direction(i) > 0.0 ? 1 : (direction(i) < 0.0 ? -1 : 0);
+      step_code[i] = step * (int64_t(1) << (21 * (2 - i)));
+      step_index[i] = step * stride[i];
+      if (step != 0) {
         double border = tree.keyToCoord(key_origin[i]);
-        border += static_cast<float>(step[i] * resolution * 0.5);
+        border += static_cast<float>(step * resolution * 0.5);
         t_max[i] = (border - origin(i)) / direction(i);
         t_delta[i] = resolution / std::fabs(direction(i));
       } else {
         t_max[i] = t_delta[i] = std::numeric_limits<double>::max();
       }
     }
-    OcTreeKey key = key_origin;
+    const int64_t code_end = pack(key_end);
+    int64_t code = pack(key_origin);
+    double t0 = t_max[0], t1 = t_max[1], t2 = t_max[2];
+    const double limit = length;
     while (true) {
-      const int dim = t_max[0] < t_max[1] ? (t_max[0] < t_max[2] ? 0 : 2) : (t_max[1] < t_max[2] ? 1 : 2);
-      key[dim] += step[dim];
-      t_max[dim] += t_delta[dim];
-      index += step[dim] * stride[dim];
-      if (key == key_end) return;
-      if (std::min(std::min(t_max[0], t_max[1]), t_max[2]) > length) return;
+      // OctoMap's choice of axis: t0 < t1 ? (t0 < t2 ? 0 : 2) : (t1 < t2 ? 1 : 2).
+      const bool a = t0 < t1;
+      const bool x = a & (t0 < t2);
+      const bool y = !a & (t1 < t2);
+      const bool z = !(x | y);
+      const int64_t mx = -int64_t(x), my = -int64_t(y), mz = -int64_t(z);
+      code += (step_code[0] & mx) + (step_code[1] & my) + (step_code[2] & mz);
+      index += (step_index[0] & mx) + (step_index[1] & my) + (step_index[2] & mz);
+      // Adding 0.0 leaves a double as it is: t_max takes OctoMap's values.
+      t0 += x ? t_delta[0] : 0.0;
+      t1 += y ? t_delta[1] : 0.0;
+      t2 += z ? t_delta[2] : 0.0;
+      if (code == code_end) return;
+      if (std::min(std::min(t0, t1), t2) > limit) return;
       grid[index] |= 1;
     }
   }
@@ -862,13 +883,15 @@ bool decodeBinaryMap(const std::vector<uint8_t>& data, double resolution, uint64
   return true;
 }
 
-void ExplorationMap::fillUnknown(const std::vector<KnownLeaf>& leaves, size_t begin, size_t end,
-                                 InsertStats* stats) {
+void ExplorationMap::fillUnknown(const std::vector<KnownLeaf>& leaves, InsertStats* stats) {
   *stats = InsertStats();
   changes_.clear();
-  const float hit_log = tree_->getProbHitLog(), miss_log = tree_->getProbMissLog();
-  for (size_t i = begin; i < end && i < leaves.size(); ++i) {
-    const KnownLeaf& leaf = leaves[i];
+  // The unknown cells, in scan order (bit 0: occupied), written as an insertion writes its cells:
+  // the inner nodes are finished along the way, not over the whole tree, whose size a merge of a
+  // small chunk into a large map would otherwise pay each time.
+  std::vector<uint64_t>& cells = fill_;
+  cells.clear();
+  for (const KnownLeaf& leaf : leaves) {
     OcTreeKey k;
     for (uint32_t x = 0; x < leaf.edge; ++x) {
       for (uint32_t y = 0; y < leaf.edge; ++y) {
@@ -876,17 +899,31 @@ void ExplorationMap::fillUnknown(const std::vector<KnownLeaf>& leaves, size_t be
           k[0] = leaf.base[0] + x;
           k[1] = leaf.base[1] + y;
           k[2] = leaf.base[2] + z;
-          if (tree_->search(k) != nullptr) continue;
-          // Lazy: the inner nodes are brought up to date once, below.
-          tree_->updateNode(k, leaf.occupied ? hit_log : miss_log, true);
-          changes_.emplace_back(keyCode(k), CellState::kUnknown);
+          if (tree_->search(k) == nullptr) cells.push_back(keyCode(k) << 1 | uint64_t(leaf.occupied));
         }
       }
     }
   }
-  if (changes_.empty()) return;
-  tree_->updateInnerOccupancy();
-  if (config_.compress_map) tree_->prune();
+  if (cells.empty()) return;
+  std::sort(cells.begin(), cells.end());
+  // A hostile stream's leaves could overlap: each cell once, the first state.
+  cells.erase(
+      std::unique(cells.begin(), cells.end(), [](uint64_t a, uint64_t b) { return a >> 1 == b >> 1; }),
+      cells.end());
+  const float hit_log = tree_->getProbHitLog(), miss_log = tree_->getProbMissLog();
+  {
+    bool root_is_new;
+    OcTreeNode* root = tree_->ensureRoot(&root_is_new);
+    PathWriter writer(*tree_, root, root_is_new, config_.compress_map);
+    for (uint64_t cell : cells) {
+      const bool occupied = cell & 1;
+      bool created;
+      OcTreeNode* leaf = writer.leaf(keyFromCode(cell >> 1), occupied, &created);
+      if (leaf == nullptr || !created) continue;  // unknown when listed: always created
+      tree_->updateNodeLogOdds(leaf, occupied ? hit_log : miss_log);
+      changes_.emplace_back(cell >> 1, CellState::kUnknown);
+    }
+  }
   stats->changed_cells = stats->updated_cells = changes_.size();
   invalidateCountsAlong(changes_);
   appendToJournal();

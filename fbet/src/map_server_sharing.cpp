@@ -111,7 +111,7 @@ void MapServer::mergeMapOf(const std::string& vehicle, const std::string& contac
   auto fill = [&] {
     std::unique_lock<std::mutex> map_lock = lockForQuery();
     InsertStats stats;
-    map_.fillUnknown(chunk, 0, chunk.size(), &stats);
+    map_.fillUnknown(chunk, &stats);
     total.changed_cells += stats.changed_cells;
     total.updated_cells += stats.updated_cells;
     chunk.clear();

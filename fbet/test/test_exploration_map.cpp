@@ -688,11 +688,16 @@ TEST(MapMerge, FillsOnlyTheUnknownCellsAndLogsThem) {
   ASSERT_TRUE(decodeAll(binaryOf(theirs), 100000000, &leaves, &error)) << error;
   fbet::InsertStats stats;
   const size_t half = leaves.size() / 2;
-  mine.fillUnknown(leaves, 0, half, &stats);
+  mine.fillUnknown(std::vector<fbet::KnownLeaf>(leaves.begin(), leaves.begin() + half), &stats);
   size_t filled = stats.changed_cells;
-  mine.fillUnknown(leaves, half, leaves.size(), &stats);
+  mine.fillUnknown(std::vector<fbet::KnownLeaf>(leaves.begin() + half, leaves.end()), &stats);
   filled += stats.changed_cells;
   const auto after = snapshot(mine);
+  // The inner nodes are up to date and the tree pruned, as after an insertion.
+  octomap::OcTree finished(mine.tree());
+  finished.updateInnerOccupancy();
+  finished.prune();
+  EXPECT_GT(expectSameTree(finished, mine.tree()), 1000u);
   size_t expected_new = 0;
   for (const auto& cell : other) {
     const auto known = before.find(cell.first);
@@ -708,7 +713,7 @@ TEST(MapMerge, FillsOnlyTheUnknownCellsAndLogsThem) {
   const fbet::ChangeSet changes = mine.collectChanges("client", false, 1.0);
   EXPECT_FALSE(changes.full);
   EXPECT_EQ(changes.keys.size(), expected_new);
-  mine.fillUnknown(leaves, 0, leaves.size(), &stats);  // again: nothing left to fill
+  mine.fillUnknown(leaves, &stats);  // again: nothing left to fill
   EXPECT_EQ(stats.changed_cells, 0u);
 }
 

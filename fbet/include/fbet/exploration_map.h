@@ -147,11 +147,11 @@ class ExplorationMap {
   /// a miss within it: false with `error` set, the map untouched.
   bool insertScan(const Scan& scan, InsertStats* stats, std::string* error);
 
-  /// Sets the cells of leaves[begin, end) (another map's, decodeBinaryMap) that this map does not
+  /// Sets the cells of leaves (another map's, decodeBinaryMap) that this map does not
   /// know to their state, as one observation would (a ray of this map's own overturns it), and
   /// leaves known cells as they are: the cells of scans lost for good, from the map of the vehicle
   /// that made them. Changes are logged as an insertion's.
-  void fillUnknown(const std::vector<KnownLeaf>& leaves, size_t begin, size_t end, InsertStats* stats);
+  void fillUnknown(const std::vector<KnownLeaf>& leaves, InsertStats* stats);
 
   /// State changes since `client`'s previous call, `now_s` being a steady clock in seconds. The
   /// first call of a client (or of one forgotten, see ChangeLogConfig), a call with `all_known`,
@@ -231,6 +231,7 @@ class ExplorationMap {
   std::vector<octomap::OcTreeKey> hits_;     ///< scratch for insertCloud: cells of rays within range
   std::vector<uint64_t> misses_;             ///< scratch: codes of the cells beyond max_range
   std::vector<octomap::point3d> miss_ends_;  ///< scratch: their rays' ends at max_range
+  std::vector<uint64_t> fill_;               ///< scratch for fillUnknown: codes of the cells to fill
   std::vector<std::pair<uint64_t, CellState>> changes_;  ///< scratch: this insertion's changes
   mutable std::map<int64_t, uint32_t> ball_sizes_;       ///< lattice points of a ball, by r^2
   /// Free and occupied cells below coarse inner nodes (by depth and base key), filled by sphere
