@@ -906,7 +906,8 @@ void ExplorationMap::fillUnknown(const std::vector<KnownLeaf>& leaves, InsertSta
   }
   if (cells.empty()) return;
   std::sort(cells.begin(), cells.end());
-  // A hostile stream's leaves could overlap: each cell once, the first state.
+  // Leaves given by a caller could overlap (a decoded stream's cannot): each cell once, free
+  // where they disagree.
   cells.erase(
       std::unique(cells.begin(), cells.end(), [](uint64_t a, uint64_t b) { return a >> 1 == b >> 1; }),
       cells.end());
